@@ -161,6 +161,7 @@ def run_jobs(
     scheduler: str | None = None,
     on_result: ResultFn | None = None,
     record_errors: bool = False,
+    fn: Callable[[Job], dict[str, Any]] | None = None,
 ) -> list[dict[str, Any]]:
     """Run ``jobs`` and return their rows in job order.
 
@@ -173,12 +174,15 @@ def run_jobs(
         on_result: called as ``on_result(index, row)`` as soon as each job finishes (in completion order),
             e.g. to journal results so that an interrupted sweep can resume.
         record_errors: a failing job gives a ``status="error"`` row instead of stopping everything.
+        fn: the function that runs one job (default `run_job`: `gerona.simulate`); a module-level function
+            (it is pickled to the worker processes), e.g. `gerona.bench.follow.run_follow_job`.
 
     Raises:
         ConfigError: a bad scheduler; any error of a job unless ``record_errors``.
     """
     n = len(jobs)
-    fn = run_job_recorded if record_errors else run_job
+    if fn is None:
+        fn = run_job_recorded if record_errors else run_job
     rows: list[dict[str, Any] | None] = [None] * n
 
     def done(i: int, row: dict[str, Any], count: int) -> None:

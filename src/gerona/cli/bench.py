@@ -122,6 +122,36 @@ def physics(
         out_console.print(f"wrote {p}")
 
 
+@bench_app.command("follow")
+def follow_bench(
+    seeds: Annotated[int, typer.Option(min=1, help="Seeded runs per scenario and method.")] = 3,
+    long_seeds: Annotated[
+        int, typer.Option(min=0, help="Seeded runs of the 1.8 km jogger_long_run (0 = leave it out).")
+    ] = 1,
+    workers: WorkersOpt = None,
+    as_json: JsonOpt = False,
+) -> None:
+    """Thesis §5.7.2: HBZ-TT (global + local planner) vs OFC, PFM-TT and DWA-TT on the jogger scenarios."""
+    from gerona.bench import follow as fb
+    from gerona.bench.tables import render
+
+    scenarios = fb.SCENARIOS if long_seeds else tuple(s for s in fb.SCENARIOS if s != "jogger_long_run")
+    with user_errors(), lazy_progress("bench follow", enabled=not as_json) as progress:
+        res = fb.run(
+            seeds=seeds,
+            long_seeds=long_seeds or None,
+            scenarios=scenarios,
+            workers=workers,
+            progress=progress,
+        )
+    if as_json:
+        print_json({k: v for k, v in res.items() if k != "runs"})
+        return
+    out_console.print(
+        render("person following (§5.7.2 in simulation), mean over seeds", res["rows"], fb.COLUMNS)
+    )
+
+
 @bench_app.command("avoidance")
 def avoidance(
     seeds: Annotated[int, typer.Option(min=1, help="Random obstacle fields per method.")] = 20,

@@ -34,6 +34,8 @@ class Feedback(StrEnum):
     PREEMPTED = "preempted"
     CANCELLED = "cancelled"
     SEGMENT = "segment"
+    TARGET_LOST = "target_lost"  # person following: the tracker lost the person
+    TARGET_FOUND = "target_found"  # person following: the person is tracked (again)
 
 
 @dataclass(frozen=True)

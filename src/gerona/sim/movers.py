@@ -23,15 +23,14 @@ import bisect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TypeAlias
+from typing import Protocol, TypeAlias, runtime_checkable
 
 import numpy as np
 
 from gerona.errors import ConfigError
-from gerona.sim.world import (
+from gerona.sim.obstacles import BoxObstacle, CircleObstacle
+from gerona.sim.shapes import (
     CONTACT_TOL_M,
-    BoxObstacle,
-    CircleObstacle,
     _edges,
     _FootprintData,
     _point_polygon,
@@ -39,7 +38,7 @@ from gerona.sim.world import (
     _to_body,
 )
 
-__all__ = ["ConstantVelocity", "Motion", "MoverSet", "MovingObstacle", "WaypointMotion"]
+__all__ = ["ConstantVelocity", "Motion", "MoverSet", "MovingObstacle", "TimedMotion", "WaypointMotion"]
 
 
 def _finite(owner: str, name: str, value: object) -> float:
@@ -140,7 +139,14 @@ class ConstantVelocity:
         return self.x_m + vx * t, self.y_m + vy * t, heading
 
 
-Motion: TypeAlias = WaypointMotion | ConstantVelocity
+@runtime_checkable
+class TimedMotion(Protocol):
+    """Any exact motion: ``pose(t) -> (x, y, yaw | None)`` (e.g. `gerona.sim.person.PacedRoute`)."""
+
+    def pose(self, t: float) -> tuple[float, float, float | None]: ...
+
+
+Motion: TypeAlias = WaypointMotion | ConstantVelocity | TimedMotion
 
 
 @dataclass(frozen=True)
@@ -164,9 +170,10 @@ class MovingObstacle:
     def __post_init__(self) -> None:
         if self.kind not in ("circle", "box"):
             raise ConfigError(f"MovingObstacle.kind must be 'circle' or 'box', got {self.kind!r}")
-        if not isinstance(self.motion, WaypointMotion | ConstantVelocity):
+        if not isinstance(self.motion, TimedMotion):
             raise ConfigError(
-                f"MovingObstacle.motion must be a WaypointMotion or ConstantVelocity, got {self.motion!r}"
+                "MovingObstacle.motion must be a motion with pose(t) (WaypointMotion, ConstantVelocity, "
+                f"PacedRoute), got {self.motion!r}"
             )
         sizes = ("radius",) if self.kind == "circle" else ("length", "width")
         for name in sizes:

@@ -127,6 +127,10 @@ def simulate(
     scn = resolve_scenario(scenario)
     if overrides:
         scn = scn.with_overrides(**overrides)
+    if scn.target is not None:
+        raise ConfigError(
+            f"{scn.name} is a person-following scenario (it has a target:): run it with `gerona follow`"
+        )
     setup = build(scn)
     return run_setup(setup, progress=progress, record=record)
 

@@ -283,6 +283,70 @@ class SimSpec(_Strict):
     engine: Literal["builtin", "mujoco"] = "builtin"
 
 
+class PaceLegSpec(_Strict):
+    """One leg of a person's pace programme: ``speed_mps`` for ``duration_s`` or ``distance_m`` (exactly
+    one); speed 0 with a duration is a stop; ``turn_back`` reverses the direction along the route first."""
+
+    speed_mps: NonNeg
+    duration_s: Positive | None = None
+    distance_m: Positive | None = None
+    turn_back: bool = False
+    accel_mps2: Positive | None = None  # None: the target's accel_mps2
+
+    @model_validator(mode="after")
+    def _one_extent(self) -> PaceLegSpec:
+        if (self.duration_s is None) == (self.distance_m is None):
+            raise ValueError("a pace leg needs exactly one of duration_s and distance_m")
+        if self.distance_m is not None and self.speed_mps == 0:
+            raise ValueError("a leg with speed_mps 0 never covers distance_m: give duration_s (a stop)")
+        return self
+
+
+class DetectorSpec(_Strict):
+    """The simulated person detector (`gerona.sim.detector`): noise, range, field of view (centred ahead),
+    missed detections, occlusion, and its rate."""
+
+    noise_std_m: NonNeg = 0.05
+    range_m: Positive = 12.0
+    min_range_m: NonNeg = 0.3
+    fov_deg: Annotated[float, Field(gt=0, le=360)] = 270.0
+    miss_probability: Annotated[float, Field(ge=0, lt=1)] = 0.05
+    occlusion: bool = True
+    rate_hz: Positive = 10.0
+
+
+class TargetSpec(_Strict):
+    """The person to follow (``gerona follow``): a route (default: the scenario's ``path``), a pace
+    programme, the person's radius, and the detector and tracker that see them."""
+
+    route: PathSpec | None = None
+    loop: bool = False
+    legs: Annotated[list[PaceLegSpec], Field(min_length=1)]
+    repeat: bool = False
+    accel_mps2: Positive = 1.5
+    radius_m: Positive = 0.25
+    start_s: NonNeg = 0.0
+    start_delay_s: NonNeg = 0.0
+    detector: DetectorSpec = Field(default_factory=DetectorSpec)
+    tracker: dict[str, Any] = Field(default_factory=dict)
+
+
+class TerrainPatchSpec(_Strict):
+    """A rectangle (axis-aligned, world frame, m) with its own terrain (the robot's true ICR set)."""
+
+    terrain: str
+    x_min: Finite
+    x_max: Finite
+    y_min: Finite
+    y_max: Finite
+
+    @model_validator(mode="after")
+    def _ordered(self) -> TerrainPatchSpec:
+        if not (self.x_min < self.x_max and self.y_min < self.y_max):
+            raise ValueError("a terrain patch needs x_min < x_max and y_min < y_max")
+        return self
+
+
 class Scenario(_Strict):
     """A complete, validated scenario. Build with :func:`load_scenario` or ``Scenario.model_validate``."""
 
@@ -303,6 +367,9 @@ class Scenario(_Strict):
     supervisors: list[dict[str, Any]] = Field(default_factory=list)
     collision_avoider: AvoiderSpec | None = None
     local_planner: LocalPlannerSpec | None = None
+    target: TargetSpec | None = None  # person following (`gerona follow`)
+    following: dict[str, Any] = Field(default_factory=dict)  # gerona.following.FollowingParams
+    terrain_patches: list[TerrainPatchSpec] = Field(default_factory=list)
     seed: Annotated[int, Field(ge=0)] = 0
     base_dir: str | None = Field(default=None, exclude=True)
 

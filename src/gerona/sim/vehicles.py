@@ -127,15 +127,7 @@ class SkidSteerVehicle(TrueVehicle):
 
     def __init__(self, robot: RobotModel, act: ActuatorConfig, true_icr: ICRParams) -> None:
         super().__init__(robot, act)
-        self._true = true_icr
-        den = true_icr.y_icr_r - true_icr.y_icr_l
-        self._coef = (
-            true_icr.alpha_l * true_icr.y_icr_r / den,
-            -true_icr.alpha_r * true_icr.y_icr_l / den,
-            true_icr.alpha_l / den,
-            -true_icr.alpha_r / den,
-            true_icr.x_icr,
-        )
+        self.set_true_icr(true_icr)
         self._w = robot.half_track_m
         self._vm = robot.limits.max_track_speed_mps
         self._a_max = robot.limits.max_accel_mps2
@@ -145,6 +137,18 @@ class SkidSteerVehicle(TrueVehicle):
         self._tau = robot.actuator_time_constant_s if act.time_constant_s is None else act.time_constant_s
         self._k = -1.0  # lag factor, computed for the first dt
         self.v_left = self.v_right = self.tl = self.tr = 0.0
+
+    def set_true_icr(self, true_icr: ICRParams) -> None:
+        """Change the terrain under the robot: the true ICR set of eq. (4.3) from now on (terrain patches)."""
+        self._true = true_icr
+        den = true_icr.y_icr_r - true_icr.y_icr_l
+        self._coef = (
+            true_icr.alpha_l * true_icr.y_icr_r / den,
+            -true_icr.alpha_r * true_icr.y_icr_l / den,
+            true_icr.alpha_l / den,
+            -true_icr.alpha_r / den,
+            true_icr.x_icr,
+        )
 
     def _reset_actuators(self) -> None:
         self.v_left = self.v_right = self.tl = self.tr = 0.0

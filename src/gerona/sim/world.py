@@ -11,15 +11,16 @@ reach the footprint's circumscribed circle go to the exact narrow phase: an anal
 test, which is exact for circles and rejects most near misses of boxes and polygons through their
 bounding circle; then an exact pure-python polygon–polygon test for small polygons, and shapely 2
 (prepared geometries) for large ones.
+
+The obstacle types live in :mod:`gerona.sim.obstacles`, the polygon geometry in :mod:`gerona.sim.shapes`;
+this module re-exports the obstacle types, :func:`make_box_polygon` and :data:`CONTACT_TOL_M`.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
-from functools import cached_property
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import shapely
@@ -27,11 +28,29 @@ from shapely.geometry.base import BaseGeometry
 
 from gerona.errors import ConfigError
 from gerona.robots.footprint import Footprint
+from gerona.sim.obstacles import (
+    BoxObstacle,
+    CircleObstacle,
+    Obstacle,
+    PolygonObstacle,
+    make_box_polygon,
+)
+from gerona.sim.shapes import (
+    CONTACT_TOL_M,
+    _Edge,
+    _edges,
+    _footprint_data,
+    _FootprintData,
+    _point_polygon,
+    _polygon_distance,
+    _to_body,
+)
 
 if TYPE_CHECKING:
     from gerona.sim.movers import MoverSet, MovingObstacle
 
 __all__ = [
+    "CONTACT_TOL_M",
     "BoxObstacle",
     "CircleObstacle",
     "Obstacle",
@@ -40,335 +59,9 @@ __all__ = [
     "make_box_polygon",
 ]
 
-#: Distance (m) below which two shapes count as touching, i.e. colliding. It only absorbs the
-#: floating-point rounding of the pose transform, so that "exactly touching" is a collision.
-CONTACT_TOL_M = 1e-9
-
 #: Above this many obstacles the broad phase is one numpy expression instead of a python loop.
 #: Measured (collides, all far): the loop costs ~0.17 µs per obstacle, numpy ~15 µs flat.
 _NUMPY_BROAD_PHASE_MIN = 96
-
-
-def _as_float(owner: str, name: str, value: object) -> float:
-    """``value`` as a finite float, or a :class:`ConfigError` naming ``owner.name``."""
-    if isinstance(value, bool):
-        raise ConfigError(f"{owner}.{name} must be a finite number, got {value!r}")
-    try:
-        f = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ConfigError(f"{owner}.{name} must be a finite number, got {value!r}") from None
-    if not math.isfinite(f):
-        raise ConfigError(f"{owner}.{name} must be a finite number, got {value!r}")
-    return f
-
-
-def _as_positive(owner: str, name: str, value: object) -> float:
-    f = _as_float(owner, name, value)
-    if not f > 0.0:
-        raise ConfigError(f"{owner}.{name} must be positive, got {value!r}")
-    return f
-
-
-def _signed_area(v: np.ndarray) -> float:
-    """Shoelace signed area (m²) of a closed polygon given without its repeated first vertex."""
-    x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-
-
-def make_box_polygon(x: float, y: float, length: float, width: float, yaw: float) -> np.ndarray:
-    """The 4×2 counter-clockwise corners (m, world frame) of a box centred at ``(x, y)``.
-
-    ``length`` (m) is measured along the box's own x axis, which points at ``yaw`` (rad); ``width`` (m)
-    along its y axis. Corners run counter-clockwise from the rear-right one (rear-right, front-right,
-    front-left, rear-left).
-    """
-    hl, hw = 0.5 * length, 0.5 * width
-    c, s = math.cos(yaw), math.sin(yaw)
-    local = ((-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw))
-    return np.array([(x + c * lx - s * ly, y + s * lx + c * ly) for lx, ly in local])
-
-
-@dataclass(frozen=True)
-class CircleObstacle:
-    """A disc of ``radius`` (m) centred at ``(x, y)`` (m, world frame).
-
-    Raises:
-        ConfigError: a field is not finite, or ``radius`` is not positive.
-    """
-
-    x: float
-    y: float
-    radius: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "x", _as_float("CircleObstacle", "x", self.x))
-        object.__setattr__(self, "y", _as_float("CircleObstacle", "y", self.y))
-        object.__setattr__(self, "radius", _as_positive("CircleObstacle", "radius", self.radius))
-
-    @property
-    def cx(self) -> float:
-        """Broad-phase centre x (m): the disc's centre."""
-        return self.x
-
-    @property
-    def cy(self) -> float:
-        """Broad-phase centre y (m): the disc's centre."""
-        return self.y
-
-    @property
-    def center(self) -> tuple[float, float]:
-        """Broad-phase centre ``(cx, cy)`` (m)."""
-        return (self.x, self.y)
-
-    @property
-    def bounding_radius(self) -> float:
-        """Radius (m) of a circle about :attr:`center` that contains the obstacle (here exact)."""
-        return self.radius
-
-    def to_shapely(self, *, quad_segs: int = 16) -> shapely.Polygon:
-        """A polygonal approximation (``4 * quad_segs`` vertices, inscribed) for plotting or export.
-
-        The world's own queries use the exact circle, not this polygon.
-        """
-        return shapely.Point(self.x, self.y).buffer(self.radius, quad_segs=quad_segs)
-
-
-@dataclass(frozen=True)
-class BoxObstacle:
-    """A rectangle centred at ``(x, y)`` (m), ``length`` (m) along its heading ``yaw`` (rad), ``width`` (m)
-    across it.
-
-    Raises:
-        ConfigError: a field is not finite, or ``length`` / ``width`` is not positive.
-    """
-
-    x: float
-    y: float
-    length: float
-    width: float
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "x", _as_float("BoxObstacle", "x", self.x))
-        object.__setattr__(self, "y", _as_float("BoxObstacle", "y", self.y))
-        object.__setattr__(self, "length", _as_positive("BoxObstacle", "length", self.length))
-        object.__setattr__(self, "width", _as_positive("BoxObstacle", "width", self.width))
-        object.__setattr__(self, "yaw", _as_float("BoxObstacle", "yaw", self.yaw))
-
-    @property
-    def cx(self) -> float:
-        """Broad-phase centre x (m): the box's centre."""
-        return self.x
-
-    @property
-    def cy(self) -> float:
-        """Broad-phase centre y (m): the box's centre."""
-        return self.y
-
-    @property
-    def center(self) -> tuple[float, float]:
-        """Broad-phase centre ``(cx, cy)`` (m)."""
-        return (self.x, self.y)
-
-    @property
-    def bounding_radius(self) -> float:
-        """Half the diagonal (m): the circumscribed circle about :attr:`center`."""
-        return 0.5 * math.hypot(self.length, self.width)
-
-    def polygon(self) -> np.ndarray:
-        """The 4×2 counter-clockwise corners (m, world frame), see :func:`make_box_polygon`."""
-        return make_box_polygon(self.x, self.y, self.length, self.width, self.yaw)
-
-    def to_shapely(self) -> shapely.Polygon:
-        """The box as a shapely polygon (world frame)."""
-        return shapely.Polygon(self.polygon())
-
-
-@dataclass(frozen=True)
-class PolygonObstacle:
-    """A simple polygon (convex or concave) with ``vertices`` ``((x, y), ...)`` in m, world frame.
-
-    The vertices are stored as a tuple of float pairs, reordered counter-clockwise if given clockwise;
-    do not repeat the first vertex at the end.
-
-    Raises:
-        ConfigError: fewer than 3 vertices, a non-finite coordinate, zero area, or self-intersection.
-    """
-
-    vertices: tuple[tuple[float, float], ...]
-
-    def __post_init__(self) -> None:
-        try:
-            v = np.asarray(self.vertices, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(
-                f"PolygonObstacle.vertices must be a sequence of (x, y) pairs, got {self.vertices!r}"
-            ) from None
-        if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
-            raise ConfigError(
-                "PolygonObstacle.vertices needs at least 3 (x, y) pairs, "
-                f"got shape {v.shape}: {self.vertices!r}"
-            )
-        if not np.all(np.isfinite(v)):
-            raise ConfigError(f"PolygonObstacle.vertices must be finite, got {self.vertices!r}")
-        area = _signed_area(v)
-        if abs(area) < 1e-12:
-            raise ConfigError(f"PolygonObstacle.vertices enclose zero area: {self.vertices!r}")
-        if area < 0.0:
-            v = v[::-1]
-        if not shapely.Polygon(v).is_valid:
-            raise ConfigError(f"PolygonObstacle.vertices self-intersect: {self.vertices!r}")
-        object.__setattr__(self, "vertices", tuple((float(px), float(py)) for px, py in v))
-
-    @cached_property
-    def _bounding_circle(self) -> tuple[float, float, float]:
-        v = np.asarray(self.vertices)
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        cx, cy = 0.5 * (lo + hi)
-        r = float(np.max(np.hypot(v[:, 0] - cx, v[:, 1] - cy)))
-        return float(cx), float(cy), r
-
-    @property
-    def cx(self) -> float:
-        """Broad-phase centre x (m): the middle of the axis-aligned bounding box."""
-        return self._bounding_circle[0]
-
-    @property
-    def cy(self) -> float:
-        """Broad-phase centre y (m): the middle of the axis-aligned bounding box."""
-        return self._bounding_circle[1]
-
-    @property
-    def center(self) -> tuple[float, float]:
-        """Broad-phase centre ``(cx, cy)`` (m)."""
-        return self._bounding_circle[:2]
-
-    @property
-    def bounding_radius(self) -> float:
-        """Radius (m) of a circle about :attr:`center` containing every vertex."""
-        return self._bounding_circle[2]
-
-    def polygon(self) -> np.ndarray:
-        """The N×2 counter-clockwise vertices (m, world frame)."""
-        return np.array(self.vertices)
-
-    def to_shapely(self) -> shapely.Polygon:
-        """The polygon as a shapely polygon (world frame)."""
-        return shapely.Polygon(self.vertices)
-
-
-Obstacle: TypeAlias = CircleObstacle | BoxObstacle | PolygonObstacle
-
-_Edge = tuple[float, float, float, float, float]  # ax, ay, ex, ey, 1/|e|²
-
-
-def _edges(pts: Sequence[tuple[float, float]]) -> tuple[_Edge, ...]:
-    """The closed polygon's edges ``(ax, ay, ex, ey, 1/|e|²)``: start, edge vector, inverse squared length."""
-    out = []
-    n = len(pts)
-    for i in range(n):
-        ax, ay = pts[i]
-        bx, by = pts[(i + 1) % n]
-        ex, ey = bx - ax, by - ay
-        l2 = ex * ex + ey * ey
-        out.append((ax, ay, ex, ey, 1.0 / l2 if l2 > 0.0 else 0.0))
-    return tuple(out)
-
-
-def _point_polygon(px: float, py: float, edges: Sequence[_Edge]) -> tuple[bool, float]:
-    """Is ``(px, py)`` inside the polygon (even-odd rule), and its squared distance (m²) to the boundary."""
-    inside = False
-    best = math.inf
-    for ax, ay, ex, ey, inv_l2 in edges:
-        wx, wy = px - ax, py - ay
-        if (ay > py) != (ay + ey > py) and wx < (py - ay) * ex / ey:
-            inside = not inside
-        t = (wx * ex + wy * ey) * inv_l2
-        if t < 0.0:
-            t = 0.0
-        elif t > 1.0:
-            t = 1.0
-        qx, qy = wx - t * ex, wy - t * ey
-        d2 = qx * qx + qy * qy
-        if d2 < best:
-            best = d2
-    return inside, best
-
-
-def _inside(px: float, py: float, edges: Sequence[_Edge]) -> bool:
-    """Is ``(px, py)`` inside the polygon (even-odd rule; a point on the boundary may go either way)."""
-    inside = False
-    for ax, ay, ex, ey, _ in edges:
-        if (ay > py) != (ay + ey > py) and px - ax < (py - ay) * ex / ey:
-            inside = not inside
-    return inside
-
-
-def _polygon_distance(a: Sequence[_Edge], b: Sequence[_Edge], stop_m: float) -> float:
-    """Distance (m) between two simple polygons (convex or not) given by their edges, 0.0 if they overlap.
-
-    Once the distance is known to be <= ``stop_m`` the search stops and returns that upper bound
-    (``stop_m < 0`` asks for the exact value).
-
-    Two polygons overlap iff two edges cross, or (no edge crossing) one contains a vertex of the other,
-    or their boundaries touch (distance 0). Disjoint polygons are nearest at a vertex of one and an
-    edge of the other.
-    """
-    for ax, ay, ex, ey, _ in a:
-        for bx, by, fx, fy, _ in b:
-            k = ex * fy - ey * fx
-            if k == 0.0:
-                continue  # parallel: touching shows up in the vertex distances below
-            wx, wy = ax - bx, ay - by
-            d1 = fx * wy - fy * wx  # a's start vs b's line; a's end gives d1 - k
-            if d1 * (d1 - k) < 0.0:
-                d3 = ex * wy - ey * wx  # b's start vs a's line (sign flipped); b's end gives d3 - k
-                if d3 * (d3 - k) < 0.0:
-                    return 0.0
-    if _inside(a[0][0], a[0][1], b) or _inside(b[0][0], b[0][1], a):
-        return 0.0
-    stop2 = stop_m * stop_m if stop_m >= 0.0 else -1.0
-    best = math.inf
-    for p, q in ((a, b), (b, a)):
-        for vx, vy, _, _, _ in q:
-            for ax, ay, ex, ey, inv_l2 in p:
-                wx, wy = vx - ax, vy - ay
-                t = (wx * ex + wy * ey) * inv_l2
-                if t < 0.0:
-                    t = 0.0
-                elif t > 1.0:
-                    t = 1.0
-                qx, qy = wx - t * ex, wy - t * ey
-                d2 = qx * qx + qy * qy
-                if d2 < best:
-                    best = d2
-        if best <= stop2:
-            break
-    return math.sqrt(best)
-
-
-def _to_body(edges: Sequence[_Edge], x: float, y: float, c: float, s: float) -> list[_Edge]:
-    """World-frame edges seen from the body frame of pose ``(x, y)`` with ``c, s = cos, sin(yaw)``."""
-    out = []
-    for ax, ay, ex, ey, inv_l2 in edges:
-        dx, dy = ax - x, ay - y
-        out.append((c * dx + s * dy, -s * dx + c * dy, c * ex + s * ey, -s * ex + c * ey, inv_l2))
-    return out
-
-
-@dataclass(frozen=True, slots=True)
-class _FootprintData:
-    """What the queries need of a footprint, computed once per footprint object."""
-
-    footprint: Footprint  # kept so that the id() key cannot be reused while cached
-    radius: float  # circumscribed radius about the reference point (m)
-    edges: tuple[_Edge, ...]  # body frame
-    vertices: tuple[tuple[float, float], ...]  # body frame
-
-
-def _footprint_data(footprint: Footprint) -> _FootprintData:
-    v = tuple((float(px), float(py)) for px, py in np.asarray(footprint.vertices, dtype=float))
-    return _FootprintData(footprint, footprint.radius, _edges(v), v)
 
 
 class World:

@@ -1,0 +1,93 @@
+"""``gerona bench follow``: person following (thesis §5.7.2) in simulation — the built-in jogger scenarios,
+seeded, several runs each, for HBZ-TT (with the global and local planners, the thesis's system of
+Fig. 5.2), OFC, the potential field and the DWA in target mode (reactive: they follow the global path to
+the person without the local planner). Every method runs with the same detector, tracker, lidar, global
+replanning, obstacle factor (5.2) and last-line collision avoider.
+
+Figures per run: `gerona.sim.follow` module doc; the table averages them over the seeds (collisions
+summed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from gerona.bench.jobs import Job, job_scenario, run_jobs
+from gerona.bench.tables import aggregate
+
+#: method → (controller, local planner kept)
+METHODS: dict[str, tuple[str, bool]] = {
+    "HBZ-TT": ("kinematic_hbz_tt", True),
+    "OFC": ("ofc", False),
+    "PFM-TT": ("potential_field_tt", False),
+    "DWA-TT": ("dynamic_window_tt", False),
+}
+SCENARIOS = ("jogger_park_loop", "jogger_park_pedestrians", "jogger_long_run")
+METRICS = (
+    "mean_abs_gap_error_m",
+    "max_abs_gap_error_m",
+    "mean_speed_mps",
+    "target_mean_speed_mps",
+    "min_clearance_m",
+    "min_gap_m",
+    "time_lost_s",
+    "distance_m",
+)
+COLUMNS = (
+    ("scenario", "scenario", 1.0, -1),
+    ("method", "method", 1.0, -1),
+    ("runs", "runs", 1.0, -1),
+    ("mean_abs_gap_error_m", "mean |gap err| [m]", 1.0, 2),
+    ("max_abs_gap_error_m", "max |gap err| [m]", 1.0, 2),
+    ("mean_speed_mps", "mean speed [m/s]", 1.0, 2),
+    ("target_mean_speed_mps", "person [m/s]", 1.0, 2),
+    ("collisions", "collisions", 1.0, -1),
+    ("min_clearance_m", "min clearance [m]", 1.0, 2),
+    ("min_gap_m", "min gap [m]", 1.0, 2),
+    ("time_lost_s", "lost [s]", 1.0, 1),
+)
+
+
+def run_follow_job(job: Job) -> dict[str, Any]:
+    """One person-following run: its labels plus the run's figures (a plain, picklable dict)."""
+    from gerona.sim.follow import follow
+
+    scn = job_scenario(job)
+    method = job.labels["method"]
+    ctrl, local = METHODS[method]
+    run = follow(scn, controller=ctrl, local_planner=local)
+    row = dict(job.labels)
+    row.update({k: v for k, v in run.summary.items() if not isinstance(v, dict)})
+    row["completed"] = run.summary["status"] == "completed"
+    return row
+
+
+def jobs(*, seeds: int, scenarios: tuple[str, ...] = SCENARIOS, long_seeds: int | None = None) -> list[Job]:
+    out = []
+    for scenario in scenarios:
+        n = seeds if scenario != "jogger_long_run" or long_seeds is None else long_seeds
+        for method in METHODS:
+            for seed in range(n):
+                out.append(
+                    Job(scenario, {"seed": seed}, {"scenario": scenario, "method": method, "seed": seed})
+                )
+    return out
+
+
+def run(
+    *,
+    seeds: int = 3,
+    long_seeds: int | None = 1,
+    scenarios: tuple[str, ...] = SCENARIOS,
+    workers: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> dict[str, Any]:
+    runs = run_jobs(
+        jobs(seeds=seeds, scenarios=scenarios, long_seeds=long_seeds),
+        workers=workers,
+        progress=progress,
+        fn=run_follow_job,
+    )
+    rows = aggregate(runs, ("scenario", "method"), METRICS)
+    return {"benchmark": "follow", "seeds": seeds, "long_seeds": long_seeds, "rows": rows, "runs": runs}

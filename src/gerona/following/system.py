@@ -1,0 +1,287 @@
+"""The person-following system of thesis §5.2, Fig. 5.2, middleware-free and stepped once per control cycle.
+
+Per cycle (:meth:`PersonFollowingSystem.step`):
+
+1. **Tracking.** The detection (world frame, or None: nothing seen this cycle) updates the constant-velocity
+   Kalman tracker (`gerona.tracking.KalmanTracker`), which predicts through short dropouts and declares the
+   target lost after its timeout. Transitions are reported as events (``target_found`` / ``target_lost``).
+2. **The person is not an obstacle.** Cloud points within ``exclusion_radius_m`` of the tracked person are
+   removed before planning and control (the lidar sees the person like any other object).
+3. **Global path** (every ``replan_period_s``): grid A* from the robot to the tracked person on a rolling
+   window of the static map and the obstacle cloud (`gerona.following.global_path`).
+4. **Local path** (optional, with the local planner's own period): the high-speed local planner (§5.3)
+   refines the global path cut ``desired_distance_m`` before the person — where the robot should be. When
+   that is shorter than ``local_min_length_m`` (the robot is nearly where it should be) the controller
+   follows the global path itself.
+5. **Control**: the target-tracking controller (HBZ-TT by default: eqs. 5.3–5.4 inside the scheme of
+   eq. 4.33, or OFC, PFM-TT, DWA-TT, EKM-TT …) gets the tracked pose and velocity in the observation;
+   then the obstacle factor of eq. (5.2) (``obstacle_k_o``) and the collision avoider as the last line.
+6. **Lost target**: the robot is commanded to stop (the controller sees ``target=None`` and brakes; the
+   command is forced to a stop as well) and following resumes when the tracker has the person again.
+
+Nothing here ends a task: person following runs until the caller stops it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from gerona.control import Controller, ControlStatus
+from gerona.control.speed import nearest_obstacle, obstacle_factor
+from gerona.errors import ConfigError, GeronaError
+from gerona.following.global_path import RollingGridPlanner, straight_path, truncate_path
+from gerona.geometry import transform_points
+from gerona.navigation.follower import scale_command
+from gerona.navigation.status import Feedback, NavEvent
+from gerona.observation import Observation
+from gerona.path import Path, PathSequence
+from gerona.robots import Command, RobotModel, stop_command
+from gerona.tracking import Detection, KalmanTracker, TargetEstimate, TrackerParams
+
+__all__ = ["FollowingParams", "FollowingStep", "PersonFollowingSystem", "gap_parameter"]
+
+#: names under which target-tracking controllers take the desired distance to the person
+GAP_FIELDS = ("des_dist", "des_dist_m", "dest_distance", "goal_x")
+
+
+def gap_parameter(controller_cls: type) -> str | None:
+    """The name of the controller's desired-distance parameter (None when it has none)."""
+    names = {f.name for f in fields(controller_cls.Params)}
+    return next((n for n in GAP_FIELDS if n in names), None)
+
+
+@dataclass(frozen=True)
+class FollowingParams:
+    """Parameters of :class:`PersonFollowingSystem` (module doc).
+
+    - ``desired_distance_m`` (l, m): the gap to keep; it cuts the local planner's path (the controller
+      has its own copy: the runner sets both).
+    - ``replan_period_s`` (s): global replanning period (0.5).
+    - ``planner``: "grid" (A* on the rolling window) or "straight" (the line robot → person).
+    - ``resolution_m``, ``window_margin_m`` (m): the rolling window (0.2, 6.0).
+    - ``inflate_m`` (m): obstacle growth for the global path; None = the footprint's half width + 0.15.
+    - ``exclusion_radius_m`` (m): cloud points this close to the tracked person are the person (0.7).
+    - ``local_min_length_m`` (m): below this length of the cut path, no local planning (3.0).
+    - ``obstacle_k_o`` (m): k_o of eq. (5.2) (0 = off).
+    - ``stitch_max_m`` (m): a local path is continued by the global path beyond its end (so the controller
+      always has a path to the person); one that ends farther than this off the global path is ignored.
+    """
+
+    desired_distance_m: float = 2.0
+    replan_period_s: float = 0.5
+    planner: str = "grid"
+    resolution_m: float = 0.2
+    window_margin_m: float = 6.0
+    inflate_m: float | None = None
+    exclusion_radius_m: float = 0.7
+    local_min_length_m: float = 3.0
+    obstacle_k_o: float = 0.3
+    stitch_max_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.planner not in ("grid", "straight"):
+            raise ConfigError(f"following.planner must be 'grid' or 'straight', got {self.planner!r}")
+        for name in ("desired_distance_m", "replan_period_s", "resolution_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"following.{name} must be a positive number, got {v!r}")
+        for name in (
+            "window_margin_m",
+            "exclusion_radius_m",
+            "local_min_length_m",
+            "obstacle_k_o",
+            "stitch_max_m",
+        ):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"following.{name} must be a non-negative number, got {v!r}")
+        if self.inflate_m is not None and not (math.isfinite(self.inflate_m) and self.inflate_m >= 0):
+            raise ConfigError(f"following.inflate_m must be a non-negative number, got {self.inflate_m!r}")
+
+
+@dataclass
+class FollowingStep:
+    """One cycle's output: the command, the target estimate (None while lost), why the robot is stopped
+    (empty when it is not), the events, and the paths in use."""
+
+    command: Command
+    estimate: TargetEstimate | None
+    reason: str = ""
+    events: list[NavEvent] = field(default_factory=list)
+    global_path: PathSequence | None = None
+    local_path: PathSequence | None = None
+
+
+class PersonFollowingSystem:
+    """Follow a tracked person with ``controller`` (a target-tracking controller); module doc."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        controller: Controller,
+        *,
+        tracker: KalmanTracker | None = None,
+        local_planner: Any | None = None,
+        avoider: Any | None = None,
+        static_map: Any | None = None,
+        params: FollowingParams | None = None,
+    ) -> None:
+        if not getattr(controller, "target_tracking", False):
+            raise ConfigError(
+                f"person following needs a target-tracking controller, {controller.name!r} is a path follower"
+            )
+        self.robot = robot
+        self.controller = controller
+        self.tracker = tracker if tracker is not None else KalmanTracker(TrackerParams())
+        self.local_planner = local_planner
+        self.avoider = avoider
+        self.params = p = params if params is not None else FollowingParams()
+        inflate = p.inflate_m if p.inflate_m is not None else 0.5 * robot.footprint.width + 0.15
+        self.global_planner = RollingGridPlanner(
+            inflate_m=inflate, resolution_m=p.resolution_m, margin_m=p.window_margin_m, static_map=static_map
+        )
+        self._stop = stop_command(robot.kinematics)
+        self.reset()
+
+    def reset(self) -> None:
+        self.tracker.reset()
+        self.controller.reset()
+        self.global_path: PathSequence | None = None
+        self.local_path: PathSequence | None = None
+        self._followed: PathSequence | None = None
+        self._stitched: PathSequence | None = None
+        self._local_active = False
+        self._t_plan = -math.inf
+        self._had_target = False
+        self._obstacle_reported = False
+        self.plans = 0
+        self.failed_plans = 0
+
+    # ------------------------------------------------------------------ helpers
+    def _without_person(self, cloud: np.ndarray, obs: Observation, est: TargetEstimate) -> np.ndarray:
+        if not len(cloud):
+            return cloud
+        lx, ly = obs.pose.to_local(est.x, est.y)
+        r = self.params.exclusion_radius_m
+        keep = (cloud[:, 0] - lx) ** 2 + (cloud[:, 1] - ly) ** 2 > r * r
+        return cloud if keep.all() else cloud[keep]
+
+    def _follow(self, path: PathSequence) -> None:
+        if path is self._followed:
+            return
+        speed = self.controller.desired_speed_mps
+        self.controller.set_path(path)
+        self.controller.set_desired_speed(speed)
+        self._followed = path
+
+    def _replan(
+        self, obs: Observation, est: TargetEstimate, cloud: np.ndarray, events: list[NavEvent]
+    ) -> None:
+        p = self.params
+        goal = (est.x, est.y)
+        if math.hypot(est.x - obs.pose.x, est.y - obs.pose.y) < 0.3:
+            return  # the person is on top of the robot: keep the last path
+        if p.planner == "straight":
+            self.global_path = straight_path(obs.pose, goal, frame=obs.pose.frame)
+        else:
+            world = transform_points(cloud, obs.pose) if len(cloud) else cloud
+            plan = self.global_planner.plan(obs.pose, goal, world)
+            self.global_path = plan.path
+            if not plan.ok:
+                self.failed_plans += 1
+                events.append(NavEvent(obs.t, Feedback.REPLAN_FAILED, plan.reason))
+        self.plans += 1
+        self._t_plan = obs.t
+        if self.local_planner is not None:
+            seg = self.global_path[0]
+            cut = truncate_path(seg, seg.length - p.desired_distance_m)
+            if cut is not None and cut.length >= p.local_min_length_m:
+                self.local_planner.set_global_path(PathSequence([cut]))
+                self._local_active = True
+            else:
+                self._local_active = False
+                self.local_path = None
+
+    def _stitch(self, local: PathSequence) -> PathSequence | None:
+        """The local path continued by the global path beyond the point the local path ends at (so the
+        controller always has a path that reaches the person), or None when the local path ends more than
+        ``stitch_max_m`` off the global path (it does not lead to the person: the global path is followed)."""
+        gp = self.global_path
+        if gp is None:
+            return None
+        seg = gp[0]
+        end = local[-1].xy[-1]
+        proj = seg.project(float(end[0]), float(end[1]))
+        if proj.distance > self.params.stitch_max_m:
+            return None
+        rest = seg.xy[seg.s > proj.s + 0.3]
+        xy = np.vstack([*(p.xy for p in local), rest]) if len(rest) else np.vstack([p.xy for p in local])
+        try:
+            return PathSequence([Path(xy, frame=seg.frame)])
+        except GeronaError:
+            return None
+
+    # ------------------------------------------------------------------ the cycle
+    def step(self, obs: Observation, detection: Detection | None, dt: float) -> FollowingStep:
+        """One control cycle (module doc). ``obs.target`` is ignored: the tracker's estimate replaces it."""
+        events: list[NavEvent] = []
+        est = self.tracker.update(obs.t, detection)
+        if est is None:
+            if self._had_target:
+                events.append(NavEvent(obs.t, Feedback.TARGET_LOST, "target lost: stopping"))
+                self._had_target = False
+            if self._followed is not None:
+                self.controller.step(obs._replace(target=None, target_velocity=None), dt)
+            return FollowingStep(self._stop, None, "target lost", events, self.global_path, self.local_path)
+        if not self._had_target:
+            events.append(NavEvent(obs.t, Feedback.TARGET_FOUND, f"target at ({est.x:.2f}, {est.y:.2f}) m"))
+            self._had_target = True
+            self._t_plan = -math.inf  # replan at once
+        cloud = self._without_person(np.asarray(obs.obstacles, dtype=float).reshape(-1, 2), obs, est)
+        obs = obs._replace(obstacles=cloud, target=est.pose, target_velocity=est.velocity)
+        if obs.t - self._t_plan >= self.params.replan_period_s or self.global_path is None:
+            self._local_active = False
+            self._replan(obs, est, cloud, events)
+        if self.global_path is None:
+            return FollowingStep(self._stop, est, "no path to the target yet", events)
+        reason = ""
+        if self.local_planner is not None and self._local_active:
+            res = self.local_planner.plan(obs, obs.t)
+            local = getattr(res, "path", None)
+            if local is not None and local is not self.local_path:
+                self.local_path = local
+                self._stitched = self._stitch(local)
+            if local is not None:
+                self._follow(self._stitched if self._stitched is not None else self.global_path)
+            elif getattr(res, "status", "") == "goal_reached":
+                self._follow(self.global_path)
+            else:
+                reason = getattr(res, "reason", "") or "no collision-free local path"
+                events.append(NavEvent(obs.t, Feedback.NO_LOCAL_PLAN, reason))
+                self._follow(self.global_path)
+                return FollowingStep(self._stop, est, reason, events, self.global_path, self.local_path)
+        else:
+            self._follow(self.global_path)
+        out = self.controller.step(obs, dt)
+        if out.status is ControlStatus.ERROR:
+            return FollowingStep(
+                self._stop, est, out.reason or "controller error", events, self.global_path, self.local_path
+            )
+        cmd = out.command if out.status is not ControlStatus.REACHED_GOAL else self._stop
+        if self.params.obstacle_k_o > 0.0 and len(cloud):
+            d, bearing = nearest_obstacle(cloud)
+            cmd = scale_command(cmd, obstacle_factor(self.params.obstacle_k_o, d, bearing))
+        if self.avoider is not None:
+            cmd, status = self.avoider.filter(cmd, obs, self.robot)
+            if status is ControlStatus.OBSTACLE:
+                reason = "obstacle in the collision box"
+                if not self._obstacle_reported:
+                    events.append(NavEvent(obs.t, Feedback.OBSTACLE, reason))
+                    self._obstacle_reported = True
+            else:
+                self._obstacle_reported = False
+        return FollowingStep(cmd, est, reason or out.reason, events, self.global_path, self.local_path)

@@ -1,0 +1,299 @@
+"""The Hybrid-A* search of the kinematic planner, in the grid's local frame (one search per request).
+
+:class:`_HybridAStar` expands a steering lattice of exact circular arcs from the start, with the lazy
+max(2-D field, Reeds–Shepp / Dubins) heuristic and analytic curve shots to the goal, and returns an
+:class:`_Outcome`: the status, the reason, and the path samples from the start to the goal. Its
+parameters, cost model and statuses are described in :mod:`gerona.planning.kinematic` (which builds it)
+and :class:`gerona.planning.kinematic_params.KinematicParams`. Internal to the planning package.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from gerona.geometry import wrap_angle
+from gerona.planning import reeds_shepp as rs
+from gerona.planning.base import PlanRequest, PlanStatus
+from gerona.planning.footprint_check import FootprintChecker, arc_displacement
+from gerona.planning.heuristics import curve_cost, nonholonomic_lower_bound
+from gerona.planning.kinematic_params import KinematicParams
+
+#: Largest factor by which failing shots stretch ``shot_interval``.
+_MAX_BACKOFF = 8
+#: Curve words tried per shot, cheapest first (the shortest one often clips an obstacle that the next
+#: avoids; measured on a parking pocket: 1 → 3446 expansions, 3 → 1030, 4 → 576, more → no gain).
+_SHOT_CANDIDATES = 4
+Samples = tuple[list[float], list[float], list[float], list[int]]
+
+
+@dataclass
+class _Outcome:
+    status: PlanStatus
+    reason: str
+    expansions: int = 0
+    cost: float = math.nan
+    samples: Samples | None = None
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+
+
+class _HybridAStar:
+    """One search in the grid's local frame (see :mod:`gerona.planning.kinematic`): build per request,
+    :meth:`run` once."""
+
+    def __init__(
+        self,
+        p: KinematicParams,
+        checker: FootprintChecker,
+        start: tuple[float, float, float],
+        goal_pose: tuple[float, float, float] | None,
+        request: PlanRequest,
+        *,
+        wheelbase_m: float,
+        max_steer_rad: float,
+        step_m: float,
+        cell_m: float,
+        coll_step_m: float,
+        shot_distance_m: float,
+        h_field: np.ndarray,
+        h_res_m: float,
+        goal_values: np.ndarray | None,
+        deadline: float,
+    ) -> None:
+        self.p, self.checker, self.start, self.goal_pose = p, checker, start, goal_pose
+        self.goal_map: Any = request.goal if goal_pose is None else None
+        self.goal_values = goal_values
+        self.tol_m, self.tol_rad = request.goal_tolerance_m, request.goal_tolerance_rad
+        self.allow_reverse = request.allow_reverse
+        self.wheelbase_m, self.max_steer_rad, self.step_m, self.cell_m = (
+            wheelbase_m,
+            max_steer_rad,
+            step_m,
+            cell_m,
+        )
+        self.coll_step_m, self.shot_distance_m, self.deadline = coll_step_m, shot_distance_m, deadline
+        self.h_field, self.h_res_m = h_field, h_res_m
+        self.r_min = self.wheelbase_m / math.tan(self.max_steer_rad)
+        n, step = p.steer_samples, self.step_m
+        deltas = [self.max_steer_rad * (2.0 * i / (n - 1) - 1.0) for i in range(n)]
+        # primitives: (direction, steer index, κ, end dx, dy, dθ, box centre at mid-arc bx, by, sweep
+        # radius, collision probe, cost, extra cost when it switches direction, index)
+        self.prims: list[tuple] = []
+        for d in (1, -1) if self.allow_reverse else (1,):
+            dir_cost = step * (p.penalty_backward if d < 0 else 1.0)
+            for si, delta in enumerate(deltas):
+                kappa = math.tan(delta) / self.wheelbase_m
+                probe = checker.arc_probe(kappa, d * step, self.coll_step_m)
+                cost = dir_cost + p.penalty_steer * step * abs(delta) / self.max_steer_rad
+                end = arc_displacement(kappa, d * step)
+                sw_extra = (p.penalty_turn - 1.0) * dir_cost
+                self.prims.append((d, si, kappa, *end, *probe[:3], probe, cost, sw_extra, len(self.prims)))
+        span = 2.0 * self.max_steer_rad
+        self.steer_change = [
+            [p.penalty_steer_change * step * abs(a - b) / span for b in deltas] for a in deltas
+        ]
+        self.shot_inflate = 0.5 * self.coll_step_m * (1.0 + checker.rho_max / self.r_min)
+        self.nh_range = p.nonholonomic_range_m
+        if self.nh_range is None:
+            self.nh_range = max(3.5 * self.r_min, 10.0 * step)
+
+    def _shot(self, x: float, y: float, th: float, prev_dir: int) -> tuple[float, rs.CurvePath] | None:
+        """(cost, path) of the cheapest collision-free one of the ``_SHOT_CANDIDATES`` cheapest curve paths
+        (Reeds–Shepp words, or Dubins without reverse) to the exact goal, or None."""
+        p, start = self.p, (x, y, th)
+        paths = (rs.reeds_shepp_paths if self.allow_reverse else rs.dubins_paths)(
+            start, self.goal_pose, self.r_min
+        )
+        kw = {"penalty_backward": p.penalty_backward, "penalty_turn": p.penalty_turn,
+              "penalty_steer": p.penalty_steer, "switch_step_m": self.step_m}  # fmt: skip
+        costs = [curve_cost(q, prev_dir, **kw) for q in paths]
+        for k in sorted(range(len(paths)), key=lambda i: (costs[i], i))[:_SHOT_CANDIDATES]:
+            xs, ys, ts, _ = rs.sample_path(paths[k], start, self.coll_step_m)
+            if self.checker.poses_free(xs, ys, ts, self.shot_inflate):
+                return costs[k], paths[k]
+        return None
+
+    def run(self) -> _Outcome:  # one hot loop, kept in one piece for speed
+        p, ch, goal = self.p, self.checker, self.goal_pose
+        clear, cinv, cw, chh = ch.clear, ch.clear_inv_res, ch.clear_w, ch.clear_h
+        hfield, hinv, hw = self.h_field.ravel().tolist(), 1.0 / self.h_res_m, self.h_field.shape[1]
+        binv, nh, two_pi = 1.0 / self.cell_m, p.heading_bins, 2.0 * math.pi
+        nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, p.heuristic_weight
+        use_nh = p.nonholonomic_heuristic and goal is not None
+        shots = p.analytic_expansion and goal is not None
+        tol2, tol_rad = self.tol_m**2, self.tol_rad
+        oversearch, max_exp = p.oversearch_distance_m, p.max_expansions
+        steer_change, prims = self.steer_change, self.prims
+        heappush, heappop, perf = heapq.heappush, heapq.heappop, time.perf_counter
+        nh_kw = {"allow_reverse": self.allow_reverse, "penalty_backward": p.penalty_backward,
+                 "switch_min_m": (p.penalty_turn - 1.0) * self.step_m}  # fmt: skip
+        # node storage (parallel lists); H2D: the 2-D field value, EVAL: the curve bound has been looked at
+        sx, sy, sth = self.start
+        X, Y, TH, G = [sx], [sy], [sth], [0.0]
+        PAR, PRIM, DIR, STEER, KEY = [-1], [-1], [0], [p.steer_samples // 2], [-1]
+        H2D, EVAL = [hfield[int(sy * hinv) * hw + int(sx * hinv)]], [False]
+        best_g: dict[int, float] = {-1: 0.0}
+        heap = [(w * H2D[0], w * H2D[0], 0)]
+        expansions = shots_tried = shots_ok = lazy = 0
+        last_shot, shot_h2, backoff = -(10**9), math.inf, 1
+        best: tuple[float, int, rs.CurvePath | None] | None = None
+        map_cands: list[tuple[float, float, int]] = []
+        shot_cands: list[tuple[float, int, rs.CurvePath]] = []
+        status, reason = PlanStatus.NO_PATH_FOUND, ""
+        while heap:
+            f, hf, nid = heappop(heap)
+            if nid < 0:  # a shot's solution, under f = cost / w: no open node promises less
+                cand = shot_cands[-nid - 1]
+                best = cand if best is None or cand[0] < best[0] else best
+                if oversearch == 0.0:
+                    break
+                continue
+            g = G[nid]
+            if g > best_g[KEY[nid]]:
+                continue  # a cheaper node took this bin
+            if best is not None and f > best[0] + oversearch:
+                break
+            x, y, th, pd, h2 = X[nid], Y[nid], TH[nid], DIR[nid], H2D[nid]
+            if use_nh and not EVAL[nid]:
+                EVAL[nid] = True  # lazy: the (costly) curve bound only for nodes that reach the top
+                if h2 < self.nh_range:
+                    lazy += 1
+                    hn = w * max(h2, nonholonomic_lower_bound((x, y, th), goal, self.r_min, pd, **nh_kw))
+                    if hn > hf + 1e-9:
+                        heappush(heap, (g + hn, hn, nid))
+                        continue
+            expansions += 1
+            if not expansions & 15 and perf() > self.deadline:
+                status, reason = PlanStatus.TIMEOUT, f"time budget exhausted after {expansions} expansions"
+                break
+            if max_exp is not None and expansions > max_exp:
+                reason = f"expansion limit max_expansions={max_exp} reached"
+                break
+            if goal is None:
+                v = self.goal_values[int(y / ch.res), int(x / ch.res)]
+                if math.isfinite(v):
+                    map_cands.append((-v if self.goal_map.prefer == "value" else 0.0, g, nid))
+                    if len(map_cands) >= self.goal_map.min_candidates:
+                        break
+            elif (x - goal[0]) ** 2 + (y - goal[1]) ** 2 <= tol2 and abs(wrap_angle(th - goal[2])) <= tol_rad:
+                shot = self._shot(x, y, th, pd) if nid == 0 else None  # at the start: go to the exact goal
+                cand = (shot[0], 0, shot[1]) if shot is not None else (g, nid, None)
+                best = cand if best is None or cand[0] < best[0] else best
+                if oversearch == 0.0:
+                    break
+                continue
+            elif (
+                shots
+                and h2 <= self.shot_distance_m
+                and (h2 < shot_h2 - self.step_m or expansions - last_shot >= p.shot_interval * backoff)
+            ):
+                last_shot, shot_h2, shots_tried = expansions, min(shot_h2, h2), shots_tried + 1
+                shot = self._shot(x, y, th, pd)
+                if shot is None:
+                    backoff = min(_MAX_BACKOFF, 2 * backoff)
+                else:
+                    shots_ok += 1
+                    # the solution waits in the open list under f = cost / w: it is taken once no node's
+                    # f = g + w·h is lower, i.e. its cost is within w × (w × the optimum) — at once
+                    # unless a node close to the goal promises clearly better
+                    shot_cands.append((g + shot[0], nid, shot[1]))
+                    heappush(heap, ((g + shot[0]) / w, -1.0, -len(shot_cands)))
+            c, s = math.cos(th), math.sin(th)
+            sc_row = steer_change[STEER[nid]]
+            for prim in prims:
+                d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi = prim
+                nx, ny, nth = x + c * ex - s * ey, y + s * ex + c * ey, th + eth
+                key = ((int(ny * binv) * nxb + int(nx * binv)) * nh + int((nth % two_pi) * hb) % nh) * 2 + (
+                    d < 0
+                )
+                g2 = g + cost + sc_row[si] + (sw_extra if pd and d != pd else 0.0)
+                old = best_g.get(key)
+                if old is not None and old <= g2:
+                    continue
+                # one look-up proves the whole motion free in open space; else check its sample poses
+                fx, fy = (x + c * bx - s * by) * cinv + 1.0, (y + s * bx + c * by) * cinv + 1.0
+                if not (
+                    0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep
+                ) and not ch.arc_free(x, y, th, probe):
+                    continue
+                h2n = hfield[int(ny * hinv) * hw + int(nx * hinv)]
+                if h2n == math.inf:
+                    continue
+                best_g[key] = g2
+                X.append(nx)
+                Y.append(ny)
+                TH.append(nth)
+                G.append(g2)
+                PAR.append(nid)
+                PRIM.append(pi)
+                DIR.append(d)
+                STEER.append(si)
+                KEY.append(key)
+                H2D.append(h2n)
+                EVAL.append(False)
+                heappush(heap, (g2 + w * h2n, w * h2n, len(X) - 1))
+        diag = {"expansions": expansions, "nodes": len(X), "shots_tried": shots_tried, "shots_ok": shots_ok,
+                "curve_bounds": lazy}  # fmt: skip
+        if map_cands:
+            _, g, nid = min(map_cands)
+            best = (g, nid, None)
+            diag["goal_candidates"] = len(map_cands)
+        first = min(shot_cands, key=lambda c: c[0]) if shot_cands else None
+        if first is not None and (best is None or first[0] < best[0]):  # stopped before it was popped
+            best = first
+        if best is None:
+            why = (
+                reason
+                or f"open list exhausted after {expansions} expansions: no collision-free way to the goal"
+            )
+            return _Outcome(status, why, expansions, diagnostics=diag)
+        cost, nid, shot = best
+        diag["goal_reached_by"] = "analytic shot" if shot is not None else ("lattice" if nid else "start")
+        how = "an analytic curve shot" if shot is not None else "the lattice"
+        note = " (time budget exhausted; best candidate so far)" if status is PlanStatus.TIMEOUT else ""
+        why = f"goal reached via {how} after {expansions} expansions{note}"
+        return _Outcome(
+            PlanStatus.SUCCESS, why, expansions, cost, self._samples(nid, shot, X, Y, TH, PAR, PRIM), diag
+        )
+
+    def _samples(self, nid: int, shot: rs.CurvePath | None, X: list[float], Y: list[float], TH: list[float],
+                 PAR: list[int], PRIM: list[int]) -> Samples:  # fmt: skip
+        """Poses every ≤ ``path_step_m`` along the motions from the start to node ``nid`` (exact arcs,
+        vectorised), then along the shot; each with the direction of the motion into it."""
+        chain = []
+        while nid >= 0:
+            chain.append(nid)
+            nid = PAR[nid]
+        chain.reverse()
+        xs, ys, ts, ds = [X[0]], [Y[0]], [TH[0]], [0]
+        if len(chain) > 1:
+            n_out = max(1, math.ceil(self.step_m / self.p.path_step_m - 1e-9))
+            par = [PAR[k] for k in chain[1:]]
+            d = np.array([self.prims[PRIM[k]][0] for k in chain[1:]], dtype=float)[:, None]
+            kappa = np.array([self.prims[PRIM[k]][2] for k in chain[1:]])[:, None]
+            px, py, pth = (np.array([A[k] for k in par])[:, None] for A in (X, Y, TH))
+            sigma = d * self.step_m * (np.arange(1, n_out + 1) / n_out)[None, :]
+            a = kappa * sigma
+            straight = np.abs(kappa) < 1e-12
+            safe_k = np.where(straight, 1.0, kappa)
+            dx = np.where(straight, sigma, np.sin(a) / safe_k)
+            dy = np.where(straight, 0.0, (1.0 - np.cos(a)) / safe_k)
+            c, s = np.cos(pth), np.sin(pth)
+            xs += (px + c * dx - s * dy).ravel().tolist()
+            ys += (py + s * dx + c * dy).ravel().tolist()
+            ts += (pth + a).ravel().tolist()
+            ds += np.repeat(d[:, 0], n_out).astype(int).tolist()
+        if shot is not None:
+            e = chain[-1]
+            sx, sy, st, sd = rs.sample_path(shot, (X[e], Y[e], TH[e]), self.p.path_step_m)
+            xs += sx[1:].tolist()
+            ys += sy[1:].tolist()
+            ts += st[1:].tolist()
+            ds += sd[1:].tolist()
+        ds[0] = ds[1] if len(ds) > 1 else 1
+        return xs, ys, ts, ds
