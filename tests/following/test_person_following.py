@@ -169,3 +169,23 @@ def test_builtin_jogger_scenarios_start_following(name: str) -> None:
         from gerona.sim.runner import simulate
 
         simulate(name)
+
+
+def test_predicting_a_crossing_pedestrian_avoids_the_collision_a_static_cloud_makes() -> None:
+    # a pedestrian crosses 1.5 s after the jogger passed, in the robot's way
+    ped = {
+        "type": "circle",
+        "radius": 0.3,
+        "motion": {
+            "type": "crossing",
+            "points": [[30, -5], [30, 5]],
+            "speed_mps": 1.3,
+            "start_delay_s": 10.5,
+        },
+    }
+    legs = [{"speed_mps": 2.2, "duration_s": 25.0}]
+    static = follow(_scenario(legs, duration=25.0, obstacles=[ped], following={"predict_movers": False}))
+    predicted = follow(_scenario(legs, duration=25.0, obstacles=[ped]))
+    assert static.summary["collisions"] == 1
+    assert predicted.summary["collisions"] == 0
+    assert predicted.summary["min_clearance_m"] > 0.0

@@ -435,13 +435,14 @@ sensors:
 """
 
 
-def test_the_robot_drives_to_a_goal_and_the_status_says_success(graph: Graph) -> None:
+def test_the_robot_drives_to_a_goal_and_the_status_says_success(graph: Graph, tmp_path: Path) -> None:
     from nav_msgs.msg import Path as PathMsg
 
     ns = "/reach"
+    log = tmp_path / "reach.mcap"
     t0 = time.monotonic()
     try:
-        lis = start_stack(graph, ns, [], [])
+        lis = start_stack(graph, ns, [], ["--record", str(log)])
         lis.keep(f"{ns}/gerona/global_path", PathMsg, "global_path")
         goal = (4.0, 1.5)
         send_goal(graph, ns, *goal)
@@ -457,9 +458,86 @@ def test_the_robot_drives_to_a_goal_and_the_status_says_success(graph: Graph) ->
         assert "path_ready" in kinds
         assert path is not None and len(path.poses) > 10  # the plan, for RViz
         lis.close()
+        node = graph.procs[-1][1]
+        graph.stop_all(keep=1)  # SIGINT: the node stops the robot and closes its log
+        assert node.returncode == 0, graph.log("ros-node_reach")
     finally:
         graph.stop_all(keep=1)
+    check_bridge_log(log, tmp_path, goal, (x, y))
     print(f"reach test: {time.monotonic() - t0:.1f} s")
+
+
+#: What a bridge log must hold, and the types (those of the simulator's run logs, tests/io).
+BRIDGE_LOG_TYPES = {
+    "/odom": "nav_msgs/msg/Odometry",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/cmd_vel": "geometry_msgs/msg/Twist",
+    "/gerona/trajectory": "std_msgs/msg/Float64MultiArray",
+    "/path": "nav_msgs/msg/Path",
+    "/local_path": "nav_msgs/msg/Path",
+    "/obstacle_cloud": "sensor_msgs/msg/PointCloud2",
+    "/markers": "visualization_msgs/msg/MarkerArray",
+    "/gerona/events": "std_msgs/msg/String",
+    "/gerona/metrics": "std_msgs/msg/String",
+}
+
+
+def check_bridge_log(log: Path, tmp_path: Path, goal: tuple[float, float], end: tuple[float, float]) -> None:
+    """The log of a goal-reaching bridge run, read by rosbags and by gerona, and redrawn by gerona plot."""
+    from rosbags.highlevel import AnyReader
+
+    from gerona.cli.log import plot_command
+    from gerona.io.mcap_read import read_run
+    from gerona.ros.recording import STATE_COLUMNS
+
+    types: dict[str, str] = {}
+    msgs: dict[str, list[Any]] = {}
+    with AnyReader([log]) as reader:  # an independent reader: needs the summary and footer
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for conn, _, raw in reader.messages():
+            msgs.setdefault(conn.topic, []).append(reader.deserialize(raw, conn.msgtype))
+    for topic, typ in BRIDGE_LOG_TYPES.items():
+        assert types.get(topic) == typ, (topic, types)
+    assert len(msgs["/odom"]) > 50 and len(msgs["/cmd_vel"]) > 50
+    assert len(msgs["/tf"]) == len(msgs["/odom"])  # one transform message per odometry message
+    assert [(t.header.frame_id, t.child_frame_id) for t in msgs["/tf"][0].transforms] == [
+        ("map", "odom"),
+        ("odom", "base_link"),
+    ]
+    last = msgs["/odom"][-1].pose.pose.position
+    assert math.hypot(last.x - end[0], last.y - end[1]) < 0.05  # the log ends where the robot stopped
+    plan = msgs["/path"][0]
+    assert len(plan.poses) > 10 and plan.header.frame_id == "odom"
+    p_end = plan.poses[-1].pose.position
+    assert math.hypot(p_end.x - goal[0], p_end.y - goal[1]) < 0.3  # the plan ends at the goal
+    assert max(m.linear.x for m in msgs["/cmd_vel"]) > 0.2 and msgs["/cmd_vel"][-1].linear.x == 0.0
+    ns = {m.ns for arr in msgs["/markers"] for m in arr.markers}
+    assert {"footprint", "goal"} <= ns
+    events = [json.loads(m.data) for m in msgs["/gerona/events"]]
+    assert events[-1]["kind"] == "result" and events[-1]["status"] == "success", events[-1]
+    assert any(e.get("type") == "path_ready" for e in events)
+
+    d = read_run(log)  # the project's reader
+    assert d["complete"] and d["warning"] is None
+    assert {t: v["type"] for t, v in d["topics"].items() if t in BRIDGE_LOG_TYPES} == BRIDGE_LOG_TYPES
+    assert d["topics"]["/odom"]["count"] == len(msgs["/odom"]) and d["topics"]["/cmd_vel"]["count"] > 0
+    assert d["path"] is not None and d["path"].total_length > 3.0
+    finals = [e for e in d["events"] if e["kind"] == "result"]
+    assert len(finals) == 1 and finals[0]["status"] == "success" and finals[0]["reached_goal"]
+    traj = d["trajectory"]
+    assert list(traj) == [*STATE_COLUMNS, "cmd_v", "cmd_omega"]  # a skid-steered Summit XL: (v, ω)
+    assert np.all(np.diff(traj["t"]) > 0)
+    assert math.hypot(traj["x"][-1] - end[0], traj["y"][-1] - end[1]) < 0.05
+    assert np.nanmax(np.abs(traj["error"])) < 0.5  # the controller's lateral error while driving
+    assert d["metrics"]["results"] == {"success": 1} and d["metrics"]["distance_m"] > 3.0
+
+    counts = {t: v["count"] for t, v in d["topics"].items()}
+    print(f"bridge log: {log.stat().st_size} bytes, {d['duration_s']:.1f} s, {counts}")
+    out = tmp_path / "plots"
+    plot_command(log, out=out, prefix="reach", as_json=True)  # `gerona plot LOG.mcap --json`
+    pngs = sorted(out.glob("reach_*.png"))
+    assert [p.name for p in pngs] == ["reach_error.png", "reach_path.png", "reach_speed.png"]
+    assert all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
 
 
 def test_a_walled_in_goal_ends_with_no_path_found(graph: Graph) -> None:
@@ -487,15 +565,17 @@ def test_a_walled_in_goal_ends_with_no_path_found(graph: Graph) -> None:
     print(f"pen test: {time.monotonic() - t0:.1f} s")
 
 
-def test_an_ackermann_robot_through_the_navigate_to_goal_action(graph: Graph) -> None:
+def test_an_ackermann_robot_through_the_navigate_to_goal_action(graph: Graph, tmp_path: Path) -> None:
     import actionlib
 
     ns = "/car"
     t0 = time.monotonic()
     msgs = cv.runtime_messages()
     steer: list[float] = []
+    log = tmp_path / "car.mcap"
     try:
-        lis = start_stack(graph, ns, ["--robot", "ackermann"], ["--robot", "ackermann"])
+        # the log's file as a private ROS parameter (`~record`)
+        lis = start_stack(graph, ns, ["--robot", "ackermann"], ["--robot", "ackermann", f"_record:={log}"])
         lis.keep(
             f"{ns}/ackermann_cmd",
             msgs.AckermannDriveStamped,
@@ -538,6 +618,17 @@ def test_an_ackermann_robot_through_the_navigate_to_goal_action(graph: Graph) ->
         lis.close()
     finally:
         graph.stop_all(keep=1)
+    from gerona.io.mcap_read import read_run
+
+    d = read_run(log)
+    assert d["complete"], d["warning"]
+    assert d["topics"]["/cmd_ackermann"]["type"] == "ackermann_msgs/msg/AckermannDriveStamped"
+    assert d["topics"]["/cmd_ackermann"]["count"] == d["topics"]["/cmd_vel"]["count"] > 50
+    results = [(e["source"], e["status"]) for e in d["events"] if e["kind"] == "result"]
+    assert results == [("navigate_to_goal", "success"), ("follow_path", "success")]
+    steer_log = d["trajectory"]["cmd_steer"]
+    # every command is logged; the listener saw some of them (its queue may drop)
+    assert np.nanmax(np.abs(steer_log)) >= max(abs(s) for s in steer) - 1e-6
     print(f"action test: {time.monotonic() - t0:.1f} s")
 
 

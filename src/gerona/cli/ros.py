@@ -88,12 +88,21 @@ def ros_node(
     map_file: Annotated[
         Path | None, typer.Option("--map", help="Plan on this ROS map (YAML) instead of the map topic.")
     ] = None,
+    record: Annotated[
+        Path | None,
+        typer.Option(
+            "--record",
+            help="Write an MCAP log (ROS 2 schemas) of odometry, commands, paths, clouds, map, tf, markers "
+            "and events; closed on shutdown. `gerona plot` redraws it.",
+        ),
+    ] = None,
     master_uri: MasterOpt = None,
     wait_master: WaitOpt = 10.0,
     name: NameOpt = None,
 ) -> None:
     """Run the navigation stack as a ROS 1 node: odom, obstacle_cloud, map, goal, path in; cmd_vel,
-    ~global_path, ~local_path, ~status out; actions navigate_to_goal and follow_path."""
+    ~global_path, ~local_path, ~status out; actions navigate_to_goal and follow_path; --record LOG.mcap
+    logs it all."""
     _require_ros()
     from gerona.ros.node import load_node_config, run_node
 
@@ -102,6 +111,8 @@ def ros_node(
         overrides["controller"] = {"name": controller}
     if planner is not None:
         overrides["planner"] = {"name": planner}
+    if record is not None:
+        overrides["record"] = {"file": str(record)}  # merged with a config file's record: block
     with user_errors():
         load_node_config(config_file=config, scenario=scenario, overrides=overrides)  # fail before ROS
         if map_file is not None and not map_file.is_file():

@@ -103,12 +103,19 @@ class RollingGridPlanner:
         )
         self._planner = make_planner("grid")
 
-    def _window(self, start: Pose2D, goal_xy: tuple[float, float], cloud_world: np.ndarray) -> OccupancyGrid:
+    def _window(
+        self,
+        start: Pose2D,
+        goal_xy: tuple[float, float],
+        cloud_world: np.ndarray,
+    ) -> OccupancyGrid:
         res, m = self.resolution_m, self.margin_m
-        x0 = min(start.x, goal_xy[0]) - m
-        y0 = min(start.y, goal_xy[1]) - m
-        w = math.ceil((max(start.x, goal_xy[0]) + m - x0) / res)
-        h = math.ceil((max(start.y, goal_xy[1]) + m - y0) / res)
+        xs_ = [start.x, goal_xy[0]]
+        ys_ = [start.y, goal_xy[1]]
+        x0 = min(xs_) - m
+        y0 = min(ys_) - m
+        w = math.ceil((max(xs_) + m - x0) / res)
+        h = math.ceil((max(ys_) + m - y0) / res)
         blocked = np.zeros((h, w), dtype=bool)
         if self._static_blocked is not None and self.static_map is not None:
             gx = x0 + (np.arange(w) + 0.5) * res

@@ -6,9 +6,15 @@ Per cycle (:meth:`PersonFollowingSystem.step`):
    Kalman tracker (`gerona.tracking.KalmanTracker`), which predicts through short dropouts and declares the
    target lost after its timeout. Transitions are reported as events (``target_found`` / ``target_lost``).
 2. **The person is not an obstacle.** Cloud points within ``exclusion_radius_m`` of the tracked person are
-   removed before planning and control (the lidar sees the person like any other object).
-3. **Global path** (every ``replan_period_s``): grid A* from the robot to the tracked person on a rolling
-   window of the static map and the obstacle cloud (`gerona.following.global_path`).
+   removed before planning and control (the lidar sees the person like any other object). With a
+   ``movers`` tracker (`gerona.safety.moving_obstacles`) the other moving obstacles are tracked from scan
+   to scan and their predicted positions (1.5 s ahead) are added to the cloud that everything below
+   plans, slows and stops for — an extension the thesis names in §5.8.
+3. **Global path** (every ``replan_period_s``, 0.1 s): the straight line to the tracked person when it is
+   free in a rolling window of the static map and the obstacle cloud, else grid A* on that window
+   (`gerona.following.global_path`). The line to a person who turns a corner rotates as they walk: replanned
+   only every 0.5 s the heading error jumps and HBZ's scheme (4.33) takes its slow large-error branch —
+   measured on ``jogger_park_loop``: mean |gap error| 1.28 m at 0.5 s, 0.49 m at 0.2 s, 0.31 m at 0.1 s.
 4. **Local path** (optional, with the local planner's own period): the high-speed local planner (§5.3)
    refines the global path cut ``desired_distance_m`` before the person — where the robot should be. When
    that is shorter than ``local_min_length_m`` (the robot is nearly where it should be) the controller
@@ -34,12 +40,13 @@ from gerona.control import Controller, ControlStatus
 from gerona.control.speed import nearest_obstacle, obstacle_factor
 from gerona.errors import ConfigError, GeronaError
 from gerona.following.global_path import RollingGridPlanner, straight_path, truncate_path
-from gerona.geometry import transform_points
+from gerona.geometry import inverse_transform_points, transform_points
 from gerona.navigation.follower import scale_command
 from gerona.navigation.status import Feedback, NavEvent
 from gerona.observation import Observation
 from gerona.path import Path, PathSequence
 from gerona.robots import Command, RobotModel, stop_command
+from gerona.safety.moving_obstacles import MovingObstacleTracker
 from gerona.tracking import Detection, KalmanTracker, TargetEstimate, TrackerParams
 
 __all__ = ["FollowingParams", "FollowingStep", "PersonFollowingSystem", "gap_parameter"]
@@ -60,19 +67,21 @@ class FollowingParams:
 
     - ``desired_distance_m`` (l, m): the gap to keep; it cuts the local planner's path (the controller
       has its own copy: the runner sets both).
-    - ``replan_period_s`` (s): global replanning period (0.5).
-    - ``planner``: "grid" (A* on the rolling window) or "straight" (the line robot → person).
+    - ``replan_period_s`` (s): global replanning period (0.1; module doc).
+    - ``planner``: "grid" (A* on the rolling window; the straight line when that is free) or "straight"
+      (always the line robot → person).
     - ``resolution_m``, ``window_margin_m`` (m): the rolling window (0.2, 6.0).
     - ``inflate_m`` (m): obstacle growth for the global path; None = the footprint's half width + 0.15.
     - ``exclusion_radius_m`` (m): cloud points this close to the tracked person are the person (0.7).
     - ``local_min_length_m`` (m): below this length of the cut path, no local planning (3.0).
     - ``obstacle_k_o`` (m): k_o of eq. (5.2) (0 = off).
+    - ``predict_movers``: track the moving obstacles and add their predicted positions (module doc, 2.).
     - ``stitch_max_m`` (m): a local path is continued by the global path beyond its end (so the controller
       always has a path to the person); one that ends farther than this off the global path is ignored.
     """
 
     desired_distance_m: float = 2.0
-    replan_period_s: float = 0.5
+    replan_period_s: float = 0.1
     planner: str = "grid"
     resolution_m: float = 0.2
     window_margin_m: float = 6.0
@@ -81,8 +90,11 @@ class FollowingParams:
     local_min_length_m: float = 3.0
     obstacle_k_o: float = 0.3
     stitch_max_m: float = 1.0
+    predict_movers: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.predict_movers, bool):
+            raise ConfigError(f"following.predict_movers must be true or false, got {self.predict_movers!r}")
         if self.planner not in ("grid", "straight"):
             raise ConfigError(f"following.planner must be 'grid' or 'straight', got {self.planner!r}")
         for name in ("desired_distance_m", "replan_period_s", "resolution_m"):
@@ -129,6 +141,7 @@ class PersonFollowingSystem:
         avoider: Any | None = None,
         static_map: Any | None = None,
         params: FollowingParams | None = None,
+        movers: MovingObstacleTracker | None = None,
     ) -> None:
         if not getattr(controller, "target_tracking", False):
             raise ConfigError(
@@ -140,6 +153,10 @@ class PersonFollowingSystem:
         self.local_planner = local_planner
         self.avoider = avoider
         self.params = p = params if params is not None else FollowingParams()
+        #: moving-obstacle prediction (`gerona.safety.moving_obstacles`), None = every point is static
+        self.movers = (
+            movers if movers is not None else (MovingObstacleTracker() if p.predict_movers else None)
+        )
         inflate = p.inflate_m if p.inflate_m is not None else 0.5 * robot.footprint.width + 0.15
         self.global_planner = RollingGridPlanner(
             inflate_m=inflate, resolution_m=p.resolution_m, margin_m=p.window_margin_m, static_map=static_map
@@ -156,6 +173,9 @@ class PersonFollowingSystem:
         self._stitched: PathSequence | None = None
         self._local_active = False
         self._t_plan = -math.inf
+        self._last_scan: object = None
+        if self.movers is not None:
+            self.movers.reset()
         self._had_target = False
         self._obstacle_reported = False
         self.plans = 0
@@ -169,6 +189,18 @@ class PersonFollowingSystem:
         r = self.params.exclusion_radius_m
         keep = (cloud[:, 0] - lx) ** 2 + (cloud[:, 1] - ly) ** 2 > r * r
         return cloud if keep.all() else cloud[keep]
+
+    def _with_predicted_movers(self, obs: Observation, cloud: np.ndarray) -> np.ndarray:
+        """The cloud plus the predicted positions of the moving obstacles in it (robot frame)."""
+        raw = obs.obstacles
+        if raw is not self._last_scan:  # a new scan: track (the simulator repeats a scan between scans)
+            self._last_scan = raw
+            world = transform_points(cloud, obs.pose) if len(cloud) else cloud
+            self.movers.update(obs.t, world)  # type: ignore[union-attr]
+        pred = self.movers.predicted_points(obs.t)  # type: ignore[union-attr]
+        if not len(pred):
+            return cloud
+        return np.vstack((cloud, inverse_transform_points(pred, obs.pose)))
 
     def _follow(self, path: PathSequence) -> None:
         if path is self._followed:
@@ -242,6 +274,8 @@ class PersonFollowingSystem:
             self._had_target = True
             self._t_plan = -math.inf  # replan at once
         cloud = self._without_person(np.asarray(obs.obstacles, dtype=float).reshape(-1, 2), obs, est)
+        if self.movers is not None:
+            cloud = self._with_predicted_movers(obs, cloud)
         obs = obs._replace(obstacles=cloud, target=est.pose, target_velocity=est.velocity)
         if obs.t - self._t_plan >= self.params.replan_period_s or self.global_path is None:
             self._local_active = False

@@ -6,7 +6,10 @@ installed by ``scripts/install-ros.sh``) are imported inside the functions that 
 
 - :mod:`gerona.ros.convert` — message ↔ gerona conversions, and the runtime-generated messages
   (ackermann_msgs, the original's path_msgs actions).
-- :mod:`gerona.ros.node` — the navigation node (`NodeConfig`, the ROS-free `Bridge`, `run_node`).
+- :mod:`gerona.ros.node` — the navigation node (`RosNavigationNode`, `run_node`; re-exports the parts):
+  :mod:`gerona.ros.config` (`NodeConfig`, `load_node_config`), :mod:`gerona.ros.bridge` (the ROS-free
+  `Bridge`), :mod:`gerona.ros.actions` (the action servers), :mod:`gerona.ros.recording` (``--record``:
+  the MCAP log, written by :mod:`gerona.io.mcap_bridge`).
 - :mod:`gerona.ros.sim_node` — the simulator node (`build_sim`, `run_sim`).
 """
 

@@ -101,7 +101,7 @@ def load_sim_config(
 ) -> SimNodeConfig:
     """Defaults ← ``config_file`` ← ``overrides`` ← the node's private ROS parameters; ConfigError names
     the offending key."""
-    from gerona.ros.node import _deep_merge, _format_validation, read_yaml_mapping
+    from gerona.ros.config import deep_merge, format_validation, read_yaml_mapping
 
     data: dict[str, Any] = {}
     source = "defaults"
@@ -109,14 +109,14 @@ def load_sim_config(
         data = read_yaml_mapping(config_file, "ros-sim configuration")
         source = str(config_file)
     if overrides:
-        data = _deep_merge(data, overrides)
+        data = deep_merge(data, overrides)
     if ros_params:
-        data = _deep_merge(data, ros_params)
+        data = deep_merge(data, ros_params)
         source += " + ROS parameters"
     try:
         return SimNodeConfig.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(_format_validation(exc, source).replace("ros-node", "ros-sim")) from None
+        raise ConfigError(format_validation(exc, source).replace("ros-node", "ros-sim")) from None
 
 
 # ---------------------------------------------------------------------- maps ↔ obstacles

@@ -37,10 +37,11 @@ obstacles:
   - {type: circle, x: 30.0, y: 70.6, radius: 0.4}
   - {type: circle, x: -7.3, y: 40.0, radius: 0.35}
   - {type: circle, x: -4.5, y: 15.0, radius: 0.3}
-  - {type: circle, radius: 0.3, motion: {type: waypoints, points: [[70, -6], [70, 6]], speed_mps: 1.2, loop: true}}
-  - {type: circle, radius: 0.3, motion: {type: waypoints, points: [[172, 52], [160, 52]], speed_mps: 1.0, loop: true}}
-  - {type: circle, radius: 0.3, motion: {type: waypoints, points: [[100, 66], [100, 78]], speed_mps: 1.3, loop: true}}
-  - {type: circle, radius: 0.3, motion: {type: waypoints, points: [[-12, 30], [-2, 30]], speed_mps: 1.1, loop: true}}
+  # pedestrians crossing to and fro (2 s pauses); their delays keep them 1.5 m or more from the jogger
+  - {type: circle, radius: 0.3, motion: {type: crossing, points: [[70, -6], [70, 6]], speed_mps: 1.2, start_delay_s: 5.0}}
+  - {type: circle, radius: 0.3, motion: {type: crossing, points: [[172, 52], [160, 52]], speed_mps: 1.0, start_delay_s: 6.5}}
+  - {type: circle, radius: 0.3, motion: {type: crossing, points: [[100, 66], [100, 78]], speed_mps: 1.3, start_delay_s: 5.5}}
+  - {type: circle, radius: 0.3, motion: {type: crossing, points: [[-12, 30], [-2, 30]], speed_mps: 1.1}}
 sensors:
   lidar: {range_max_m: 12.0, fov_deg: 270, resolution_deg: 1.0, noise_std_m: 0.01, rate_hz: 10}
 local_planner: {name: astar_restructured, k_o: 0.3}

@@ -142,6 +142,20 @@ def _mover(o: ObstacleSpec) -> MovingObstacle:
     m = o.motion
     assert m is not None
     motion: WaypointMotion | ConstantVelocity
+    if m.type == "crossing":
+        from gerona.sim.person import crossing_pedestrian
+
+        if o.type != "circle" or o.radius is None:
+            raise ConfigError("a crossing pedestrian is a circle: give type circle and a radius")
+        return crossing_pedestrian(
+            tuple(m.points[0]),
+            tuple(m.points[1]),
+            m.speed_mps,
+            pause_s=m.pause_s,
+            start_delay_s=m.start_delay_s,
+            radius_m=o.radius,
+            back_and_forth=m.back_and_forth,
+        )
     if m.type == "waypoints":
         motion = WaypointMotion(tuple(m.points), m.speed_mps, m.loop)
     else:

@@ -137,7 +137,22 @@ class ConstantVelocityMotionSpec(_Strict):
     vy_mps: Finite = 0.0
 
 
-MotionSpec = Annotated[WaypointsMotionSpec | ConstantVelocityMotionSpec, Field(discriminator="type")]
+class CrossingMotionSpec(_Strict):
+    """A pedestrian (`gerona.sim.person.crossing_pedestrian`): from ``points[0]`` to ``points[1]`` at
+    ``speed_mps`` after ``start_delay_s``, pausing ``pause_s`` at each end and walking back
+    (``back_and_forth``), with human accelerations."""
+
+    type: Literal["crossing"]
+    points: Annotated[list[tuple[Finite, Finite]], Field(min_length=2, max_length=2)]
+    speed_mps: Positive = 1.3
+    pause_s: NonNeg = 2.0
+    start_delay_s: NonNeg = 0.0
+    back_and_forth: bool = True
+
+
+MotionSpec = Annotated[
+    WaypointsMotionSpec | ConstantVelocityMotionSpec | CrossingMotionSpec, Field(discriminator="type")
+]
 
 
 class ObstacleSpec(_Strict):
@@ -172,11 +187,13 @@ class ObstacleSpec(_Strict):
         if self.motion is not None:
             if self.type not in ("circle", "box"):
                 raise ValueError(f"only circle and box obstacles can move, not a {self.type}")
-            if self.motion.type == "waypoints":
+            if self.motion.type == "crossing" and self.type != "circle":
+                raise ValueError("a crossing pedestrian is a circle")
+            if self.motion.type in ("waypoints", "crossing"):
                 given = [n for n in ("x", "y") if getattr(self, n) is not None]
                 if given:
                     raise ValueError(
-                        f"a {self.type} with a waypoints motion starts at its first point: "
+                        f"a {self.type} with a {self.motion.type} motion starts at its first point: "
                         f"remove {', '.join(given)}"
                     )
                 need = tuple(n for n in need if n not in ("x", "y"))

@@ -1,0 +1,282 @@
+"""The configuration of ``gerona ros-node``: one schema (:class:`NodeConfig`), validated once; unknown keys
+are refused and a bad value is a `ConfigError` naming its key.
+
+Sources, each over the one before: defaults ← ``--scenario`` (its robot, controller, speed, collision
+avoider, supervisors, local planner) ← ``--config`` YAML ← CLI options ← the node's private ROS parameters
+(``_speed_mps:=1.2`` on the command line, ``<rosparam>`` in a launch file). Keys: ``robot`` (a preset name
+or a scenario ``robot:`` block), ``controller`` (a name or ``{name, params, speed_law}``; default the
+``orthexp`` family, which covers every drive), ``speed_mps``, ``planner``, ``navigation``, ``init_mode``,
+``collision_avoider`` / ``supervisors`` / ``local_planner`` (the scenario blocks of the same names: the
+follower is built as a scenario's), ``topics``, ``frames``, ``control_rate_hz``, ``actions``,
+``publish_idle_commands`` and ``record`` (an MCAP log of the node's traffic, :class:`RecordSpec`).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path as FsPath
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from gerona.errors import ConfigError
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PlannerSpec(_Strict):
+    """The global planner. ``name``: ``grid`` or ``kinematic`` (None: kinematic for Ackermann and
+    bi-steer robots, grid otherwise); ``params``: the planner's parameters (defaults added: ``grid``
+    ``inflate_m`` = footprint radius + 0.15 m and ``smooth: true``; ``kinematic`` ``collision_margin_m``
+    0.15 m). ``goal_tolerance_m`` /
+    ``goal_tolerance_rad`` / ``allow_reverse`` / ``time_budget_s``: the plan request's. ``resolution_m``
+    and ``margin_m``: the empty grid used without a map (and the padding of a map that does not contain
+    start and goal), whose cells are ``outside_map`` (free or unknown). ``mark_obstacles``: mark the
+    obstacle cloud into the grid before planning."""
+
+    name: Literal["grid", "kinematic"] | None = None
+    params: dict[str, Any] = Field(default_factory=dict)
+    goal_tolerance_m: Positive = 0.1
+    goal_tolerance_rad: Positive = math.radians(10.0)
+    allow_reverse: bool = True
+    time_budget_s: Positive = 5.0
+    resolution_m: Positive = 0.1
+    margin_m: NonNeg = 5.0
+    outside_map: Literal["free", "unknown"] = "free"
+    mark_obstacles: bool = True
+
+
+class NavigationSpec(_Strict):
+    """The Navigator of topic goals (an action goal brings its own failure mode). ``failure_mode``:
+    ``replan`` (default: plan again, with the obstacles seen meanwhile, up to ``num_replan_attempts``
+    times) or ``abort``. ``task_timeout_s``: None = no limit. ``watchdog_timeout_s``: odometry older than
+    this stops the robot and ends the task."""
+
+    failure_mode: Literal["abort", "replan"] = "replan"
+    num_replan_attempts: Annotated[int, Field(ge=0)] = 5
+    replan_period_s: Positive = 0.5
+    watchdog_timeout_s: Positive = 1.0
+    task_timeout_s: Positive | None = None
+
+
+def _scenario_specs() -> tuple[type, type]:
+    from gerona.sim.scenario import AvoiderSpec, LocalPlannerSpec
+
+    return AvoiderSpec, LocalPlannerSpec
+
+
+def _default_avoider() -> Any:
+    # on a robot a stop at an obstacle should end the attempt, so that a replan goes around it
+    return _scenario_specs()[0](abort=True)
+
+
+class TopicsSpec(_Strict):
+    """Topic and action names (relative names resolve in the node's namespace, ``~`` in its private one;
+    standard ROS remapping ``odom:=/robot/odom`` works too). An empty name disables that input/output."""
+
+    odom: str = "odom"
+    obstacle_cloud: str = "obstacle_cloud"
+    map: str = "map"
+    goal: str = "goal"
+    path: str = "path"
+    cancel: str = "~cancel"
+    cmd_vel: str = "cmd_vel"
+    ackermann_cmd: str = "ackermann_cmd"
+    global_path: str = "~global_path"
+    local_path: str = "~local_path"
+    status: str = "~status"
+    navigate_to_goal: str = "navigate_to_goal"
+    follow_path: str = "follow_path"
+
+
+class FramesSpec(_Strict):
+    """``base``: the robot frame (clouds in it are used as is); ``world``: frames taken as the working
+    (odometry) frame."""
+
+    base: str = "base_link"
+    world: list[str] = Field(default_factory=lambda: ["odom", "map"])
+
+
+class ControllerSpec(_Strict):
+    name: str = "orthexp"
+    params: dict[str, Any] = Field(default_factory=dict)
+    speed_law: dict[str, Any] = Field(default_factory=dict)
+
+
+class RecordSpec(_Strict):
+    """An MCAP log of the node's traffic (:mod:`gerona.io.mcap_bridge`): ``file`` (its directory must
+    exist; a plain string for ``record`` is this field), ``cloud_period_s`` (obstacle clouds at most this
+    often; 0: every one), ``chunk_period_s`` (log time per chunk: what a killed node can lose at most) and
+    ``compression``."""
+
+    file: str
+    cloud_period_s: NonNeg = 0.1
+    chunk_period_s: Positive = 1.0
+    compression: Literal["zstd", "lz4", "none"] = "zstd"
+
+    @field_validator("file")
+    @classmethod
+    def _directory_exists(cls, v: str) -> str:
+        if not v.strip():
+            raise ValueError("an empty file name")
+        parent = FsPath(v).expanduser().parent
+        if not parent.is_dir():
+            raise ValueError(f"directory {str(parent)!r} does not exist")
+        return str(FsPath(v).expanduser())
+
+
+class NodeConfig(_Strict):
+    """Everything ``gerona ros-node`` needs (see the module docstring). ``collision_avoider`` defaults to
+    the collision box with ``abort: true`` (a stop ends the attempt, and ``failure_mode: replan`` plans
+    around what the cloud shows); ``null`` disables it."""
+
+    robot: Any = Field(default="summit_xl", validate_default=True)
+    controller: ControllerSpec = Field(default_factory=ControllerSpec)
+    speed_mps: Positive = 0.8
+    planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    navigation: NavigationSpec = Field(default_factory=NavigationSpec)
+    init_mode: Literal["stop", "continue"] = "stop"
+    collision_avoider: Any = Field(default_factory=_default_avoider)
+    supervisors: list[dict[str, Any]] = Field(default_factory=list)
+    local_planner: Any = None
+    topics: TopicsSpec = Field(default_factory=TopicsSpec)
+    frames: FramesSpec = Field(default_factory=FramesSpec)
+    control_rate_hz: Annotated[float, Field(gt=0, le=1000)] = 50.0
+    actions: bool = True
+    publish_idle_commands: bool = False
+    record: RecordSpec | None = None
+
+    @field_validator("controller", mode="before")
+    @classmethod
+    def _controller_str(cls, v: Any) -> Any:
+        return {"name": v} if isinstance(v, str) else v
+
+    @field_validator("record", mode="before")
+    @classmethod
+    def _record_str(cls, v: Any) -> Any:
+        if isinstance(v, FsPath):
+            v = str(v)
+        if isinstance(v, str):
+            return {"file": v} if v else None  # an empty ROS parameter: no log
+        return v
+
+    @field_validator("collision_avoider", mode="before")
+    @classmethod
+    def _avoider(cls, v: Any) -> Any:
+        spec = _scenario_specs()[0]
+        return v if v is None or isinstance(v, spec) else spec.model_validate(v)
+
+    @field_validator("local_planner", mode="before")
+    @classmethod
+    def _local(cls, v: Any) -> Any:
+        spec = _scenario_specs()[1]
+        return v if v is None or isinstance(v, spec) else spec.model_validate(v)
+
+    @field_validator("robot", mode="before")
+    @classmethod
+    def _robot(cls, v: Any) -> Any:
+        from gerona.sim.scenario import RobotSpec
+
+        if isinstance(v, RobotSpec):
+            return v
+        return RobotSpec.model_validate({"preset": v} if isinstance(v, str) else v)
+
+
+def deep_merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in top.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def format_validation(exc: ValidationError, source: str) -> str:
+    parts = []
+    for e in exc.errors():
+        loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
+        msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
+        val = e.get("input")
+        shown = "" if isinstance(val, dict | list) or e["type"] == "missing" else f" (got {val!r})"
+        parts.append(f"{loc}: {msg}{shown}")
+    return f"{source}: invalid ros-node configuration: " + "; ".join(parts)
+
+
+def read_yaml_mapping(file: str | FsPath, what: str) -> dict[str, Any]:
+    """A YAML file that must hold a mapping; ConfigError naming the file otherwise."""
+    p = FsPath(file)
+    if not p.is_file():
+        raise ConfigError(f"{p}: {what} file not found")
+    try:
+        data = yaml.safe_load(p.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{p}: not valid YAML: {exc}".splitlines()[0]) from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{p}: a {what} must be a YAML mapping, got {type(data).__name__}")
+    return data
+
+
+def load_node_config(
+    *,
+    config_file: str | FsPath | None = None,
+    scenario: str | None = None,
+    overrides: dict[str, Any] | None = None,
+    ros_params: dict[str, Any] | None = None,
+) -> NodeConfig:
+    """The node's configuration: defaults ← ``scenario`` (robot, controller, speed) ← ``config_file`` ←
+    ``overrides`` (CLI options) ← ``ros_params`` (the node's private parameters).
+
+    Raises:
+        ConfigError: a missing or malformed file, an unknown key or an invalid value (named).
+    """
+    data: dict[str, Any] = {}
+    source = "defaults"
+    if scenario is not None:
+        from gerona.sim.runner import resolve_scenario
+
+        scn = resolve_scenario(scenario)
+        data = {
+            "robot": scn.robot.model_dump(exclude_none=True),
+            "controller": scn.controller.model_dump(),
+            "speed_mps": scn.speed,
+            "supervisors": list(scn.supervisors),
+        }
+        if scn.collision_avoider is not None:
+            data["collision_avoider"] = scn.collision_avoider.model_dump()
+        if scn.local_planner is not None:
+            data["local_planner"] = scn.local_planner.model_dump()
+        source = f"scenario {scn.name}"
+    if config_file is not None:
+        data = deep_merge(data, read_yaml_mapping(config_file, "ros-node configuration"))
+        source = str(config_file)
+    if overrides:
+        data = deep_merge(data, {k: v for k, v in overrides.items() if v is not None})
+    if ros_params:
+        data = deep_merge(data, ros_params)
+        source += " + ROS parameters"
+    try:
+        return NodeConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation(exc, source)) from None
+
+
+__all__ = [
+    "ControllerSpec",
+    "FramesSpec",
+    "NavigationSpec",
+    "NodeConfig",
+    "PlannerSpec",
+    "RecordSpec",
+    "TopicsSpec",
+    "deep_merge",
+    "format_validation",
+    "load_node_config",
+    "read_yaml_mapping",
+]

@@ -1,0 +1,309 @@
+"""dynamic_window_tt (thesis §5.6, eqs. 5.7–5.14, in target mode): holding the distance behind a walking
+person, slowing and stopping with them, the margin, a lost target, a box between robot and person, the
+goal and the speed bound by hand, replanning, registration and parameters."""
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from gerona.control import ControlStatus, make_controller, resolve
+from gerona.control.dwa import DynamicWindow
+from gerona.control.dwa_tt import DynamicWindowTT, DynamicWindowTTParams
+from gerona.errors import ConfigError
+from gerona.geometry import Pose2D, Twist2D
+from gerona.observation import Observation
+from gerona.path import Path, PathSequence
+from gerona.robots import Kinematics, VelocityCommand, get_preset
+from gerona.sim import BoxObstacle, LidarConfig, Simulator, Terrain, World
+
+NAME = "dynamic_window_tt"
+ROBOTS = ["differential", "summit_xl"]
+
+
+# -- the closed loop: a person walking along +x ahead, the path replanned to them every 0.5 s -------------
+@dataclass
+class Run:
+    t: np.ndarray
+    x: np.ndarray  # robot (true), m
+    y: np.ndarray
+    v: np.ndarray  # robot's true forward speed, m/s
+    tx: np.ndarray  # person, m
+    clearance: np.ndarray  # footprint → obstacles, m (inf without obstacles)
+    status: list[ControlStatus]
+    reason: list[str]
+    collided: bool
+
+    @property
+    def gap(self) -> np.ndarray:
+        return np.hypot(self.tx - self.x, self.y)
+
+    def window(self, t0: float, t1: float = math.inf) -> np.ndarray:
+        return (self.t >= t0) & (self.t < t1)
+
+
+def follow(
+    robot: str,
+    speed: Callable[[float], float],
+    *,
+    duration_s: float,
+    start_gap_m: float = 2.0,
+    box: BoxObstacle | None = None,
+    desired_speed: float | None = None,
+    with_velocity: bool = False,
+    lost: tuple[float, float] | None = None,
+    params: dict | None = None,
+) -> Run:
+    """The robot starts at rest at the origin facing +x, the person ``start_gap_m`` ahead walks along +x at
+    ``speed(t)``; with ``box`` the world holds it and a lidar sees it (no person points in the cloud).
+    ``lost`` = (t0, t1): no target then."""
+    rb = get_preset(robot)
+    ctrl = make_controller(NAME, rb, params)
+    ctrl.set_desired_speed(desired_speed if desired_speed is not None else rb.limits.max_speed_mps)
+    terrain = Terrain("grass" if rb.kinematics is Kinematics.SKID_STEER else "flat")
+    world = World((box,)) if box is not None else None
+    sim = Simulator(rb, terrain=terrain, world=world, lidar=LidarConfig() if box is not None else None)
+    obs = sim.reset(pose=Pose2D(0.0, 0.0, 0.0))
+    tx = start_gap_m
+    rows, status, reason = [], [], []
+    for k in range(round(duration_s / sim.control_dt)):
+        t, p = obs.t, obs.pose
+        seen = lost is None or not lost[0] <= t < lost[1]
+        if k % 25 == 0 and seen:
+            ctrl.set_path(PathSequence.single(Path([[p.x, p.y], [tx, 0.0]])))  # ends at the person
+        o = obs._replace(
+            target=Pose2D(tx, 0.0, 0.0) if seen else None,
+            target_velocity=(speed(t), 0.0) if with_velocity and seen else None,
+        )
+        out = ctrl.step(o, sim.control_dt)
+        veh = sim.vehicle
+        rows.append((t, veh.x, veh.y, veh.vx, tx, sim.clearance() if box is not None else math.inf))
+        status.append(out.status)
+        reason.append(out.reason)
+        obs = sim.step(out.command)
+        tx += speed(t) * sim.control_dt
+    a = np.array(rows)
+    return Run(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], status, reason, sim.collided)
+
+
+def walking(robot: str) -> float:
+    """The person's pace: 80 % of the robot's top speed (2.4 m/s for the Summit XL, 0.96 m/s differential)."""
+    return 0.8 * get_preset(robot).limits.max_speed_mps
+
+
+def slows_and_stops(v: float, t_stop: float = 8.0) -> Callable[[float], float]:
+    """Speed v, then a stop at 1 m/s² from ``t_stop``."""
+    return lambda t: v if t < t_stop else max(0.0, v - (t - t_stop))
+
+
+# -- closed loop ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("with_velocity", [False, True], ids=["estimated-v_T", "tracker-v_T"])
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_holds_the_desired_distance_behind_a_walking_person(robot: str, with_velocity: bool) -> None:
+    v = walking(robot)
+    r = follow(robot, lambda t: v, duration_s=16.0, with_velocity=with_velocity)
+    assert all(s is ControlStatus.OKAY for s in r.status)
+    err = np.abs(r.gap - 2.0)[r.window(8.0)]
+    assert np.max(err) < 0.5  # the requirement
+    assert np.max(err) < 0.1  # measured: 0.02–0.05 m
+    assert np.mean(r.v[r.window(8.0)]) == pytest.approx(v, abs=0.05)
+    assert np.min(r.gap) > 1.5 and np.max(np.abs(r.y)) < 0.3  # grass: the tracks slip (module doc of dwa)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_slows_and_stops_behind_a_stopping_person(robot: str) -> None:
+    v = walking(robot)
+    r = follow(robot, slows_and_stops(v), duration_s=18.0)
+    assert np.min(r.gap) > 2.0 - 0.5  # never closer than l − margin
+    assert np.max(np.abs(r.v[r.window(16.0)])) < 0.01  # stopped
+    assert 1.5 < r.gap[-1] < 2.1  # at rest about l behind (measured 1.75–1.84 m)
+    assert np.all(r.v > -1e-3)  # it never backs off
+
+
+def test_an_abrupt_stop_at_1_mps_respects_the_margin() -> None:
+    r = follow("differential", lambda t: 1.0 if t < 8.0 else 0.0, duration_s=12.0)
+    assert np.min(r.gap) > 1.5 and np.max(np.abs(r.v[r.window(11.0)])) < 0.01
+
+
+def test_a_person_coming_back_stops_the_robot_at_the_margin() -> None:
+    r = follow("differential", lambda t: 0.0 if t < 1.0 else -0.5, duration_s=4.0, start_gap_m=3.0)
+    close = r.gap <= 1.5
+    assert np.any(close)
+    assert all(rs == "too close to the target" for rs, c in zip(r.reason, close, strict=True) if c)
+    assert np.all(r.v > -1e-6) and np.max(np.abs(r.v[-10:])) < 0.02
+
+
+def test_a_lost_target_stops_the_robot_and_following_resumes() -> None:
+    r = follow("differential", lambda t: 0.8, duration_s=20.0, lost=(8.0, 10.0))
+    during = r.window(8.0, 10.0)
+    assert all(
+        s is ControlStatus.OKAY and rs == "target lost"
+        for s, rs, d in zip(r.status, r.reason, during, strict=True)
+        if d
+    )
+    assert np.max(np.abs(r.v[r.window(9.5, 10.0)])) < 0.01
+    assert np.max(np.abs(r.gap[r.window(17.0)] - 2.0)) < 0.1  # caught up again
+
+
+# -- obstacles -----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("y_box", [0.0, 0.4], ids=["square-across", "beside"])
+def test_goes_round_a_box_between_robot_and_person(y_box: float) -> None:
+    """A 0.6 m box on (or 0.1 m beside) the line robot → person; the person, 5.5 m ahead, walks on at
+    0.3 m/s. The clearance term steers the differential robot round it, then it follows again."""
+    box = BoxObstacle(3.3, y_box, 0.6, 0.6)
+    r = follow("differential", lambda t: 0.3, duration_s=30.0, start_gap_m=5.5, box=box, desired_speed=1.0)
+    assert not r.collided and np.min(r.clearance) > 0.1
+    assert r.x[-1] > 5.0 and abs(r.gap[-1] - 2.0) < 0.1
+    assert np.max(np.abs(r.y)) > 0.3  # it went round, not through
+
+
+def test_a_wide_robot_stops_safely_in_front_of_the_box() -> None:
+    """The Summit XL (0.48 m circumscribed radius, 0.58 m collision radius) finds no free arc round the
+    box within its window: it brakes in front of it without contact and stays (the DWA's local minimum)."""
+    box = BoxObstacle(3.3, 0.0, 0.6, 0.6)
+    r = follow("summit_xl", lambda t: 0.3, duration_s=12.0, start_gap_m=5.5, box=box, desired_speed=1.0)
+    assert not r.collided and np.min(r.clearance) > 0.1
+    assert r.x[-1] < 3.0 and np.max(np.abs(r.v[r.window(10.0)])) < 0.02
+
+
+# -- the goal and the speed bound by hand ---------------------------------------------------------------
+def obs_at(x: float, y: float, yaw: float, target: tuple[float, float] | None, **kw) -> Observation:  # type: ignore[no-untyped-def]
+    tgt = Pose2D(*target, 0.0) if target is not None else None
+    cloud = np.asarray(kw.get("cloud", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
+    return Observation(
+        kw.get("t", 0.0),
+        Pose2D(x, y, yaw),
+        Twist2D(kw.get("v", 0.0), 0.0, kw.get("w", 0.0)),
+        obstacles=cloud,
+        target=tgt,
+        target_velocity=kw.get("tv"),
+    )
+
+
+def controller(robot: str = "differential", **params) -> DynamicWindowTT:  # type: ignore[no-untyped-def]
+    c = DynamicWindowTT(get_preset(robot), params)
+    c.set_desired_speed(1.0)
+    c.set_path(PathSequence.single(Path([[0.0, 0.0], [10.0, 0.0]])))
+    return c
+
+
+def test_the_speed_bound_is_the_distance_keeping_speed() -> None:
+    """V_s's top is v_T·u + k_d e; the velocity term makes the DWA drive at the top of the window below it."""
+    c = controller(window_origin="measured")
+    h = 0.02
+    out = c.step(obs_at(0.0, 0.0, 0.0, (2.3, 0.0), tv=(0.5, 0.0), v=0.5), h)
+    assert out.debug["v_follow"] == pytest.approx(0.5 + 0.3)
+    assert out.command.v == pytest.approx(0.5 + c.lin_acc * h)  # the window's edge: 0.54 m/s
+    out = c.step(obs_at(0.0, 0.0, 0.0, (2.3, 0.0), tv=(0.5, 0.0), v=0.78), h)
+    assert out.command.v == pytest.approx(out.debug["v_follow"], abs=1e-9)  # V_s's top inside the window
+
+
+def test_the_goal_is_the_person_predicted_at_the_horizon() -> None:
+    """A person straight ahead walking to the left: the heading term aims where they will be at T, so the
+    robot turns left; with ``aim="path"`` (the straight path's goal) it does not."""
+    for kw in ({}, {"horizon_s": 0.5}):
+        out = controller(**kw).step(obs_at(0.0, 0.0, 0.0, (3.0, 0.0), tv=(0.0, 1.0), v=0.8), 0.02)
+        assert out.command.omega > 0.05
+    still = controller().step(obs_at(0.0, 0.0, 0.0, (3.0, 0.0), tv=(0.0, 0.0), v=0.8), 0.02)
+    assert abs(still.command.omega) < 1e-9
+    path = controller(aim="path").step(obs_at(0.0, 0.0, 0.0, (3.0, 1.0), v=0.8), 0.02)
+    person = controller().step(obs_at(0.0, 0.0, 0.0, (3.0, 1.0), v=0.8), 0.02)
+    assert abs(path.command.omega) < 1e-9 < person.command.omega
+
+
+def test_obstacles_still_constrain_the_search() -> None:
+    """A wall 1 m beyond the collision radius, the person behind it: the distance law asks for v_n, the
+    window's top is 0.84 m/s, but the chosen rollout obeys eq. (5.11) and is free over the horizon."""
+    free = controller().step(obs_at(0.0, 0.0, 0.0, (6.0, 0.0), v=0.8), 0.02)
+    assert free.command.v == pytest.approx(0.84)
+    c = controller()
+    wall = np.column_stack([np.full(121, c.obst_dist_thresh + 1.0), np.linspace(-6.0, 6.0, 121)])
+    out = c.step(obs_at(0.0, 0.0, 0.0, (6.0, 0.0), v=0.8, cloud=wall), 0.02)
+    assert out.status is ControlStatus.OKAY and out.debug["v_follow"] == pytest.approx(1.0)
+    v, dist = out.command.v, c.last_clearance_m
+    assert v < 0.84 - 1e-6
+    assert v <= math.sqrt(2.0 * dist * c.params.lin_dec) + 1e-9 and v * c.params.horizon_s <= dist + 1e-9
+
+
+def test_replanning_keeps_the_window_on_the_last_command() -> None:
+    c = controller()
+    first = c.step(obs_at(0.0, 0.0, 0.0, (5.0, 0.0), v=0.6), 0.02)
+    v1 = first.command.v
+    c.set_path(PathSequence.single(Path([[0.1, 0.0], [10.0, 0.0]])))
+    out = c.step(obs_at(0.1, 0.0, 0.0, (5.0, 0.0), v=0.0), 0.02)  # the measurement lags the command
+    assert out.command.v == pytest.approx(v1 + c.lin_acc * 0.02)
+    plain = make_controller("dynamic_window", get_preset("differential"), speed_law={"enabled": False})
+    assert isinstance(plain, DynamicWindow)  # the path follower re-centres on the measurement instead
+
+
+@pytest.mark.parametrize("target", [(1.4, 0.0), (0.0, 0.0), (-1.0, 0.5)], ids=["ahead", "on-top", "behind"])
+def test_too_close_stops_and_the_next_window_starts_from_rest(target: tuple[float, float]) -> None:
+    c = controller()
+    out = c.step(obs_at(0.0, 0.0, 0.0, target, v=0.8), 0.02)
+    assert out.status is ControlStatus.OKAY and out.reason == "too close to the target"
+    assert out.command == VelocityCommand(0.0, 0.0)
+    nxt = c.step(obs_at(0.0, 0.0, 0.0, (6.0, 0.0), v=0.8), 0.02)
+    assert nxt.command.v == pytest.approx(c.lin_acc * 0.02)
+
+
+def test_lost_target_is_an_okay_stop() -> None:
+    out = controller().step(obs_at(1.0, 0.0, 0.0, None, v=0.5), 0.02)
+    assert out.status is ControlStatus.OKAY and out.reason == "target lost"
+    assert out.command == VelocityCommand(0.0, 0.0)
+
+
+def test_registration() -> None:
+    for robot in ROBOTS:
+        assert resolve("dynamic_window_tt", get_preset(robot)) is DynamicWindowTT
+        assert resolve("dwa_tt", get_preset(robot)) is DynamicWindowTT
+    assert resolve("dwa", get_preset("differential")) is DynamicWindow
+    assert DynamicWindowTT.target_tracking and not DynamicWindowTT.supports_reverse
+    assert DynamicWindowTT.supports == DynamicWindow.supports
+    with pytest.raises(ConfigError, match="does not support"):
+        make_controller(NAME, get_preset("omni"))
+    p = DynamicWindowTTParams()
+    assert (p.des_dist_m, p.margin_m, p.k_dist, p.aim, p.v_fact) == (2.0, 0.5, 1.0, "person", 2.0)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("des_dist_m", -1.0),
+        ("k_dist", 0.0),
+        ("k_adapt", -0.1),
+        ("margin_m", 2.5),
+        ("velocity_filter_s", -1.0),
+        ("aim", "goal"),
+        ("horizon_s", 0.0),  # the DWA's own fields are still validated
+    ],
+)
+def test_parameter_validation(field: str, value: object) -> None:
+    with pytest.raises(ConfigError, match=field):
+        make_controller(NAME, get_preset("differential"), {field: value})
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_random_observations_give_finite_commands_within_limits(robot: str) -> None:
+    """The conformance/property tests skip target trackers: the same check here, with targets."""
+    rb = get_preset(robot)
+    lim = rb.limits
+    rng = np.random.default_rng(3)
+    c = make_controller(NAME, rb)
+    c.set_desired_speed(float(rng.uniform(0.1, 5.0)))
+    for k in range(150):
+        if k % 20 == 0:
+            c.set_path(PathSequence.single(Path(np.cumsum(rng.uniform(-1.0, 3.0, size=(4, 2)), axis=0))))
+        tgt = None if rng.random() < 0.15 else (rng.uniform(-3.0, 10.0), rng.uniform(-4.0, 4.0))
+        tv = None if rng.random() < 0.5 else (rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0))
+        cloud = rng.uniform(-4.0, 4.0, size=(int(rng.integers(0, 6)), 2))
+        o = obs_at(
+            rng.uniform(-3.0, 8.0), rng.uniform(-3.0, 3.0), rng.uniform(-math.pi, math.pi), tgt,
+            tv=tv, cloud=cloud, v=rng.uniform(-2.0, 2.0), w=rng.uniform(-2.0, 2.0), t=0.02 * k,
+        )  # fmt: skip
+        out = c.step(o, 0.02)
+        cmd = out.command
+        assert out.status is not ControlStatus.ERROR and cmd.is_finite()
+        assert -1e-9 <= cmd.v <= lim.max_speed_mps + 1e-9  # never backwards
+        assert abs(cmd.omega) <= lim.max_yaw_rate_rps + 1e-9

@@ -1,0 +1,342 @@
+"""potential_field_tt (thesis §5.5, eqs. 5.5–5.6, in target mode): holding the distance behind a walking
+person on every kinematics, slowing and stopping with them, the margin, a lost target, a box between robot
+and person, the speed law and the forces by hand, registration and parameters."""
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from gerona.control import ControlStatus, make_controller, resolve
+from gerona.control.potential_field_tt import (
+    PotentialFieldTT,
+    PotentialFieldTTParams,
+    TargetFollowing,
+    corridor_blocked,
+)
+from gerona.errors import ConfigError
+from gerona.geometry import Pose2D, Twist2D
+from gerona.observation import Observation
+from gerona.path import Path, PathSequence
+from gerona.robots import Kinematics, OmniCommand, VelocityCommand, get_preset, stop_command
+from gerona.sim import BoxObstacle, LidarConfig, Simulator, Terrain, World
+from gerona.testing import IDEAL_ROBOT
+
+NAME = "potential_field_tt"
+ROBOTS = ["differential", "summit_xl", "omni", "ackermann", "bi_steer"]
+
+
+# -- the closed loop: a person walking along +x ahead, the path replanned to them every 0.5 s -------------
+@dataclass
+class Run:
+    t: np.ndarray
+    x: np.ndarray  # robot (true), m
+    y: np.ndarray
+    v: np.ndarray  # robot's true forward speed, m/s
+    tx: np.ndarray  # person, m
+    clearance: np.ndarray  # footprint → obstacles, m (inf without obstacles)
+    status: list[ControlStatus]
+    reason: list[str]
+    collided: bool
+
+    @property
+    def gap(self) -> np.ndarray:
+        return np.hypot(self.tx - self.x, self.y)
+
+    def window(self, t0: float, t1: float = math.inf) -> np.ndarray:
+        return (self.t >= t0) & (self.t < t1)
+
+
+def follow(
+    robot: str,
+    speed: Callable[[float], float],
+    *,
+    duration_s: float,
+    start_gap_m: float = 2.0,
+    box: BoxObstacle | None = None,
+    desired_speed: float | None = None,
+    with_velocity: bool = False,
+    lost: tuple[float, float] | None = None,
+    params: dict | None = None,
+) -> Run:
+    """The robot starts at rest at the origin facing +x, the person ``start_gap_m`` ahead walks along +x at
+    ``speed(t)``; with ``box`` the world holds it and a lidar sees it (the person is not in the world, so
+    the cloud has no person points, as the caller guarantees). ``lost`` = (t0, t1): no target then."""
+    rb = get_preset(robot)
+    ctrl = make_controller(NAME, rb, params)
+    ctrl.set_desired_speed(desired_speed if desired_speed is not None else rb.limits.max_speed_mps)
+    terrain = Terrain("grass" if rb.kinematics is Kinematics.SKID_STEER else "flat")
+    world = World((box,)) if box is not None else None
+    sim = Simulator(rb, terrain=terrain, world=world, lidar=LidarConfig() if box is not None else None)
+    obs = sim.reset(pose=Pose2D(0.0, 0.0, 0.0))
+    tx = start_gap_m
+    rows, status, reason = [], [], []
+    for k in range(round(duration_s / sim.control_dt)):
+        t, p = obs.t, obs.pose
+        seen = lost is None or not lost[0] <= t < lost[1]
+        if k % 25 == 0 and seen:
+            ctrl.set_path(PathSequence.single(Path([[p.x, p.y], [tx, 0.0]])))  # ends at the person
+        o = obs._replace(
+            target=Pose2D(tx, 0.0, 0.0) if seen else None,
+            target_velocity=(speed(t), 0.0) if with_velocity and seen else None,
+        )
+        out = ctrl.step(o, sim.control_dt)
+        veh = sim.vehicle
+        rows.append((t, veh.x, veh.y, veh.vx, tx, sim.clearance() if box is not None else math.inf))
+        status.append(out.status)
+        reason.append(out.reason)
+        obs = sim.step(out.command)
+        tx += speed(t) * sim.control_dt
+    a = np.array(rows)
+    return Run(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], status, reason, sim.collided)
+
+
+def walking(robot: str) -> float:
+    """The person's pace: 80 % of the robot's top speed (2.4 m/s for the Summit XL, 0.96 m/s differential)."""
+    return 0.8 * get_preset(robot).limits.max_speed_mps
+
+
+def slows_and_stops(v: float, t_stop: float = 8.0) -> Callable[[float], float]:
+    """Speed v, then a stop at 1 m/s² from ``t_stop``."""
+    return lambda t: v if t < t_stop else max(0.0, v - (t - t_stop))
+
+
+# -- closed loop ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_holds_the_desired_distance_behind_a_walking_person(robot: str) -> None:
+    v = walking(robot)
+    r = follow(robot, lambda t: v, duration_s=16.0)
+    assert all(s is ControlStatus.OKAY for s in r.status)
+    err = np.abs(r.gap - 2.0)[r.window(8.0)]
+    assert np.max(err) < 0.5  # the requirement
+    assert np.max(err) < 0.1  # measured: 0.004–0.031 m
+    assert np.mean(r.v[r.window(8.0)]) == pytest.approx(v, abs=0.05)
+    assert np.min(r.gap) > 1.5 and np.max(np.abs(r.y)) < 0.15
+
+
+def test_tracker_velocity_and_the_slip_adaptation() -> None:
+    """With the person's velocity given (a tracker's) the Summit XL on grass holds the gap as well; without
+    the feed-forward adaptation the tracks' slip leaves the lag v(1/α − 1)/k_d (module doc)."""
+    v = walking("summit_xl")
+    r = follow("summit_xl", lambda t: v, duration_s=16.0, with_velocity=True)
+    assert np.max(np.abs(r.gap - 2.0)[r.window(8.0)]) < 0.1
+    plain = follow("summit_xl", lambda t: v, duration_s=16.0, with_velocity=True, params={"k_adapt": 0.0})
+    lag = float(np.mean(plain.gap[plain.window(8.0)]) - 2.0)
+    assert 0.15 < lag < 0.4  # measured 0.25 m
+    assert abs(float(np.mean(r.gap[r.window(8.0)])) - 2.0) < 0.25 * lag
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_slows_and_stops_behind_a_stopping_person(robot: str) -> None:
+    v = walking(robot)
+    r = follow(robot, slows_and_stops(v), duration_s=18.0)
+    assert np.min(r.gap) > 2.0 - 0.5  # never closer than l − margin
+    assert np.max(np.abs(r.v[r.window(16.0)])) < 0.01  # stopped
+    assert 1.5 < r.gap[-1] < 2.1  # at rest about l behind (measured 1.76–1.84 m)
+    assert np.all(r.v > -1e-3)  # it never backs off
+
+
+def test_an_abrupt_stop_at_1_mps_respects_the_margin() -> None:
+    r = follow("differential", lambda t: 1.0 if t < 8.0 else 0.0, duration_s=12.0)
+    assert np.min(r.gap) > 1.5 and np.max(np.abs(r.v[r.window(11.0)])) < 0.01
+
+
+def test_a_person_coming_back_stops_the_robot_at_the_margin() -> None:
+    r = follow("differential", lambda t: 0.0 if t < 1.0 else -0.5, duration_s=4.0, start_gap_m=3.0)
+    close = r.gap <= 1.5
+    assert np.any(close)
+    assert all(rs == "too close to the target" for rs, c in zip(r.reason, close, strict=True) if c)
+    assert np.all(r.v > -1e-6) and np.max(np.abs(r.v[-10:])) < 0.02
+
+
+def test_a_lost_target_stops_the_robot_and_following_resumes() -> None:
+    r = follow("differential", lambda t: 0.8, duration_s=20.0, lost=(8.0, 10.0))
+    during = r.window(8.0, 10.0)
+    assert all(
+        s is ControlStatus.OKAY and rs == "target lost"
+        for s, rs, d in zip(r.status, r.reason, during, strict=True)
+        if d
+    )
+    assert np.max(np.abs(r.v[r.window(9.5, 10.0)])) < 0.01  # stopped while the person was not seen
+    assert np.max(np.abs(r.gap[r.window(17.0)] - 2.0)) < 0.1  # caught up again
+
+
+# -- obstacles -----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("robot", ["differential", "omni", "ackermann", "bi_steer"])
+def test_goes_round_a_box_beside_the_line_of_sight(robot: str) -> None:
+    """A 0.6 m box whose near edge is 0.1 m left of the line robot → person (the person, 5.5 m ahead,
+    walks on at 0.3 m/s): repelled round it, then following again."""
+    box = BoxObstacle(3.3, 0.4, 0.6, 0.6)
+    r = follow(robot, lambda t: 0.3, duration_s=30.0, start_gap_m=5.5, box=box, desired_speed=1.0)
+    assert not r.collided and np.min(r.clearance) > 0.05
+    assert r.x[-1] > 5.0  # past the box
+    assert abs(r.gap[-1] - 2.0) < 0.1
+
+
+@pytest.mark.parametrize("robot", ["differential", "summit_xl", "ackermann"])
+def test_a_box_square_across_the_way_is_a_safe_stop(robot: str) -> None:
+    """The box centred on the line of sight: the method's local minimum (F_rep against F_att). It stops
+    in front of it (status OBSTACLE), without contact, and waits."""
+    box = BoxObstacle(3.3, 0.0, 0.6, 0.6)
+    r = follow(robot, lambda t: 0.3, duration_s=12.0, start_gap_m=5.5, box=box, desired_speed=1.0)
+    assert not r.collided and np.min(r.clearance) > 0.1
+    assert r.status[-1] is ControlStatus.OBSTACLE and r.reason[-1] == "obstacle ahead"
+    assert np.max(np.abs(r.v[r.window(10.0)])) < 0.01 and r.x[-1] < 3.0
+
+
+def test_the_stop_corridor_grows_with_the_braking_distance() -> None:
+    c = PotentialFieldTT(get_preset("differential"))
+    rb = c.robot
+    v = 1.0
+    want = 0.3 + v * v / (2.0 * rb.limits.decel_mps2) + v * rb.actuator_time_constant_s
+    assert c.stop_length(v) == pytest.approx(want) and c.stop_length(-1.0) == pytest.approx(0.3)
+    pts = np.array([[0.8, 0.0]])
+    assert corridor_blocked(pts, 0.2, 0.3, 0.7) and not corridor_blocked(pts, 0.2, 0.3, 0.5)
+    assert not corridor_blocked(np.array([[0.5, 0.4]]), 0.2, 0.3, 1.0)  # beside the corridor
+    assert not corridor_blocked(np.array([[-0.5, 0.0]]), 0.2, 0.3, 1.0)  # behind
+    assert corridor_blocked(np.array([[0.0, 0.5]]), 0.2, 0.3, 1.0, course_rad=math.pi / 2)  # omni: along F
+
+
+# -- the law by hand -------------------------------------------------------------------------------------
+def obs_at(x: float, y: float, yaw: float, target: tuple[float, float] | None, **kw) -> Observation:  # type: ignore[no-untyped-def]
+    tgt = Pose2D(*target, 0.0) if target is not None else None
+    cloud = np.asarray(kw.get("cloud", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
+    return Observation(
+        kw.get("t", 0.0),
+        Pose2D(x, y, yaw),
+        Twist2D(kw.get("v", 0.0), 0.0, 0.0),
+        obstacles=cloud,
+        target=tgt,
+        target_velocity=kw.get("tv"),
+    )
+
+
+def controller(robot: str = "differential", **params) -> PotentialFieldTT:  # type: ignore[no-untyped-def]
+    c = PotentialFieldTT(get_preset(robot), params)
+    c.set_desired_speed(1.0)
+    c.set_path(PathSequence.single(Path([[0.0, 0.0], [10.0, 0.0]])))
+    return c
+
+
+def test_speed_law_by_hand() -> None:
+    """v = (1 + ĉ) v_T·u + k_d (d − l): the person's velocity along the line of sight plus k_d e."""
+    c = controller()
+    out = c.step(obs_at(0.0, 0.0, 0.0, (3.0, 4.0), tv=(0.5, 0.25)), 0.02)  # d = 5, u = (0.6, 0.8)
+    v_los = 0.5 * 0.6 + 0.25 * 0.8
+    assert out.debug["v_los"] == pytest.approx(v_los)
+    assert out.debug["e_d"] == pytest.approx(3.0)
+    assert out.debug["v"] == pytest.approx(min(1.0, v_los + 3.0))  # capped at v_n = 1
+    st = TargetFollowing(PotentialFieldTTParams(k_dist=0.5, k_adapt=2.0))
+    s = st.measure(obs_at(0.0, 0.0, 0.0, (2.2, 0.0), tv=(0.4, 0.0)))
+    assert s is not None
+    assert st.speed(s, 1.0, 0.02) == pytest.approx(0.4 + 0.5 * 0.2)
+    assert st.gain == pytest.approx(2.0 * 0.2 * 0.4 * 0.02)  # dĉ/dt = k_a e v_los
+    assert st.speed(s, 1.0, 0.02) == pytest.approx((1.0 + st.gain - 2.0 * 0.2 * 0.4 * 0.02) * 0.4 + 0.1)
+
+
+def test_the_attractor_is_the_person_and_its_pull_is_capped() -> None:
+    """No obstacle: α is the person's bearing; the arc's chord is the distance to them (eq. 6.18)."""
+    c = controller()
+    out = c.step(obs_at(0.0, 0.0, 0.0, (4.0, 3.0), tv=(0.0, 0.0)), 0.02)
+    alpha = math.atan2(3.0, 4.0)
+    assert out.debug["alpha"] == pytest.approx(alpha)
+    cmd = out.command
+    assert isinstance(cmd, VelocityCommand)
+    assert cmd.omega == pytest.approx(cmd.v * 2.0 * math.sin(alpha) / 5.0)
+    # |F_att| = k_att·min(d, attractor_dist_m): 0.2 N/m · 1 m for the person 5 m away
+    ax, ay, _, _ = c.forces(obs_at(0.0, 0.0, 0.0, (4.0, 3.0)), 4.0, 3.0)
+    assert (ax, ay) == pytest.approx((0.2 * 0.8, 0.2 * 0.6))
+    ax, ay, _, _ = c.forces(obs_at(0.0, 0.0, 0.0, (0.6, 0.0)), 0.6, 0.0)
+    assert (ax, ay) == pytest.approx((0.2 * 0.6, 0.0))  # eq. (5.5) itself within 1 m
+
+
+def test_an_obstacle_repels_as_in_the_path_follower() -> None:
+    c = controller()
+    out = c.step(obs_at(0.0, 0.0, 0.0, (5.0, 0.0), cloud=[[1.5, 0.4]]), 0.02)
+    assert out.status is ControlStatus.OKAY and out.command.omega < 0.0  # turns right, away from it
+
+
+def test_omni_translates_along_the_force_and_faces_the_person() -> None:
+    c = controller("omni")
+    out = c.step(obs_at(0.0, 0.0, 0.3, (4.0, 0.0), tv=(0.0, 0.0)), 0.02)
+    cmd = out.command
+    assert isinstance(cmd, OmniCommand)
+    assert math.atan2(cmd.vy, cmd.vx) == pytest.approx(-0.3)  # towards the person, in the body frame
+    assert math.hypot(cmd.vx, cmd.vy) == pytest.approx(out.debug["v"])
+    assert cmd.omega == pytest.approx(-0.3)  # k_ω · bearing
+
+
+@pytest.mark.parametrize("target", [(1.4, 0.0), (0.0, 0.0), (-1.0, 0.5)], ids=["ahead", "on-top", "behind"])
+def test_too_close_stops(target: tuple[float, float]) -> None:
+    out = controller().step(obs_at(0.0, 0.0, 0.0, target), 0.02)
+    assert out.status is ControlStatus.OKAY and out.reason == "too close to the target"
+    assert out.command == VelocityCommand(0.0, 0.0)
+
+
+def test_lost_target_is_an_okay_stop() -> None:
+    for robot in ROBOTS:
+        c = controller(robot)
+        out = c.step(obs_at(1.0, 0.0, 0.0, None), 0.02)
+        assert out.status is ControlStatus.OKAY and out.reason == "target lost"
+        assert out.command == stop_command(c.robot.kinematics)
+
+
+def test_registration() -> None:
+    for kin in Kinematics:
+        rb = get_preset(IDEAL_ROBOT[kin])
+        assert resolve("potential_field_tt", rb) is PotentialFieldTT
+        make_controller("potential_field_tt", rb)
+    assert PotentialFieldTT.target_tracking and not PotentialFieldTT.supports_reverse
+    assert resolve("potential_field", get_preset("differential")).name == "potential_field"
+    p = PotentialFieldTTParams()
+    assert (p.des_dist_m, p.margin_m, p.k_dist, p.k_att, p.dist_thres) == (2.0, 0.5, 1.0, 0.2, 2.5)
+    with pytest.raises(ConfigError, match="reverse"):
+        controller().set_path(PathSequence.single(Path([[0.0, 0.0], [-3.0, 0.0]], forward=False)))
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("des_dist_m", 0.0),
+        ("k_dist", 0.0),
+        ("k_adapt", -1.0),
+        ("margin_m", 2.0),
+        ("velocity_filter_s", -0.1),
+        ("stop_distance_m", 0.0),
+        ("k_att", 0.0),  # the potential field's own fields are still validated
+    ],
+)
+def test_parameter_validation(field: str, value: float) -> None:
+    with pytest.raises(ConfigError, match=field):
+        make_controller(NAME, get_preset("differential"), {field: value})
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_random_observations_give_finite_commands_within_limits(robot: str) -> None:
+    """The conformance/property tests skip target trackers: the same check here, with targets."""
+    rb = get_preset(robot)
+    lim = rb.limits
+    rng = np.random.default_rng(5)
+    c = make_controller(NAME, rb)
+    c.set_desired_speed(float(rng.uniform(0.1, 5.0)))
+    for k in range(300):
+        if k % 20 == 0:
+            c.set_path(PathSequence.single(Path(np.cumsum(rng.uniform(-1.0, 3.0, size=(4, 2)), axis=0))))
+        tgt = None if rng.random() < 0.15 else (rng.uniform(-3.0, 10.0), rng.uniform(-4.0, 4.0))
+        tv = None if rng.random() < 0.5 else (rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0))
+        cloud = rng.uniform(-4.0, 4.0, size=(int(rng.integers(0, 6)), 2))
+        o = obs_at(
+            rng.uniform(-3.0, 8.0), rng.uniform(-3.0, 3.0), rng.uniform(-math.pi, math.pi), tgt,
+            tv=tv, cloud=cloud, v=rng.uniform(-2.0, 2.0), t=0.02 * k,
+        )  # fmt: skip
+        out = c.step(o, 0.02)
+        cmd = out.command
+        assert out.status is not ControlStatus.ERROR and cmd.is_finite()
+        if isinstance(cmd, VelocityCommand):
+            assert -1e-9 <= cmd.v <= lim.max_speed_mps + 1e-9  # never backwards
+        elif isinstance(cmd, OmniCommand):
+            assert math.hypot(cmd.vx, cmd.vy) <= lim.max_speed_mps + 1e-9
+        else:
+            assert -1e-9 <= cmd.v <= lim.max_speed_mps + 1e-9
