@@ -189,3 +189,24 @@ def test_predicting_a_crossing_pedestrian_avoids_the_collision_a_static_cloud_ma
     assert static.summary["collisions"] == 1
     assert predicted.summary["collisions"] == 0
     assert predicted.summary["min_clearance_m"] > 0.0
+
+
+def test_a_follow_run_records_an_mcap_log_readable_by_rosbags(tmp_path: Any) -> None:
+    from collections import Counter
+    from pathlib import Path
+
+    from rosbags.highlevel import AnyReader
+
+    log = tmp_path / "follow.mcap"
+    run = follow(_scenario([{"speed_mps": 1.5, "duration_s": 8.0}], duration=8.0), record=log)
+    counts: Counter[tuple[str, str]] = Counter()
+    with AnyReader([Path(log)]) as reader:
+        for con, _, _ in reader.messages():
+            counts[(con.topic, con.msgtype)] += 1
+    n = len(run.trajectory["t"])
+    assert counts[("/odom", "nav_msgs/msg/Odometry")] == n
+    assert counts[("/cmd_vel", "geometry_msgs/msg/Twist")] == n
+    assert counts[("/tf", "tf2_msgs/msg/TFMessage")] == n
+    assert counts[("/path", "nav_msgs/msg/Path")] >= 5  # the path to the person, once a second
+    assert counts[("/markers", "visualization_msgs/msg/MarkerArray")] >= 10  # footprint + tracked person
+    assert counts[("/gerona/events", "std_msgs/msg/String")] >= 1  # target_found

@@ -16,12 +16,14 @@ from typing import Any
 from gerona.bench.jobs import Job, job_scenario, run_jobs
 from gerona.bench.tables import aggregate
 
-#: method → (controller, local planner kept)
-METHODS: dict[str, tuple[str, bool]] = {
-    "HBZ-TT": ("kinematic_hbz_tt", True),
-    "OFC": ("ofc", False),
-    "PFM-TT": ("potential_field_tt", False),
-    "DWA-TT": ("dynamic_window_tt", False),
+#: method → (controller, its parameters, local planner kept). OFC and the DWA get the Summit XL's turn
+#: and braking abilities (ω ≤ 1.5 rad/s, DWA braking 3 m/s²): with the original defaults (0.5 rad/s; the
+#: DWA's 0.5 m/s² braking) both lose the jogger at the first corner of the park loop.
+METHODS: dict[str, tuple[str, dict[str, Any], bool]] = {
+    "HBZ-TT": ("kinematic_hbz_tt", {}, True),
+    "OFC": ("ofc", {"max_angular_velocity": 1.5}, False),
+    "PFM-TT": ("potential_field_tt", {}, False),
+    "DWA-TT": ("dynamic_window_tt", {"max_ang_vel": 1.5, "lin_dec": 3.0}, False),
 }
 SCENARIOS = ("jogger_park_loop", "jogger_park_pedestrians", "jogger_long_run")
 METRICS = (
@@ -53,10 +55,10 @@ def run_follow_job(job: Job) -> dict[str, Any]:
     """One person-following run: its labels plus the run's figures (a plain, picklable dict)."""
     from gerona.sim.follow import follow
 
-    scn = job_scenario(job)
     method = job.labels["method"]
-    ctrl, local = METHODS[method]
-    run = follow(scn, controller=ctrl, local_planner=local)
+    ctrl, params, local = METHODS[method]
+    scn = job_scenario(job).with_overrides(controller=ctrl, controller_params=params)
+    run = follow(scn, local_planner=local)
     row = dict(job.labels)
     row.update({k: v for k, v in run.summary.items() if not isinstance(v, dict)})
     row["completed"] = run.summary["status"] == "completed"

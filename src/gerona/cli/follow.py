@@ -80,6 +80,9 @@ def register(app: typer.Typer) -> None:
             ),
         ] = None,
         as_json: JsonOpt = False,
+        record: Annotated[
+            Path | None, typer.Option("--record", help="Write an MCAP run log (Foxglove; `gerona plot`).")
+        ] = None,
         plot: Annotated[
             Path | None, typer.Option("--plot", help="Write the figure (PNG) into this folder.")
         ] = None,
@@ -97,6 +100,7 @@ def register(app: typer.Typer) -> None:
                     speed=speed,
                     local_planner=local_planner,
                     progress=progress,
+                    record=record,
                 )
             plots: list[str] = []
             if plot is not None:

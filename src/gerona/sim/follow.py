@@ -47,7 +47,7 @@ from gerona.sim.build import (
 )
 from gerona.sim.detector import DetectorParams, PersonDetector
 from gerona.sim.person import PacedRoute, PaceLeg, person
-from gerona.sim.runner import resolve_scenario
+from gerona.sim.runner import command_recorder, resolve_scenario
 from gerona.sim.scenario import Scenario
 from gerona.sim.simulator import PoseSourceConfig, Simulator, Terrain
 from gerona.sim.world import World
@@ -59,6 +59,8 @@ ProgressFn = Any
 #: the tracker's acceleration spectral density for a jogger (m²/s³; `TrackerParams.accel_psd`)
 JOGGER_ACCEL_PSD = 0.3
 
+#: columns of a run log's trajectory (`gerona.io.mcap_log`)
+REC_COLUMNS = ("t", "x", "y", "yaw", "vx", "vy", "omega", "speed")
 #: trajectory columns
 COLUMNS = (
     "t",
@@ -155,12 +157,15 @@ def follow(
     speed: float | None = None,
     local_planner: bool | None = None,
     progress: ProgressFn | None = None,
+    record: str | FsPath | None = None,
 ) -> FollowRun:
     """Follow the scenario's person with the person-following system in the built-in simulator.
 
     ``controller`` replaces the scenario's (a target-tracking controller: kinematic_hbz_tt, ofc, …);
     ``local_planner=False`` drops the scenario's local planner (reactive methods follow the global path),
     True keeps it; None: kept for path-based controllers (HBZ-TT), dropped for the others.
+    ``record``: write an MCAP run log (odometry, TF, commands, obstacle clouds, the person as tracked on
+    ``/markers``, the global path to the person once a second, the local paths, the map, the events).
     """
     scn = resolve_scenario(scenario)
     scn = scn.with_overrides(controller=controller, seed=seed, duration_s=duration_s, speed=speed)
@@ -242,7 +247,30 @@ def follow(
         if scn.start
         else _start_behind(motion, fp.desired_distance_m)
     )
-    return _loop(scn, sim, system, detector, motion, person_mover, others, start, fp, route_xy, progress)
+    rec = None
+    if record is not None:
+        from gerona.io.mcap_log import RunRecorder
+
+        rec = RunRecorder(record)
+        cmd_fields, _ = command_recorder(robot)
+        rec.begin(
+            columns=(*REC_COLUMNS, *(f"cmd_{f}" for f in cmd_fields)),
+            footprint=robot.footprint,
+            obstacles=tuple(world0.obstacles),
+            wheelbase_m=robot.wheelbase_m,
+            grid=build_map(scn),
+            metadata={"scenario": scn.name, "mode": "follow", "controller": scn.controller.name},
+        )
+    try:
+        run = _loop(scn, sim, system, detector, motion, others, start, fp, route_xy, progress, rec)
+    except BaseException:
+        if rec is not None:
+            rec.close()  # the log then ends where the run stopped
+        raise
+    if rec is not None:
+        rec.finish(metrics={k: v for k, v in run.summary.items() if not isinstance(v, dict)})
+        run.summary["record"] = str(record)
+    return run
 
 
 def _loop(
@@ -251,12 +279,12 @@ def _loop(
     system: PersonFollowingSystem,
     detector: PersonDetector,
     motion: PacedRoute,
-    person_mover: Any,
     others: World,
     start: Pose2D,
     fp: FollowingParams,
     route_xy: np.ndarray,
     progress: ProgressFn | None,
+    rec: Any = None,
 ) -> FollowRun:
     tgt = scn.target
     assert tgt is not None
@@ -279,6 +307,9 @@ def _loop(
     every = max(1, round(0.1 / dt))
     has_others = not others.is_empty
     mover_index = len(sim.world.movers) - 1
+    last_path: Any = None
+    t_path = -math.inf
+    _, cmd_values = command_recorder(robot)
     nan = math.nan
     for k in range(n_max + 1):
         t = sim.t
@@ -299,7 +330,30 @@ def _loop(
         out = system.step(obs, det, dt)
         for ev in out.events:
             events.append(ev.to_dict())
+            if rec is not None:
+                rec.record_event(events[-1])
         est = out.estimate
+        if rec is not None:
+            gp = out.global_path
+            if gp is not None and gp is not last_path and t - t_path >= 1.0:
+                rec.record_global_path(t, gp)
+                last_path, t_path = gp, t
+            seen = obs._replace(target=est.pose if est is not None else None)
+            rec.record_cycle(
+                (
+                    t,
+                    veh.x,
+                    veh.y,
+                    veh.yaw,
+                    veh.vx,
+                    veh.vy,
+                    veh.omega,
+                    math.hypot(veh.vx, veh.vy),
+                    *cmd_values(out.command),
+                ),
+                seen,
+                out.local_path,
+            )
         gap = math.hypot(px - veh.x, py - veh.y)
         rows.append(
             (
