@@ -210,3 +210,23 @@ def test_a_follow_run_records_an_mcap_log_readable_by_rosbags(tmp_path: Any) -> 
     assert counts[("/path", "nav_msgs/msg/Path")] >= 5  # the path to the person, once a second
     assert counts[("/markers", "visualization_msgs/msg/MarkerArray")] >= 10  # footprint + tracked person
     assert counts[("/gerona/events", "std_msgs/msg/String")] >= 1  # target_found
+
+
+def test_cli_follow_prints_one_json_object_and_refuses_bad_input() -> None:
+    import json
+
+    from typer.testing import CliRunner
+
+    from gerona.cli.main import app
+
+    runner = CliRunner()
+    res = runner.invoke(app, ["follow", "jogger_park_loop", "--duration", "4", "--json"])
+    assert res.exit_code == 0, res.output
+    data = json.loads(res.stdout)
+    assert (
+        data["scenario"] == "jogger_park_loop" and data["collisions"] == 0 and "mean_abs_gap_error_m" in data
+    )
+    bad = runner.invoke(app, ["follow", "summit_grass_field", "--json"])
+    assert bad.exit_code == 2 and "target" in bad.output
+    bad = runner.invoke(app, ["follow", "jogger_park_loop", "--controller", "kinematic_hbz"])
+    assert bad.exit_code == 2 and "path follower" in bad.output
