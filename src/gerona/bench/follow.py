@@ -5,7 +5,8 @@ the person without the local planner). Every method runs with the same detector,
 replanning, obstacle factor (5.2) and last-line collision avoider.
 
 Figures per run: `gerona.sim.follow` module doc; the table averages them over the seeds (collisions
-summed).
+summed; "ran to the end" counts the runs not ended by a collision — the figures of a run that ended early
+cover only its first seconds).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ COLUMNS = (
     ("scenario", "scenario", 1.0, -1),
     ("method", "method", 1.0, -1),
     ("runs", "runs", 1.0, -1),
+    ("completed", "ran to the end", 1.0, -1),
     ("mean_abs_gap_error_m", "mean |gap err| [m]", 1.0, 2),
     ("max_abs_gap_error_m", "max |gap err| [m]", 1.0, 2),
     ("mean_speed_mps", "mean speed [m/s]", 1.0, 2),
