@@ -11,6 +11,8 @@ processes on the machine count less):
 - ``dense``: the worst case, 1,000 points drawn uniformly in the annulus 0.9–4 m around the robot every
   cycle (≈ 40 % of them within the rollouts' reach), robot at 0.9 m/s on a straight path.
 - ``empty``: no cloud (the rollouts and the objective alone).
+- ``lidar_room_icr``: ``lidar_room`` with the avoidance benchmark's settings (commands through the ICR
+  model, with its side slip in the rollouts; ``max_ang_vel`` 1 rad/s).
 
 Reported: median and 90th percentile per case, the number of (v, ω) rollouts and of predicted points per
 rollout, the mean cloud size. Target: ≤ 2 ms per step with ≥ 300 rollouts and ~1,000 points.
@@ -50,13 +52,13 @@ def _summary(times: list[float]) -> dict[str, float]:
     return {"median_ms": float(statistics.median(ms)), "p90_ms": float(np.percentile(ms, 90))}
 
 
-def lidar_room(steps: int) -> dict[str, float]:
+def lidar_room(steps: int, params: dict[str, object] | None = None) -> dict[str, float]:
     data = {
         "name": "bench_dwa_room",
         "robot": {"preset": "summit_xl"},
         "terrain": {"name": "vinyl", "roughness": 0.02},
         "path": {"generator": "lemniscate", "params": {"a": 4.22, "laps": 5}},
-        "controller": {"name": "dynamic_window"},
+        "controller": {"name": "dynamic_window", "params": params or {}},
         "speed": 1.0,
         "obstacles": ROOM,
         "sensors": {"lidar": {"range_max_m": 10.0, "resolution_deg": 0.36, "rate_hz": 50.0}},
@@ -113,6 +115,7 @@ def main() -> int:
         "points_per_rollout": len(probe._u_ell),
         "cases": {
             "lidar_room": lidar_room(args.steps),
+            "lidar_room_icr": lidar_room(args.steps, {"velocity_from_icr": True, "max_ang_vel": 1.0}),
             "dense": synthetic(max(50, args.steps // 5), True),
             "empty": synthetic(max(50, args.steps // 5), False),
         },

@@ -278,7 +278,11 @@ def test_commands_stay_finite_and_within_limits(cloud: np.ndarray, dt: float) ->
         out = c.step(_obs(1.0, 0.2, 0.3, v, w, cloud), dt)
         assert out.command.is_finite()
         assert abs(out.command.v) <= robot.limits.max_speed_mps + 1e-9
-        assert abs(out.command.omega) <= c.w_max + 1e-9
+        assert abs(out.command.omega) <= robot.limits.max_yaw_rate_rps + 1e-9
+        # the body yaw rate the command realises under the robot's ICR model stays within max_ang_vel
+        w = robot.half_track_m
+        vl, vr = out.command.v - w * out.command.omega, out.command.v + w * out.command.omega
+        assert abs(robot.icr.body_velocity(vl, vr)[2]) <= c.w_max + 1e-9
 
 
 @pytest.mark.parametrize(
@@ -311,3 +315,78 @@ def test_defaults_follow_the_robot() -> None:
     assert c.ang_acc == pytest.approx(2.0 * robot.limits.max_accel_mps2 / robot.track_width_m)
     assert c.obst_dist_thresh == pytest.approx(robot.footprint.radius + 0.1)
     assert c.num_rollouts >= 300
+
+
+# -- the Summit XL on grass (the avoidance benchmark's settings) ---------------------------------------
+def _box_run(duration_s: float = 30.0, **params: object):  # type: ignore[no-untyped-def]
+    """The Summit XL at 2 m/s on grass, a 0.8 m box centred on a 25 m straight path at x = 10 m."""
+    from gerona.sim import simulate
+    from gerona.sim.scenario import parse_scenario
+
+    return simulate(
+        parse_scenario(
+            {
+                "name": "dwa_box",
+                "robot": {"preset": "summit_xl", "controller_icr": "grass"},
+                "terrain": {"name": "grass", "roughness": 0.03},
+                "path": {"generator": "straight", "params": {"length_m": 25.0}},
+                "controller": {"name": "dynamic_window", "params": params},
+                "speed": 2.0,
+                "obstacles": [{"type": "box", "x": 10.0, "y": 0.0, "length": 0.8, "width": 0.8}],
+                "sensors": {"lidar": {"range_max_m": 12.0, "fov_deg": 270, "resolution_deg": 1.0}},
+                "collision_avoider": {},
+                "sim": {"duration_s": duration_s},
+                "seed": 0,
+            }
+        )
+    )
+
+
+def test_summit_swerves_round_a_box_only_with_commands_through_its_icr_model() -> None:
+    """Sent unchanged, (v, ω) turns the skid-steered base at ≈ 0.48 of the predicted rate: the swerve
+    falls short and the robot stops in front of the box. Through the ICR model (with its side slip in the
+    rollouts) and 1 rad/s it passes and completes."""
+    good = _box_run(velocity_from_icr=True, max_ang_vel=1.0)
+    assert good.status is RunStatus.COMPLETED and good.metrics.collisions == 0
+    assert np.max(np.abs(good.trajectory["error"])) > 0.4 + 0.3  # beside the box
+    plain = _box_run(12.0, max_ang_vel=1.0)
+    assert plain.status is not RunStatus.COMPLETED and plain.metrics.collisions == 0
+    assert np.max(plain.trajectory["x"]) < 10.0
+
+
+def test_skid_steer_command_realises_the_chosen_yaw_rate() -> None:
+    robot = get_preset("summit_xl")
+    c = make_controller("dynamic_window", robot, {"velocity_from_icr": True})
+    c.set_path(straight(length_m=10.0))
+    out = c.step(_obs(1.0, 0.3, 0.0, 0.8, 0.0), 0.02)
+    v, w = c.last_choice  # type: ignore[misc]
+    half = robot.half_track_m
+    cmd = out.command
+    body = robot.icr.body_velocity(cmd.v - half * cmd.omega, cmd.v + half * cmd.omega)
+    assert body[0] == pytest.approx(v) and body[2] == pytest.approx(w)
+    assert abs(w) > 0.05 and abs(out.command.omega) > 1.8 * abs(w)
+
+
+def test_a_displaced_robot_aims_back_at_the_approach_angle() -> None:
+    """1 m left of the path at standstill: the heading target lies ahead at the 30° approach angle, not
+    0.3 m ahead (73°, which beside an obstacle would be inside it)."""
+    c = _ctrl()
+    obs = _obs(2.0, 1.0, 0.0)
+    proj = c.path[0].project(2.0, 1.0, 0.0)  # type: ignore[index]
+    zero = np.zeros((1, 1))
+    tx, ty = c._aim(obs, proj, c.path[0], np.zeros(1), zero, zero, True)  # type: ignore[index]
+    assert math.degrees(math.atan2(float(ty[0, 0]), float(tx[0, 0]))) == pytest.approx(-30.0, abs=0.5)
+
+
+def test_a_point_within_the_turning_circle_stops_the_rotation() -> None:
+    """A point 0.45 m to the side is inside the Summit's 0.48 m circumscribed radius (+5 cm): a turn on
+    the spot could swing a corner into it, so ω goes to 0 (the rollouts check the reference point only)."""
+    c = _ctrl("summit_xl")
+    c._v_cmd, c._w_cmd = 0.0, 0.1
+    cloud = np.array([[0.0, -0.45], [0.05, -0.45]])
+    c.step(_obs(1.0, 0.0, 0.3, 0.0, 0.1, cloud), 0.02)
+    assert c.last_choice is not None and c.last_choice[1] == 0.0
+    free = _ctrl("summit_xl")
+    free._v_cmd, free._w_cmd = 0.0, 0.1
+    free.step(_obs(1.0, 0.0, 0.3, 0.0, 0.1, cloud - np.array([0.0, 1.0])), 0.02)
+    assert free.last_choice is not None and free.last_choice[1] < -0.05  # turns towards the path

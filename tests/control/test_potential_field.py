@@ -64,6 +64,22 @@ def _obs(x: float, y: float, yaw: float, cloud=None) -> Observation:  # type: ig
     return Observation(0.0, Pose2D(x, y, yaw), Twist2D(0.8, 0.0, 0.0), obstacles=pts)
 
 
+def _body_yaw_rate(robot: str, cmd: VelocityCommand) -> float:
+    """The yaw rate the robot's ICR model realises for a command to its nominal differential base."""
+    model = get_preset(robot)
+    w = model.half_track_m
+    return model.icr.body_velocity(cmd.v - w * cmd.omega, cmd.v + w * cmd.omega)[2]
+
+
+def test_skid_steer_commands_go_through_the_icr_model() -> None:
+    """On the Summit XL the command's nominal tread speeds are the ICR model's for the law's (v, ω), eq.
+    (4.2): the yaw rate realised is the law's, about twice the nominal command's; off, (v, ω) is sent."""
+    on = _ctrl("summit_xl", velocity_from_icr=True).step(_obs(1.0, 0.2, 0.0), 0.02).command
+    off = _ctrl("summit_xl").step(_obs(1.0, 0.2, 0.0), 0.02).command
+    assert _body_yaw_rate("summit_xl", on) == pytest.approx(off.omega, rel=1e-9)
+    assert abs(on.omega) > 1.8 * abs(off.omega)
+
+
 def test_repulsive_force_eq_5_6() -> None:
     assert repulsive_force(0.5, 2.5, 1.0, 0.0, 0.05) == pytest.approx((-0.3, 0.0))  # 0.5(1 − 0.4)/1²
     fx, fy = repulsive_force(0.5, 2.5, 0.0, -2.0, 0.05)  # 0.5(0.5 − 0.4)/4 = 0.0125, pushing +y
@@ -75,11 +91,14 @@ def test_repulsive_force_eq_5_6() -> None:
 
 def test_unicycle_step_by_hand() -> None:
     """0.2 m left of a line: attractor (2, 0), F = 0.2·(1, −0.2), α = atan2(−0.2, 1), l = √1.04,
-    ω = v·2 sin α / l (arc) or ω = α (the original)."""
+    ω = v·2 sin α / l (arc) or ω = α (the original); the speed v (``speed_along_force``: v·cos α)."""
     alpha, l_ah = math.atan2(-0.2, 1.0), math.hypot(1.0, 0.2)
     out = _ctrl("differential").step(_obs(1.0, 0.2, 0.0), 0.02)
     assert isinstance(out.command, VelocityCommand)
     assert out.command.v == pytest.approx(0.8)
+    assert out.command.omega == pytest.approx(0.8 * 2.0 * math.sin(alpha) / l_ah, rel=1e-9)
+    out = _ctrl("differential", speed_along_force=True).step(_obs(1.0, 0.2, 0.0), 0.02)
+    assert out.command.v == pytest.approx(0.8 * math.cos(alpha))
     assert out.command.omega == pytest.approx(0.8 * 2.0 * math.sin(alpha) / l_ah, rel=1e-9)
     assert out.debug["alpha"] == pytest.approx(alpha)
     out = _ctrl("differential", steering="proportional").step(_obs(1.0, 0.2, 0.0), 0.02)
@@ -188,3 +207,63 @@ def test_balanced_forces_keep_a_finite_heading() -> None:
 def test_parameter_validation(field: str, value: object) -> None:
     with pytest.raises(ConfigError, match=field):
         make_controller("potential_field", get_preset("differential"), {field: value})
+
+
+# -- the moving attractor and the speed along F (the avoidance benchmark's settings) -------------------
+def test_the_attractor_moves_on_while_an_obstacle_repels_the_robot() -> None:
+    """A robot held 0.9 m before a box: its attractor advances at the commanded speed up to
+    ``attractor_max_lead_m`` past the projection; with nothing within ρ₀ it stays ``attractor_dist_m``."""
+    box = np.array([[0.9, y] for y in np.linspace(-0.4, 0.4, 17)])
+    for cloud, lead in ((box, 6.0), (None, 1.0)):
+        c = _ctrl("differential")
+        for _ in range(500):  # 10 s at 0.8 m/s: 1 + 8 m, capped at 6 m
+            c.step(_obs(1.0, 0.0, 0.0, cloud), 0.02)
+        assert c._s_att is not None and c._s_att - 1.0 == pytest.approx(lead, abs=1e-9)
+    short = _ctrl("differential", attractor_max_lead_m=1.0)  # the original: tied to the projection
+    for _ in range(50):
+        short.step(_obs(1.0, 0.0, 0.0, box), 0.02)
+    assert short._s_att == pytest.approx(2.0)
+
+
+def test_a_repulsion_from_ahead_turns_the_robot_on_the_spot() -> None:
+    """F pointing back (a box 0.5 m ahead): no forward speed, a turn; the original drives on at v."""
+    cloud = np.array([[0.5, 0.05], [0.5, 0.1], [0.5, 0.0]])
+    out = _ctrl("differential", speed_along_force=True).step(_obs(1.0, 0.0, 0.0, cloud), 0.02)
+    assert out.command.v == pytest.approx(0.0, abs=1e-12) and abs(out.command.omega) > 0.5
+    out = _ctrl("differential").step(_obs(1.0, 0.0, 0.0, cloud), 0.02)
+    assert out.command.v == pytest.approx(0.8)
+
+
+def _box_run(duration_s: float, **params: object):  # type: ignore[no-untyped-def]
+    """The Summit XL at 1 m/s on grass, a 0.8 m box centred on a 20 m straight path at x = 8 m."""
+    from gerona.sim import simulate
+    from gerona.sim.scenario import parse_scenario
+
+    return simulate(
+        parse_scenario(
+            {
+                "name": "pfm_box",
+                "robot": {"preset": "summit_xl", "controller_icr": "grass"},
+                "terrain": {"name": "grass", "roughness": 0.03},
+                "path": {"generator": "straight", "params": {"length_m": 20.0}},
+                "controller": {"name": "potential_field", "params": params},
+                "speed": 1.0,
+                "obstacles": [{"type": "box", "x": 8.0, "y": 0.0, "length": 0.8, "width": 0.8}],
+                "sensors": {"lidar": {"range_max_m": 12.0, "fov_deg": 270, "resolution_deg": 1.0}},
+                "collision_avoider": {},
+                "sim": {"duration_s": duration_s},
+                "seed": 0,
+            }
+        )
+    )
+
+
+def test_summit_passes_a_box_on_the_path_only_with_the_moving_attractor() -> None:
+    """A box square across the path is the method's local minimum: the robot stops and turns in front of
+    it; the moving attractor gets past the box and pulls it round. Tied to the projection it stays."""
+    bench = {"velocity_from_icr": True, "speed_along_force": True}
+    good = _box_run(60.0, **bench)
+    assert good.status is RunStatus.COMPLETED and good.metrics.collisions == 0
+    tied = _box_run(30.0, **bench, attractor_max_lead_m=1.0)
+    assert tied.status is not RunStatus.COMPLETED and tied.metrics.collisions == 0
+    assert np.max(tied.trajectory["x"]) < 8.0

@@ -1,10 +1,23 @@
 """``gerona bench avoidance``: thesis §5.7.1 in simulation.
 
-The Summit XL commanded at 2.5 m/s on the 99.15 m oval driven three times with three boxes on the path
-(built-in scenario ``summit_avoidance_oval``), for the high-speed local planner + HBZ, the DWA and the
-potential field method; then a suite of seeded random obstacle fields along a 40 m path reporting the
-collision-free completion rate per method. Every method runs with the same lidar and the same last-line
-collision avoider (which stops the robot; a stop is counted, and the run goes on).
+The Summit XL on the 99.15 m oval driven three times with three boxes on the path (built-in scenario
+``summit_avoidance_oval``), for the high-speed local planner + HBZ, the DWA and the potential field method;
+then a suite of seeded random obstacle fields along a 40 m path reporting the collision-free completion
+rate per method. Every method runs with the same lidar and the same last-line collision avoider (which
+stops the robot; a stop is counted, and the run goes on).
+
+Per method (:data:`METHODS`, the table's ``v_n`` column), as in the thesis: the local planner + HBZ and
+the DWA are commanded at the maximum speed (2.5 m/s on the oval, the fields' 2 m/s); the potential field
+method at 1 m/s ("impossible to follow the path at higher speeds"). Settings that are not the classes'
+defaults (each explained in its module):
+
+- DWA: ``velocity_from_icr`` (the rollouts' (v, ω) realised through the Summit XL's ICR model, with its
+  side slip; without it the skid-steered base turns at ≈ 0.48 of the predicted rate and every swerve
+  falls short) and ``max_angular_velocity`` 1 rad/s (the original's 0.5 rad/s is a 5 m radius at
+  2.5 m/s: no swerve round a box within the range of the window).
+- potential field: ``velocity_from_icr`` likewise and ``speed_along_force`` (it drives with the
+  component of F along its heading, so a repulsion from ahead stops and turns it instead of pushing it
+  on); its attractor moves on along the path while an obstacle repels the robot (the class default).
 """
 
 from __future__ import annotations
@@ -20,15 +33,28 @@ from gerona.bench.tables import aggregate
 #: method → changes to the scenario (local planner + HBZ is the scenario's own set-up)
 METHODS: dict[str, dict[str, Any]] = {
     "local planner + HBZ": {},
-    "DWA": {"controller": {"name": "dynamic_window", "params": {}, "speed_law": {}}, "local_planner": None},
-    "potential field": {
-        "controller": {"name": "potential_field", "params": {}, "speed_law": {}},
+    "DWA": {
+        "controller": {
+            "name": "dynamic_window",
+            "params": {"velocity_from_icr": True, "max_ang_vel": 1.0},
+            "speed_law": {},
+        },
         "local_planner": None,
+    },
+    "potential field": {
+        "controller": {
+            "name": "potential_field",
+            "params": {"velocity_from_icr": True, "speed_along_force": True},
+            "speed_law": {},
+        },
+        "local_planner": None,
+        "speed": 1.0,
     },
 }
 METRICS = ("laps", "mean_speed_mps", "min_clearance_m", "mean_abs_error_m", "progress")
 OVAL_COLUMNS = (
     ("method", "method", 1.0, -1),
+    ("v_n", "v_n [m/s]", 1.0, 1),
     ("laps", "laps", 1.0, 2),
     ("collisions", "collisions", 1.0, -1),
     ("stops", "stops", 1.0, -1),
@@ -39,6 +65,7 @@ OVAL_COLUMNS = (
 )
 FIELD_COLUMNS = (
     ("method", "method", 1.0, -1),
+    ("v_n", "v_n [m/s]", 1.0, 1),
     ("runs", "fields", 1.0, -1),
     ("success", "collision-free completions", 1.0, -1),
     ("success_rate", "rate", 1.0, 2),
@@ -46,6 +73,16 @@ FIELD_COLUMNS = (
     ("mean_speed_mps", "mean speed [m/s]", 1.0, 2),
     ("min_clearance_m", "mean min clearance [m]", 1.0, 2),
 )
+
+
+def commanded_speed(method: str, part: str) -> float:
+    """v_n (m/s) of ``method`` on the oval (``part="oval"``) or the random fields."""
+    speed = METHODS[method].get("speed")
+    if speed is not None:
+        return float(speed)
+    from gerona.sim.runner import resolve_scenario
+
+    return float(resolve_scenario("summit_avoidance_oval" if part == "oval" else "summit_random_field").speed)
 
 
 def random_field(seed: int, *, n: int = 6) -> list[dict[str, Any]]:
@@ -100,9 +137,11 @@ def run(
     oval_rows = []
     for r in runs:
         if r["part"] == "oval":
-            oval_rows.append({k: r.get(k) for k in ("method", *METRICS, "collisions", "stops", "status")})
+            keys = ("method", *METRICS, "collisions", "stops", "status")
+            oval_rows.append({**{k: r.get(k) for k in keys}, "v_n": commanded_speed(r["method"], "oval")})
     fields = aggregate([r for r in runs if r["part"] == "field"], ("method",), METRICS)
     for row in fields:
+        row["v_n"] = commanded_speed(row["method"], "field")
         row["success"] = sum(
             1 for r in runs if r["part"] == "field" and r["method"] == row["method"] and r["success"]
         )
@@ -143,13 +182,14 @@ def plot(out_dir: Any) -> list[Any]:
             res.trajectory["y"],
             color=colour,
             lw=1.2,
-            label=f"{method}: {m.laps:.2f} laps, {m.collisions} coll., v̄ {m.mean_speed_mps:.2f} m/s",
+            label=f"{method} (v_n {commanded_speed(method, 'oval'):g} m/s): {m.laps:.2f} laps, "
+            f"{m.collisions} coll., v̄ {m.mean_speed_mps:.2f} m/s",
         )
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(fontsize=7, loc="upper right")
-    ax.set_title("summit_avoidance_oval: the oval ×3 with three boxes at v_n = 2.5 m/s", fontsize=9)
+    ax.set_title("summit_avoidance_oval: the oval ×3 with three boxes", fontsize=9)
     f = out / "bench_avoidance_oval.png"
     fig.savefig(f, dpi=120, bbox_inches="tight")
     plt.close(fig)

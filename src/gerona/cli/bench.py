@@ -171,14 +171,14 @@ def avoidance(
         return
     out_console.print(
         render(
-            "§5.7.1 in simulation: the 99.15 m oval ×3 with three boxes, v_n = 2.5 m/s",
+            "§5.7.1 in simulation: the 99.15 m oval ×3 with three boxes (v_n per method: column v_n)",
             res["rows"],
             av.OVAL_COLUMNS,
         )
     )
     out_console.print(
         render(
-            f"{seeds} seeded random obstacle fields (40 m path, 6 boxes, v_n = 2 m/s)",
+            f"{seeds} seeded random obstacle fields (40 m path, 6 boxes; v_n per method)",
             res["fields"],
             av.FIELD_COLUMNS,
         )

@@ -126,6 +126,7 @@ class Controller(ABC):
         self._projector: Projector | None = None
         self._segment: Any = None  # the active segment (None before set_path and after the goal)
         self._remaining_after = 0.0
+        self.goal_beyond_m = 0.0
         self.last_projection: Projection | None = None
 
     # -- lifecycle ---------------------------------------------------------------------------------
@@ -135,7 +136,16 @@ class Controller(ABC):
             raise ConfigError(f"controller {self.name!r} cannot drive reverse segments")
         self._seq = path
         self._seg_index = 0
+        self.goal_beyond_m = 0.0
         self._start_segment()
+
+    def set_goal_beyond(self, length_m: float) -> None:
+        """The goal lies ``length_m`` (m, ≥ 0) beyond the end of the path being followed (a local path
+        cut from a longer global one): the goal term of the speed law (eq. 3.8) then brakes for the real
+        goal, not for the end of each local path. Reset to 0 by :meth:`set_path`."""
+        if not (math.isfinite(length_m) and length_m >= 0):
+            raise ConfigError(f"goal_beyond must be a non-negative number of m, got {length_m}")
+        self.goal_beyond_m = float(length_m)
 
     def set_desired_speed(self, v_mps: float) -> None:
         """The nominal speed v_n (m/s, > 0); the speed laws scale it down."""
@@ -239,7 +249,8 @@ class Controller(ABC):
             obs.twist.omega,
             d_o,
             a_o,
-            proj.distance_to_end + self._remaining_after,  # the goal is the sequence's end, not a cusp
+            # the goal is the sequence's end (not a cusp), or beyond it (set_goal_beyond)
+            proj.distance_to_end + self._remaining_after + self.goal_beyond_m,
             not segment.forward,
         )
 

@@ -24,14 +24,19 @@ One control cycle, in the robot frame (x forward, y left):
    when there are many pairs), instant by instant, dropping the arcs that have hit. The objective scores
    the exact contact of the arc with the disc of radius r about the cloud point nearest to the first hit
    (continuous in (v, ω), so that arcs grazing a corner are ranked), the admissibility test uses the
-   conservative arc length up to the last free point.
+   conservative arc length up to the last free point. An arc tighter than L/(2π) is checked over one
+   full turn (free once, free for ever): over L its few points lay so far apart along a circle of a few
+   dm that the widened test radius blocked every slow turn of a robot next to an obstacle, which could
+   then only creep.
 4. **Admissible** V_a: eq. (5.11), v ≤ √(2·dist·v̇_b) and |ω| ≤ √(2·dist·ω̇_b) (with the sheet's |ω|), and
    the rollout itself is free over the horizon (dist ≥ v·T), so the chosen rollout never collides.
 5. **Objective** (eq. 5.14 with the sheet's fix of the heading term):
    ``G = angle_fact·(1 − |Δθ|/π) + disobst_fact·dist + v_fact·v``, maximised over V_r; σ, a constant
    factor, does not change the arg max and is dropped. Δθ = wrap(bearing of the target from the
    predicted pose at T − predicted heading ωT). With no admissible sample the robot brakes as hard as the
-   window allows on the freest arc (status OBSTACLE).
+   window allows on the freest arc (status OBSTACLE). With a cloud point within the footprint's
+   circumscribed radius + 5 cm of the reference point (only after such a stop) a turn could swing a
+   corner into it — the rollouts check the reference point — so the yaw rate only decreases, to 0.
 
 The target. The original aims at the path sample ≈ 2 m ahead of the robot's projection
 (``target="robot"``, ``lookahead_m=2.0``). Pointing the predicted heading *at* a point of a circle of
@@ -39,7 +44,20 @@ radius R leaves the robot inside it by ≈ R(1 − cos(l/R)), l the arc from the
 target: 0.42 m measured on the R = 3 m conformance circle. Default (``target="rollout"``): for each sample
 the target lies ``lookahead_m`` (0.3 m) beyond the arc length the rollout covers (s_T + v·T + l), so l stays
 short: 1.5 cm on R = 3 m. Linearised on a straight line this is a damped second-order lateral law
-(ζ ≈ 0.7 at 0.8 m/s with the defaults).
+(ζ ≈ 0.7 at 0.8 m/s with the defaults). The arc length s_T + v·T is that of the rollout's predicted
+position projected on the path (at the robot's projection, to first order), and l is at least
+|e_T|/tan(``approach_angle_rad``), e_T that position's lateral offset: a rollout that swerves 1 m off the
+path aims back at it at 30°, not at the point 0.3 m on — which, beside a box, lies in the box, so that
+the heading term steered every swerve back into the box's corner. (A subclass overriding
+:meth:`DynamicWindow._targets`, one target per v, keeps that hook.)
+
+Skid-steered robots (``velocity_from_icr``, off by default as in the original): the chosen (v, ω) is
+commanded through the robot's ICR model (eq. 4.2) and the rollouts carry the model's side slip
+v_y = −x_ICR·ω (eq. 4.3): the arcs are turned by β = atan2(v_y, v) and have curvature ω/√(v² + v_y²),
+and a turn on the spot moves the reference point on a circle of radius |x_ICR|. Without it the Summit
+XL's base (grass model) turns at ≈ 0.48 of the predicted rate and slips ≈ 0.28 m/s sideways at 1 rad/s:
+the swerves fall short and the robot stops in front of, or scrapes, the box (measured on the avoidance
+oval and fields, ``gerona bench avoidance``).
 
 Other choices (reference spec §4.17): the cycle replans every control period (the original every
 T_dwa = 0.125 s of wall time); the window is sampled on a grid (the original's 0.05 m/s, 0.05 rad/s steps
@@ -72,24 +90,34 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from gerona.control.base import Controller, ControlOutput, ControlStatus
+from gerona.control.dwa_rollouts import (  # arc_points, predict_pose: re-exported (they lived here)
+    _arc_points_doubling,
+    _safe,
+    arc_points,
+    disc_contact,
+    first_contact,
+    predict_pose,
+)
 from gerona.control.registry import register
 from gerona.observation import Observation
 from gerona.path import Projection
 from gerona.robots import Kinematics, VelocityCommand
 
+__all__ = [
+    "DynamicWindow",
+    "DynamicWindowParams",
+    "arc_points",
+    "disc_contact",
+    "first_contact",
+    "predict_pose",
+]
+
 _TARGETS = ("rollout", "robot")
 _ORIGINS = ("command", "measured")
 #: The fallback linear acceleration (m/s²) when the robot gives no finite limit: the original's lin_acc.
 _LIN_ACC_DEFAULT = 2.0
-#: The cull grid's cells are the largest test radius / this; a point is measured when a cloud point lies
-#: in the (2·this + 1)² cells about it (every cloud point within the radius does).
-_CULL_CELLS = 2
-#: Above this many (predicted point, cloud point) pairs the exact test uses a cKDTree.
-_KDTREE_MIN_PAIRS = 20_000
-_KAPPA_EPS = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,9 +143,16 @@ class DynamicWindowParams:
       footprint's circumscribed radius + 0.1 m (the original: 0.6).
     - ``max_ang_vel`` (rad/s, 0.5): |ω| limit (the original's; the robot's own limit applies too).
     - ``lookahead_m`` (m, 0.3): target distance, see ``target``.
+    - ``approach_angle_rad`` (rad, 30°; *new*): with ``target="rollout"`` the distance l beyond the rollout
+      is at least |e|/tan(approach angle), e the robot's lateral error (see the module notes).
     - ``target``: ``"rollout"``, the target lies ``lookahead_m`` beyond the arc length each rollout covers;
       ``"robot"``, one target ``lookahead_m`` ahead of the robot's projection (the original, with 2.0 m).
     - ``window_origin``: ``"command"`` (the last command, as the original) or ``"measured"``.
+    - ``velocity_from_icr`` (*new*, False): the chosen (v, ω) is the body velocity the rollouts predict;
+      the ``VelocityCommand`` sent is the one whose tread speeds under the base's nominal differential
+      model equal the robot's ICR-model tread speeds for it (eq. 4.2, as ``kinematic_hbz`` does). False
+      sends (v, ω) unchanged, as the original: on the Summit XL's grass model the base then realises only
+      ≈ 0.48 of ω, and every predicted arc is twice as sharp as the one driven.
     """
 
     angle_fact: float = 0.2
@@ -135,8 +170,10 @@ class DynamicWindowParams:
     obst_dist_thresh: float | None = None
     max_ang_vel: float = 0.5
     lookahead_m: float = 0.3
+    approach_angle_rad: float = math.radians(30.0)
     target: str = "rollout"
     window_origin: str = "command"
+    velocity_from_icr: bool = False
 
     def __post_init__(self) -> None:
         for name in ("angle_fact", "disobst_fact", "v_fact"):
@@ -160,6 +197,8 @@ class DynamicWindowParams:
                 "v_samples·w_samples·n_steps must be <= 1e6, got "
                 f"{self.v_samples * self.w_samples * self.n_steps}"
             )
+        if not 0.0 < self.approach_angle_rad < 0.5 * math.pi:
+            raise ValueError(f"approach_angle_rad must be in (0, pi/2), got {self.approach_angle_rad}")
         if self.target not in _TARGETS:
             raise ValueError(f"target must be one of {_TARGETS}, got {self.target!r}")
         if self.window_origin not in _ORIGINS:
@@ -179,146 +218,6 @@ def _window(a: float, rate_dt: float, lo: float, hi: float) -> tuple[float, floa
         return w_lo, w_hi
     x = min(max(min(max(a, lo), hi), a - rate_dt), a + rate_dt)  # towards [lo, hi] by at most rate_dt
     return x, x
-
-
-def _safe(kappa: np.ndarray) -> np.ndarray:
-    return np.where(np.abs(kappa) < _KAPPA_EPS, np.copysign(_KAPPA_EPS, kappa), kappa)
-
-
-def arc_points(kappa: np.ndarray, ell: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Points at arc lengths ``ell`` (K,) m along arcs of curvature ``kappa`` (any shape, 1/m) that start at
-    the origin heading along +x: x = sin(κℓ)/κ, y = 2 sin²(κℓ/2)/κ, shape ``kappa.shape + (K,)``.
-
-    These are eqs. (5.7)–(5.10) for constant (v, ω) with κ = ω/v, ℓ = v·t (the sheet's corrected F_x).
-    """
-    k = _safe(np.asarray(kappa, dtype=float))[..., None]
-    phi = k * ell
-    sh = np.sin(0.5 * phi)
-    return np.sin(phi) / k, 2.0 * sh * sh / k
-
-
-def _arc_points_doubling(kappa: np.ndarray, h: float, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`arc_points` (M,) × (n + 3,) at ℓ = h·(1, 2, 4, 8, 16, 24, …, 8n), with one complex exponential
-    per arc: e^{iκℓ} by squaring and a running product, then x + iy = (e^{iκℓ} − 1)/(iκ)."""
-    k = _safe(kappa)
-    z = np.empty((len(k), n + 3), dtype=complex)
-    z[:, 0] = np.exp(1j * h * k)
-    z[:, 1] = z[:, 0] * z[:, 0]
-    z[:, 2] = z[:, 1] * z[:, 1]
-    z[:, 3:] = (z[:, 2] * z[:, 2])[:, None]
-    np.cumprod(z[:, 3:], axis=1, out=z[:, 3:])
-    kk = k[:, None]
-    return z.imag / kk, (1.0 - z.real) / kk
-
-
-def predict_pose(v: float, omega: float, t: float) -> tuple[float, float, float]:
-    """Pose (x, y, θ) after ``t`` s at constant (v, ω) from the origin heading +x (eqs. 5.7–5.10)."""
-    if abs(omega) < 1e-9:
-        return v * t, 0.0, omega * t
-    return v * math.sin(omega * t) / omega, v * (1.0 - math.cos(omega * t)) / omega, omega * t
-
-
-class _Nearest:
-    """Nearest cloud point to query points: brute force for few pairs, else a cKDTree (built once, on
-    first need)."""
-
-    def __init__(self, cloud: np.ndarray, r_max: float) -> None:
-        self.cloud, self.r_max = cloud, r_max
-        self._tree: cKDTree | None = None
-
-    def __call__(self, px: np.ndarray, py: np.ndarray, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Is a cloud point within ``radius[i]`` (≤ r_max) of (px[i], py[i]), and the nearest one's index."""
-        cloud = self.cloud
-        if self._tree is None and len(px) * len(cloud) <= _KDTREE_MIN_PAIRS:
-            ex = px[:, None] - cloud[None, :, 0]
-            ey = py[:, None] - cloud[None, :, 1]
-            d2 = ex * ex + ey * ey
-            j = np.argmin(d2, axis=1)
-            return d2[np.arange(len(px)), j] <= radius * radius, j
-        if self._tree is None:
-            self._tree = cKDTree(cloud)
-        d, j = self._tree.query(np.column_stack([px, py]), k=1, distance_upper_bound=self.r_max)
-        return d <= radius, np.minimum(j, len(cloud) - 1)
-
-
-def first_contact(
-    px: np.ndarray,
-    py: np.ndarray,
-    cloud: np.ndarray,
-    radius: np.ndarray | float,
-    reach: float,
-    *,
-    bound: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For predicted points (M, K), K along each arc: does each arc hit (a cloud point within the point's
-    ``radius``, an array broadcasting to (M, K) or a number), the index of its first hit (0 when none) and
-    of the cloud point nearest to that hit.
-
-    ``reach`` (m) bounds |point| and |cloud point| − radius; ``bound`` (K,), if given, bounds |point| per
-    instant (e.g. the arc length). Exact: instants whose points are all nearer the origin than the nearest
-    cloud point less the radius are skipped; a coarse grid of cells half as wide as the largest radius
-    marks the points with an occupied cell among their 5×5 neighbours (every cloud point within the radius
-    of a point lies in one of them); only those are measured, instant by instant, and an arc that has hit is
-    not measured further.
-    """
-    radius = np.broadcast_to(np.asarray(radius, dtype=float), px.shape)
-    m = px.shape[0]
-    hit = np.zeros(m, dtype=bool)
-    first = np.zeros(m, dtype=np.intp)
-    which = np.zeros(m, dtype=np.intp)
-    r_k = radius.max(axis=0)
-    if bound is None:
-        bound = np.max(np.hypot(px, py), axis=0)
-    d0 = float(np.sqrt(np.min(cloud[:, 0] * cloud[:, 0] + cloud[:, 1] * cloud[:, 1])))
-    ks = np.flatnonzero(bound >= d0 - r_k)  # a point p is at least d0 − |p| from every cloud point
-    if not len(ks):
-        return hit, first, which
-    r_max = float(r_k[ks].max())
-    cell = r_max / _CULL_CELLS
-    g = _CULL_CELLS
-    n = int(2.0 * reach / cell) + 2
-    occ = np.zeros((n + 2 * g, n + 2 * g), dtype=bool)
-    ij = ((cloud + reach) / cell).astype(np.intp) + g
-    occ[ij[:, 0], ij[:, 1]] = True
-    near = np.zeros((n, n), dtype=bool)
-    for di in range(2 * g + 1):
-        for dj in range(2 * g + 1):
-            near |= occ[di : di + n, dj : dj + n]
-    sx, sy = px[:, ks], py[:, ks]
-    jx = np.clip(((sx + reach) / cell).astype(np.intp), 0, n - 1)
-    jy = np.clip(((sy + reach) / cell).astype(np.intp), 0, n - 1)
-    flagged = near[jx, jy]
-    nearest = _Nearest(cloud, r_max)
-    for c in np.flatnonzero(flagged.any(axis=0)):
-        idx = np.flatnonzero(flagged[:, c] & ~hit)
-        if not len(idx):
-            continue
-        k = ks[c]
-        h, q = nearest(sx[idx, c], sy[idx, c], radius[idx, k])
-        idx = idx[h]
-        hit[idx] = True
-        first[idx] = k
-        which[idx] = q[h]
-    return hit, first, which
-
-
-def disc_contact(kappa: np.ndarray, qx: np.ndarray, qy: np.ndarray, r: float) -> np.ndarray:
-    """Arc length (m) at which the arc of curvature ``kappa`` from the origin (heading +x) first comes
-    within ``r`` of the point (qx, qy); inf if it never does. Elementwise, exact, stable as κ → 0.
-
-    With S = √((1 − κq_y)² + (κq_x)²): the signed distance of q from the arc's circle is
-    δ = (2 q_y sgn κ − |q|²|κ|)/(1 + S), q's angle about the centre from the start ψ = atan2(|κ|q_x, 1 − κq_y)
-    in [0, 2π), the half angle of the contact a = 2 asin(|κ|√(r² − δ²)/(2√S)); contact at (ψ − a)/|κ|.
-    """
-    k = _safe(kappa)
-    ak = np.abs(k)
-    u = 1.0 - k * qy
-    big_s = np.sqrt(u * u + (k * qx) ** 2)
-    delta = (2.0 * qy * np.sign(k) - (qx * qx + qy * qy) * ak) / (1.0 + big_s)
-    rest = r * r - delta * delta
-    psi = np.arctan2(ak * qx, u) % (2.0 * np.pi)
-    a = 2.0 * np.arcsin(np.minimum(1.0, ak * np.sqrt(np.maximum(rest, 0.0)) / (2.0 * np.sqrt(big_s))))
-    return np.where(rest >= 0.0, np.maximum(psi - a, 0.0) / ak, np.inf)
 
 
 @register
@@ -346,6 +245,11 @@ class DynamicWindow(Controller):
         self.obst_dist_thresh = (
             p.obst_dist_thresh if p.obst_dist_thresh is not None else self.robot.footprint.radius + 0.1
         )
+        #: a cloud point closer than this (m) may be hit by the footprint turning on the spot
+        self._turn_radius = self.robot.footprint.radius + 0.05
+        icr = self.robot.icr
+        #: the ICR model the commands are converted through (None: sent as they are, see velocity_from_icr)
+        self._icr = icr if p.velocity_from_icr and icr is not None and icr != self.robot.nominal_icr else None
         self._u_v = np.linspace(0.0, 1.0, p.v_samples)
         self._u_w = np.linspace(0.0, 1.0, p.w_samples)
         # predicted points per unit of the clearance length: n_steps even ones, three more near the start
@@ -356,6 +260,7 @@ class DynamicWindow(Controller):
         #: the last choice (v ≥ 0 of the virtual forward robot, ω) and its clearance dist (m)
         self.last_choice: tuple[float, float] | None = None
         self.last_clearance_m = math.inf
+        self._d_near = math.inf  # distance of the nearest cloud point (m), this cycle
 
     @property
     def num_rollouts(self) -> int:
@@ -396,16 +301,26 @@ class DynamicWindow(Controller):
             & (vv * t_h <= safe)
         )
         # eq. (5.14): heading term, the target's bearing from the predicted pose at T
-        tx, ty = self._targets(obs, proj, segment, v, fwd)  # (V,) or (1,)
         ws = _safe(w)
         phi = ws * t_h
         sh = np.sin(0.5 * phi)
-        ex, ey = vv * (np.sin(phi) / ws), vv * (2.0 * sh * sh / ws)  # (V, W), eqs. (5.7)–(5.10)
-        dtheta = np.arctan2(ty[:, None] - ey, tx[:, None] - ex) - phi
+        vy = -self._slip(fwd) * w[None, :]  # (1, W): the ICR model's side slip v_y = −x_ICR·ω (eq. 4.3)
+        # (V, W), eqs. (5.7)–(5.10) for the body velocity (v, v_y, ω)
+        ex = (vv * np.sin(phi) - vy * 2.0 * sh * sh) / ws
+        ey = (vv * 2.0 * sh * sh + vy * np.sin(phi)) / ws
+        tx, ty = self._aim(obs, proj, segment, v, ex, ey, fwd)  # (V, W), or broadcasting to it
+        dtheta = np.arctan2(ty - ey, tx - ex) - phi
         dtheta = np.abs((dtheta + np.pi) % (2.0 * np.pi) - np.pi)
         g = p.angle_fact * (1.0 - dtheta / np.pi) + p.disobst_fact * dist + p.v_fact * vv
 
         status, reason = ControlStatus.OKAY, ""
+        d_near = self._d_near  # set by _clearance
+        if d_near < self._turn_radius:
+            # a cloud point within the footprint's turning circle: a rotation could swing a corner into it
+            # (the rollouts check the reference point only), so the yaw rate only decreases
+            low = np.abs(w) <= np.abs(w).min() + 1e-12
+            admissible &= low[None, :]
+            dist = np.where(low[None, :], dist, -np.inf)
         if admissible.any():
             i = int(np.argmax(np.where(admissible, g, -np.inf)))
         else:
@@ -414,6 +329,8 @@ class DynamicWindow(Controller):
             status, reason = ControlStatus.OBSTACLE, "dynamic_window: no admissible velocity"
         iv, iw = divmod(i, len(w))
         v_c, w_c = float(v[iv]), float(w[iw])
+        if d_near < self._turn_radius and w_lo <= 0.0 <= w_hi:
+            w_c = 0.0  # (the grid need not hold ω = 0 exactly: no creeping rotation)
         self._v_cmd, self._w_cmd = sign * v_c, w_c
         self.last_choice = (v_c, w_c)
         self.last_clearance_m = float(dist[iv, iw])
@@ -425,7 +342,22 @@ class DynamicWindow(Controller):
             "heading_error_pred": float(dtheta[iv, iw]),
             "admissible": float(np.count_nonzero(admissible)),
         }
-        return ControlOutput(VelocityCommand(sign * v_c, w_c), status, reason, debug)
+        return ControlOutput(self._command(sign * v_c, w_c), status, reason, debug)
+
+    def _slip(self, fwd: bool) -> float:
+        """x_ICR (m) of the rollouts' model: 0 unless the commands use the ICR model; mirrored backwards."""
+        icr = self._icr
+        if icr is None:
+            return 0.0
+        return icr.x_icr if fwd else -icr.x_icr
+
+    def _command(self, v: float, omega: float) -> VelocityCommand:
+        """The command realising the body velocity (v, ω) (see ``velocity_from_icr``)."""
+        icr = self._icr
+        if icr is None:
+            return VelocityCommand(v, omega)
+        vl, vr = icr.track_speeds(v, omega)  # eq. (4.2), in the real vehicle's frame (v < 0 in reverse)
+        return VelocityCommand(0.5 * (vl + vr), (vr - vl) / (2.0 * self.robot.half_track_m))
 
     def clearance_length(self, v_max: float) -> float:
         """L (m): the arc length every rollout is checked along when the fastest sample is ``v_max``."""
@@ -440,60 +372,117 @@ class DynamicWindow(Controller):
         length = self.clearance_length(float(v[-1]))
         dist = np.full((len(v), len(w)), length)
         cloud = obs.obstacles
+        self._d_near = math.inf
         if not len(cloud):
             return dist, dist, length
         d2 = cloud[:, 0] * cloud[:, 0] + cloud[:, 1] * cloud[:, 1]
-        limit = min(self.obst_dist_thresh, math.sqrt(float(d2.min())))  # inside r: come no closer
+        self._d_near = math.sqrt(float(d2.min()))
+        limit = min(self.obst_dist_thresh, self._d_near)  # inside r: come no closer
         if not limit > 0.0:
             return dist, dist, length  # a point at the reference point: nothing to measure against
         ell = self._u_ell * length  # (K,)
         gap = np.diff(ell, prepend=0.0)
         reach = length + limit + float(gap.max())
         near = d2 <= reach * reach
-        moving = v > 1e-9  # v = 0: a turn on the spot, which does not move the reference point
+        # v = 0: a turn on the spot, which moves the reference point only by the side slip (on a circle of
+        # radius |x_ICR| about the ICR)
+        moving = (v > 1e-9) | (self._slip(fwd) != 0.0)
         if not (near.any() and moving.any()):
             return dist, dist, length
         cloud = cloud[near] if fwd else -cloud[near]  # the virtual forward robot looks the other way
-        kappa = (w[None, :] / v[moving][:, None]).ravel()  # (V'·W,)
-        px, py = _arc_points_doubling(kappa, ell[3] / 8.0, len(ell) - 3)  # (V'·W, K) at self._u_ell·L
+        vm = v[moving][:, None]
+        vy = -self._slip(fwd) * w[None, :]  # side slip of the ICR model: the arcs turn by β = atan2(v_y, v)
+        kappa = (w[None, :] / np.maximum(np.hypot(vm, vy), 1e-12)).ravel()  # (V'·W,); v = ω = 0: straight
+        beta = np.arctan2(vy, vm).ravel() if vy.any() else None
+        ak = np.abs(kappa)
+        # an arc tighter than L/(2π) is checked over one full turn only: a circle free once is free for ever
+        # (and its points, L apart along a circle of a few dm, would be too far apart to test sharply)
+        scale = np.minimum(1.0, 2.0 * np.pi / np.maximum(ak * length, 1e-300))[:, None]  # (M, 1)
+        ell_m, gap_m = scale * ell, scale * gap  # (M, K)
+        px, py = _arc_points_doubling(kappa, scale[:, 0] * ell[3] / 8.0, len(ell) - 3)  # (M, K) at ell_m
+        if beta is not None:
+            cb, sb = np.cos(beta)[:, None], np.sin(beta)[:, None]
+            px, py = cb * px - sb * py, sb * px + cb * py
         # a stretch of arc between two points keeps `limit` from a cloud point that is at least
         # √((limit + sagitta)² + gap²/4) from both ends (the chord's half length, and the sagitta
         # (1 − cos(gap·κ/2))/|κ| ≤ min(gap²|κ|/8, 2/|κ|) by which the arc leaves its chord); a point's test
         # radius is the larger of its two stretches'
-        ak = np.abs(kappa)[:, None]
-        sag = np.minimum(gap * gap * ak / 8.0, 2.0 / np.maximum(ak, 1e-300))
-        seg = np.sqrt((limit + sag) ** 2 + 0.25 * gap * gap)  # (M, K): the stretch ending at each point
+        sag = np.minimum(gap_m * gap_m * ak[:, None] / 8.0, 2.0 / np.maximum(ak[:, None], 1e-300))
+        seg = np.sqrt((limit + sag) ** 2 + 0.25 * gap_m * gap_m)  # (M, K): the stretch ending at each point
         radius = seg.copy()
         radius[:, :-1] = np.maximum(seg[:, :-1], seg[:, 1:])
         hit, first, q = first_contact(px, py, cloud, radius, reach, bound=ell)
         # conservative: the arc is free up to the last point before the first hit
-        ell0 = np.concatenate(([0.0], ell))
-        safe = np.where(hit, ell0[first], length)
+        rows = np.arange(len(kappa))
+        before = np.where(first > 0, ell_m[rows, np.maximum(first - 1, 0)], 0.0)
+        safe = np.where(hit, before, length)
         # score: the exact contact with the disc about the cloud point nearest to the first hit, which
         # lies between that point and the one before (continuous in (v, ω) as long as q stays the same)
-        contact = disc_contact(kappa, cloud[q, 0], cloud[q, 1], limit)
-        score = np.where(hit, np.clip(contact, safe, ell[first]), length)
+        qx, qy = cloud[q, 0], cloud[q, 1]
+        if beta is not None:  # the point in the frame of the arc's initial direction
+            cb, sb = np.cos(beta), np.sin(beta)
+            qx, qy = cb * qx + sb * qy, cb * qy - sb * qx
+        contact = disc_contact(kappa, qx, qy, limit)
+        score = np.where(hit, np.clip(contact, safe, ell_m[rows, first]), length)
         shape = (-1, len(w))
         dist_safe = dist.copy()
         dist_safe[moving] = safe.reshape(shape)
         dist[moving] = score.reshape(shape)
         return dist_safe, dist, length
 
+    def _aim(
+        self,
+        obs: Observation,
+        proj: Projection,
+        segment: Any,
+        v: np.ndarray,
+        ex: np.ndarray,
+        ey: np.ndarray,
+        fwd: bool,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Targets of the heading term in the virtual robot frame, broadcasting to (V, W).
+
+        ``target="rollout"``: one per predicted position (ex, ey) at T (see the module notes). A subclass
+        that overrides :meth:`_targets` (one target per v, or one) keeps that hook."""
+        if type(self)._targets is not DynamicWindow._targets or self.params.target != "rollout":
+            tx, ty = self._targets(obs, proj, segment, v, fwd)
+            return tx[:, None], ty[:, None]
+        p: DynamicWindowParams = self.params
+        # the predicted position in the path frame at the robot's projection (tangent, normal)
+        th_e = proj.heading_error if fwd else (proj.heading_error + math.pi)
+        c_e, s_e = math.cos(th_e), math.sin(th_e)
+        along = ex * c_e - ey * s_e
+        lat = proj.lateral_error + ex * s_e + ey * c_e
+        # l ≥ |e_T|/tan(approach): a rollout that ends e_T off the path (a swerve) aims back at it at most
+        # at the approach angle, not across at the point beside it (which may lie in the obstacle)
+        ell = np.maximum(p.lookahead_m, np.abs(lat) / math.tan(p.approach_angle_rad))
+        return self._to_robot(obs, segment, proj.s + along + ell, fwd)
+
     def _targets(
         self, obs: Observation, proj: Projection, segment: Any, v: np.ndarray, fwd: bool
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Target points in the virtual robot frame (one per v, or one), on the path or its last tangent."""
+        """Target points in the virtual robot frame, one per v (``"rollout"``: ``lookahead_m``, at least
+        |e|/tan(approach angle), beyond the arc length v·T the rollout covers, e the robot's lateral error)
+        or one (``"robot"``), on the path or its last tangent. (:meth:`_aim` refines "rollout" per
+        predicted position; this is the hook a subclass may override.)"""
         p: DynamicWindowParams = self.params
         if p.target == "rollout":
-            s = proj.s + v * p.horizon_s + p.lookahead_m
+            ell = max(p.lookahead_m, abs(proj.lateral_error) / math.tan(p.approach_angle_rad))
+            s = proj.s + v * p.horizon_s + ell
         else:
             s = np.array([proj.s + p.lookahead_m])
+        return self._to_robot(obs, segment, s, fwd)
+
+    @staticmethod
+    def _to_robot(obs: Observation, segment: Any, s: np.ndarray, fwd: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The path points at arc lengths ``s`` (any shape; beyond the end on the last tangent) in the
+        virtual robot frame."""
         length = segment.length
         sc = np.minimum(s, length)
         x = np.interp(sc, segment.s, segment.x)
         y = np.interp(sc, segment.s, segment.y)
         over = s - length
-        if over[-1] > 0.0:
+        if over.max() > 0.0:
             over = np.maximum(over, 0.0)
             th_end = float(segment.theta[-1])
             x = x + over * math.cos(th_end)

@@ -32,7 +32,22 @@ How α becomes a command, per kinematics:
 
 Speed: v = v_n·ξ, the exponential law of eq. (3.10) (the original drives at the constant v_n: pass
 ``speed_law={"enabled": False}``), clamped to the robot's limits by the base. The original's ω clamp
-``max_angular_velocity`` (0.8 rad/s) applies to the unicycle and omni yaw rates.
+``max_angular_velocity`` (0.8 rad/s) applies to the unicycle and omni yaw rates. ``speed_along_force``
+(*new*, off by default): a unicycle robot drives at v·max(0, cos α), the part along its heading of a
+velocity v along F, and still turns at the rate of speed v: a repulsion from ahead stops it and turns it
+on the spot, where the original drives on at v into the obstacle while it turns (measured: it scraped
+a box's corner at 1 m/s).
+
+The moving attractor (*new*, ``attractor_max_lead_m``, 6 m). A box on the path is the method's local
+minimum: F_rep from ahead cancels F_att and the robot stands in front of the box (the original's
+attractor, 1 m past the projection, lies in the box for as long as the robot does not progress). While
+an obstacle lies within ρ₀ the attractor therefore moves on along the path at the commanded speed, up to
+``attractor_max_lead_m`` past the projection; with none it waits for the robot to catch up (it never
+moves back, which would jerk the heading). Once it is past the box, F_att pulls the robot round it. With
+no obstacle it stays ``attractor_dist_m`` ahead as the original (conformance unchanged).
+
+``velocity_from_icr`` (*new*, off by default): unicycle commands of a skid-steered robot go through its
+ICR model, as ``kinematic_hbz`` does.
 
 Reverse segments (not omni): the original only flips the speed's sign, which steers the wrong way when
 backing up; here the robot is a forward vehicle with heading θ + π (pure_pursuit.py explains the sign of
@@ -75,6 +90,16 @@ class PotentialFieldParams:
     - ``steering``: ``"arc"`` (default) or ``"proportional"`` (the original's ω = k_ω α), see the module.
     - ``k_omega`` (1/s, 1.0): gain of the proportional steering and of the omni robot's rotation.
     - ``rho_min_m`` (m, 0.05): obstacle distances below this count as this (singularity guard).
+    - ``attractor_max_lead_m`` (m, 6.0; *new*): while an obstacle repels the robot (ρ ≤ ρ₀) the attractor
+      keeps moving along the path at the commanded speed, up to this far ahead of the projection (see the
+      module notes); ``attractor_dist_m`` or less: the original's attractor tied to the projection.
+    - ``speed_along_force`` (*new*, False): unicycle robots drive at v·max(0, cos α), the component along
+      the heading of a velocity v along F (a force pointing sideways or back turns the robot on the spot,
+      at the yaw rate of speed v); False: the original's speed v whatever F's direction.
+    - ``velocity_from_icr`` (*new*, False): unicycle commands of a skid-steered robot go through its ICR
+      model as ``kinematic_hbz`` does (eq. 4.2: the ``VelocityCommand`` whose nominal tread speeds equal
+      the model's for the law's (v, ω)); False sends (v, ω) unchanged, as the original (on the Summit XL's
+      grass model the base then realises ≈ 0.48 of ω).
     """
 
     k_att: float = 0.2
@@ -85,6 +110,9 @@ class PotentialFieldParams:
     steering: str = "arc"
     k_omega: float = 1.0
     rho_min_m: float = 0.05
+    attractor_max_lead_m: float = 6.0
+    speed_along_force: bool = False
+    velocity_from_icr: bool = False
 
     def __post_init__(self) -> None:
         for name in ("k_att", "dist_thres", "max_angular_velocity", "attractor_dist_m", "k_omega"):
@@ -93,6 +121,8 @@ class PotentialFieldParams:
                 raise ValueError(f"{name} must be > 0, got {v}")
         if not self.k_rep >= 0:
             raise ValueError(f"k_rep must be >= 0, got {self.k_rep}")
+        if not self.attractor_max_lead_m > 0:
+            raise ValueError(f"attractor_max_lead_m must be > 0, got {self.attractor_max_lead_m}")
         if not 0 < self.rho_min_m < self.dist_thres:
             raise ValueError(f"rho_min_m must be in (0, dist_thres={self.dist_thres}), got {self.rho_min_m}")
         if self.steering not in _STEERING:
@@ -138,11 +168,38 @@ class PotentialField(Controller):
         super().__init__(*args, **kwargs)
         #: |ω| clamp (rad/s) of unicycle and omni robots
         self._w_max = min(self.params.max_angular_velocity, self.robot.limits.max_yaw_rate_rps)
+        #: arc length (m) of the attractor on the active segment (None: at ``attractor_dist_m`` ahead)
+        self._s_att: float | None = None
+        icr = self.robot.icr
+        #: the ICR model unicycle commands go through (None: sent as they are)
+        use = self.params.velocity_from_icr and icr is not None and self.robot.kinematics.is_unicycle_like
+        self._icr = icr if use and icr != self.robot.nominal_icr else None
+
+    def on_segment_start(self, segment: Any) -> None:
+        self._s_att = None
+
+    def _advance_attractor(self, obs: Observation, proj: Projection, v: float, dt: float) -> None:
+        """Move the attractor: ``attractor_dist_m`` past the projection, or farther while an obstacle
+        repels the robot — then it advances at the commanded speed v, up to ``attractor_max_lead_m`` ahead
+        (with no obstacle it waits for the robot to catch up)."""
+        p: PotentialFieldParams = self.params
+        s_min = proj.s + p.attractor_dist_m
+        prev = self._s_att
+        if prev is None or p.attractor_max_lead_m <= p.attractor_dist_m:
+            self._s_att = s_min
+            return
+        cloud = obs.obstacles
+        repelled = p.k_rep > 0.0 and len(cloud) and nearest_obstacle(cloud)[0] <= p.dist_thres
+        h = dt if 0.0 < dt < 1.0 else 0.0
+        s_att = prev + v * h if repelled else prev
+        self._s_att = max(s_min, min(s_att, proj.s + p.attractor_max_lead_m))
 
     def attractor(self, proj: Projection, segment: Any) -> tuple[float, float]:
-        """q_goal (m, world): ``attractor_dist_m`` of arc length past the projection (on the last tangent
-        beyond the segment's end)."""
+        """q_goal (m, world): ``attractor_dist_m`` of arc length past the projection, or the moving
+        attractor's point (module notes); on the last tangent beyond the segment's end."""
         s_goal = proj.s + self.params.attractor_dist_m
+        if self._s_att is not None:
+            s_goal = max(s_goal, self._s_att)
         if s_goal <= segment.length:
             gx, gy, _, _ = segment.point_at(s_goal)
             return gx, gy
@@ -169,6 +226,7 @@ class PotentialField(Controller):
         p: PotentialFieldParams = self.params
         kin = self.robot.kinematics
         v = self.desired_speed_mps * self.speed_factor(obs, proj, segment)
+        self._advance_attractor(obs, proj, v, dt)
         gx, gy = self.attractor(proj, segment)
         ax, ay, rx, ry = self.forces(obs, gx, gy)
         yaw = obs.pose.yaw
@@ -198,11 +256,21 @@ class PotentialField(Controller):
             phi = math.atan2(wb * sin_a, l_ah)  # eq. (6.20)
             front, rear = (phi, -phi) if fwd else (-phi, phi)
             return ControlOutput(BiSteerCommand(v_signed, front, rear), debug=debug)
-        # the curvature of eq. (6.18), or the original's proportional law
+        # the curvature of eq. (6.18) at the speed v, or the original's proportional law
         omega = v * 2.0 * sin_a / l_ah if p.steering == "arc" else p.k_omega * alpha
         w_max = self._w_max
         omega = -w_max if omega < -w_max else (w_max if omega > w_max else omega)
-        return ControlOutput(VelocityCommand(v_signed, omega), debug=debug)
+        if p.speed_along_force:  # drive with the component of the desired velocity along the heading
+            v_signed *= max(0.0, math.cos(alpha))
+        return ControlOutput(self._unicycle(v_signed, omega), debug=debug)
+
+    def _unicycle(self, v: float, omega: float) -> VelocityCommand:
+        """The command realising the body velocity (v, ω) (see ``velocity_from_icr``)."""
+        icr = self._icr
+        if icr is None:
+            return VelocityCommand(v, omega)
+        vl, vr = icr.track_speeds(v, omega)  # eq. (4.2), real vehicle frame (v < 0 backwards)
+        return VelocityCommand(0.5 * (vl + vr), (vr - vl) / (2.0 * self.robot.half_track_m))
 
     def _omni(
         self, p: PotentialFieldParams, fx: float, fy: float, yaw: float, v: float, fwd: bool, delta: float

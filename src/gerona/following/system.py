@@ -152,6 +152,9 @@ class PersonFollowingSystem:
         self.tracker = tracker if tracker is not None else KalmanTracker(TrackerParams())
         self.local_planner = local_planner
         self.avoider = avoider
+        set_velocity = getattr(local_planner, "set_velocity", None)
+        if set_velocity is not None:  # the planner sizes its steps for the following speed (spec §8.4)
+            set_velocity(controller.desired_speed_mps)
         self.params = p = params if params is not None else FollowingParams()
         #: moving-obstacle prediction (`gerona.safety.moving_obstacles`), None = every point is static
         self.movers = (

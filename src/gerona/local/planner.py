@@ -34,6 +34,9 @@ sets the original's):
   only on the first subpath); a reverse first segment is refused.
 - **Step length** from the commanded (goal) velocity ``velocity_mps`` (the original's measured-speed
   running mean is dead code, spec §6.1): step = step_scale·v·update_interval, look-ahead max_depth·step.
+  The :class:`~gerona.navigation.Follower` sets v to the task's speed (:meth:`LocalPlanner.set_velocity`,
+  the original's "planner velocity := goal velocity"; before, a robot at 2.5 m/s planned 1.5 m local
+  paths for 1 m/s). The measured speed sizes only the front safety area.
 - **Curvature bound**: TH = max_steering_angle, further limited by a steered robot's steering limit and
   by the yaw-rate limit at the planning speed (κ ≤ ω_max/v); the unsteered robots use the original's
   L = 0.458 m.
@@ -45,26 +48,53 @@ sets the original's):
 - **A\* batches**: A* expands the ``astar_batch`` best open nodes together (vectorised); 1 = strict A*.
   Children are measured together with their own children (one numpy pass for two levels), which
   changes no result.
+
+Following the global path (all *new*; measured on ``summit_avoidance_oval`` at 2.5 m/s, mean |e| to the
+global path 1.26 m before, ≈ 0.2 m after; each has a switch, all off in :meth:`as_implemented`):
+
+- **The search never turns back to the path.** With f = score + h the A* dives along its straight branch:
+  a turning node costs w_κ|κ| + w_Δκ|Δκ| (≈ 8 with κ_max ≈ 1.2 /m) while its d2p gain is a few cm, so no
+  branch of a robot 0.2–1 m off the path returns to it, and the restructured arc to the best leaf is
+  straight (the robot drove the corridor's 2.5 m edge). ``path_targets``: the global path's point one
+  look-ahead past the projection competes as a leaf of the restructuring (its arc measured and ranked by
+  its value h + score): pure-pursuit-like convergence, taken whenever that arc is valid.
+- **Global path when clear** (``global_when_clear``): within the hand-over distance/heading of the
+  global path, if the next look-ahead of it keeps the safety polygon (with the front area) clear of the
+  cloud, that piece is the local path; no search (single arcs cannot follow a straight-to-curve
+  transition, ≈ 0.2 m inside at each). Then the arc to the path target is skipped too (it is about the
+  same piece).
+- **Hand-over** (``handover_m``, ``handover_rad``): near the previous local path the root takes that
+  path's tangent at the robot's projection, not the body yaw. A skid-steered robot on a curve yaws inwards
+  of its path (HBZ's side-slip feed-forward, 4–5° on R = 6 m): a root on the body yaw turned every new
+  local path inwards and the robot spiralled 0.2–0.3 m inside the curves. (The root curvature is the
+  previous path's, as the original.)
+- **Consistency** (``consistency_weight``): the restructuring's ranking adds w·(distance of a
+  candidate's end from the previous local path, extended along its end tangent): a box straight ahead no
+  longer makes successive local paths flip between passing left and right.
+- **Escape** (``escape``): when no successor of the root keeps the safety polygon clear but the bare
+  footprint is clear (a tracking error took the robot inside its margin), the search is repeated with the
+  bare footprint and nodes must keep at least min(margin, 0.9 × the present clearance): the robot leaves
+  instead of standing there for ever.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields, replace
-from enum import StrEnum
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from gerona.errors import ConfigError, PlanningError
 from gerona.geometry import Pose2D, transform_points
+from gerona.local.params import LocalPlannerParams
 from gerona.local.restructure import Reconnection, restructure
+from gerona.local.result import LocalPlanResult, LocalPlanStatus
 from gerona.local.scoring import (
     ObstacleField,
     PathWindow,
     SafetyShape,
-    Weights,
 )
 from gerona.local.tree import (
     NodeTree,
@@ -75,205 +105,30 @@ from gerona.local.tree import (
     sample_edges,
     steering_curvatures,
 )
-from gerona.local.variants import Evaluator, Variant, get_variant, search_astar, search_bfs
+from gerona.local.variants import (
+    Evaluator,
+    SearchOutcome,
+    Variant,
+    get_variant,
+    search_astar,
+    search_bfs,
+)
 from gerona.observation import Observation
-from gerona.path import Path, PathSequence, Projector
+from gerona.path import Path, PathSequence, Projection, Projector
 from gerona.robots import Kinematics, RobotModel
+
+__all__ = [
+    "GRAVITY_MPS2",
+    "ORIGINAL_AXLE_M",
+    "LocalPlanResult",
+    "LocalPlanStatus",
+    "LocalPlanner",
+    "LocalPlannerParams",
+]
 
 #: The original's hard-coded axle distance L (m) of the Summit XL (spec §6.1), used for unsteered robots.
 ORIGINAL_AXLE_M = 0.458
 GRAVITY_MPS2 = 9.81
-
-
-@dataclass(frozen=True)
-class LocalPlannerParams:
-    """Parameters of the high-speed local planner; defaults = the original's ``~local_planner/`` (spec §6).
-
-    Fields the original hard-codes (4.0 m, 0.8 m, 0.05 m, 0.12 m, L = 0.458 m) are parameters here with
-    those values; fields marked *new* have no counterpart. The original's ``safety_distance_surrounding``
-    (0.65) feeds only an unused "frontier" radius (spec §6.1) and is not reproduced; ``use_velocity`` is
-    not either (its effect is not specified).
-
-    Search: ``variant`` ``"HS_AStarGR"`` (``HS_BFS`` … ``HS_AStarGR`` or an alias, see
-    :mod:`gerona.local.variants`; the original's ``algorithm`` defaults to no local planner);
-    ``max_num_nodes`` 400; ``max_depth`` 10 (levels); ``intermediate_angles`` 0 (extra steering angles
-    between straight and ``max_steering_angle_deg`` 35°); ``step_scale`` 1.2 (step = step_scale·v·
-    update_interval, m); ``curve_segment_subdivisions`` 7 (output points per edge); ``update_interval_s``
-    0.125 s (replanning period); ``velocity_mps`` 1.0 m/s (the goal velocity v; the original takes it
-    from each goal); ``astar_batch`` 4 (*new*: nodes expanded together; 1 = strict A*).
-
-    Constraints: ``use_distance_to_path_constraint`` / ``use_distance_to_obstacle_constraint`` True;
-    ``distance_to_path_constraint_m`` 2.5 m, widened ×``corridor_obstacle_factor`` (4.0) where the
-    obstacle distance is ≤ ``obstacle_near_m`` (4.0 m, also the cost horizon of eq. 5.1);
-    ``obstacle_distance`` ``"footprint"`` (thesis, default) or ``"point"`` (as implemented, with
-    ``safety_distance_forward`` 0.55 m); ``safety_margin_m`` 0.1 m (*new*: static margin, REC);
-    ``braking_decel_mps2`` None (*new*: robot's deceleration limit, else g·``mu``, mu 0.1);
-    ``speed_scaled_front`` True (*new*: front area from the measured speed); ``axle_distance_m`` None
-    (robot wheelbase if steered, else the original's 0.458 m).
-
-    Scorers (0 ⇒ not added): ``score_weight_distance_to_path`` 3.5, ``…_delta_distance_to_path`` 1.5,
-    ``…_curvature`` 4.0, ``…_delta_curvature`` 3.0, ``…_level`` 1.5, ``…_distance_to_obstacles`` 5.0;
-    ``ef`` 2.0 m (k of eq. 5.1); ``obstacle_cost_offset_m`` 1.0 m (*new*: eq. 5.1 taken at d_min + offset
-    in footprint mode, 0 = literal); ``restructure_rank`` ``"value"`` (*new*; the original's ``"score"``).
-    Compatibility: ``signed_delta_curvature``, ``original_obstacle_cost``,
-    ``original_axle_offset`` (nodes are the axle centre of a virtual car, L/2 ahead of the rear axle: kinked
-    paths), ``replan_every_call`` (all False; :meth:`as_implemented` sets the original's behaviour).
-
-    Goal: ``goal_distance_m`` 0.8 (no search closer to the end), ``goal_tolerance_m`` 0.05 (a node this
-    close to the end is the goal node), ``min_path_length_m`` 0.12 (shorter local paths are a failure).
-
-    Raises:
-        ConfigError: a value out of range (the message names the field and the value).
-    """
-
-    variant: str = "HS_AStarGR"
-    update_interval_s: float = 0.125
-    velocity_mps: float = 1.0
-    max_num_nodes: int = 400
-    max_depth: int = 10
-    curve_segment_subdivisions: int = 7
-    intermediate_angles: int = 0
-    max_steering_angle_deg: float = 35.0
-    step_scale: float = 1.2
-    astar_batch: int = 4
-    use_distance_to_path_constraint: bool = True
-    use_distance_to_obstacle_constraint: bool = True
-    distance_to_path_constraint_m: float = 2.5
-    corridor_obstacle_factor: float = 4.0
-    obstacle_near_m: float = 4.0
-    obstacle_distance: str = "footprint"
-    safety_margin_m: float = 0.1
-    safety_distance_forward: float = 0.55
-    speed_scaled_front: bool = True
-    braking_decel_mps2: float | None = None
-    mu: float = 0.1
-    axle_distance_m: float | None = None
-    score_weight_distance_to_path: float = 3.5
-    score_weight_delta_distance_to_path: float = 1.5
-    score_weight_curvature: float = 4.0
-    score_weight_delta_curvature: float = 3.0
-    score_weight_level: float = 1.5
-    score_weight_distance_to_obstacles: float = 5.0
-    ef: float = 2.0
-    obstacle_cost_offset_m: float = 1.0
-    goal_distance_m: float = 0.8
-    goal_tolerance_m: float = 0.05
-    min_path_length_m: float = 0.12
-    signed_delta_curvature: bool = False
-    original_obstacle_cost: bool = False
-    original_axle_offset: bool = False
-    restructure_rank: str = "value"
-    replan_every_call: bool = False
-
-    def __post_init__(self) -> None:
-        get_variant(self.variant)
-
-        def need(name: str, ok: bool, what: str) -> None:
-            if not ok:
-                raise ConfigError(f"local planner: {name} must be {what}, got {getattr(self, name)!r}")
-
-        def number(v: object) -> bool:
-            return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-
-        for name in ("max_num_nodes", "max_depth", "curve_segment_subdivisions", "astar_batch"):
-            v = getattr(self, name)
-            need(name, isinstance(v, int) and not isinstance(v, bool) and v >= 1, "an integer >= 1")
-        ia = self.intermediate_angles
-        need(
-            "intermediate_angles",
-            isinstance(ia, int) and not isinstance(ia, bool) and ia >= 0,
-            "an integer >= 0",
-        )
-        for name in (
-            "update_interval_s", "velocity_mps", "step_scale", "distance_to_path_constraint_m",
-            "obstacle_near_m", "ef", "mu", "goal_tolerance_m",
-        ):  # fmt: skip
-            need(name, number(getattr(self, name)) and getattr(self, name) > 0, "a positive finite number")
-        nonneg = ["safety_margin_m", "safety_distance_forward", "goal_distance_m", "min_path_length_m"]
-        nonneg += ["obstacle_cost_offset_m"] + [
-            f.name for f in fields(self) if f.name.startswith("score_weight_")
-        ]
-        for name in nonneg:
-            need(name, number(getattr(self, name)) and getattr(self, name) >= 0, "a finite number >= 0")
-        steer, widen = self.max_steering_angle_deg, self.corridor_obstacle_factor
-        need("max_steering_angle_deg", number(steer) and 0 < steer < 90, "in (0, 90)")
-        need("corridor_obstacle_factor", number(widen) and widen >= 1, ">= 1")
-        need("restructure_rank", self.restructure_rank in ("value", "score"), "'value' or 'score'")
-        need("obstacle_distance", self.obstacle_distance in ("footprint", "point"), "'footprint' or 'point'")
-        for name in ("braking_decel_mps2", "axle_distance_m"):
-            v = getattr(self, name)
-            need(name, v is None or (number(v) and v > 0), "None or a positive number")
-
-    @classmethod
-    def as_implemented(cls, **changes: Any) -> LocalPlannerParams:
-        """The original's behaviour: point distance, signed curvature change, (1 + cos a_po), replanning
-        every call, strict A*; ``changes`` override fields."""
-        base: dict[str, Any] = {
-            "obstacle_distance": "point",
-            "signed_delta_curvature": True,
-            "original_obstacle_cost": True,
-            "replan_every_call": True,
-            "astar_batch": 1,
-            "speed_scaled_front": False,
-            "original_axle_offset": True,
-            "restructure_rank": "score",
-        }
-        base.update(changes)
-        return cls(**base)
-
-    @property
-    def weights(self) -> Weights:
-        return Weights(
-            self.score_weight_distance_to_path,
-            self.score_weight_delta_distance_to_path,
-            self.score_weight_curvature,
-            self.score_weight_delta_curvature,
-            self.score_weight_level,
-            self.score_weight_distance_to_obstacles,
-        )
-
-
-class LocalPlanStatus(StrEnum):
-    """How one planning call ended."""
-
-    SUCCESS = "success"  # a searched local path
-    FINAL_APPROACH = "final_approach"  # the remainder of the global path (closer than goal_distance_m)
-    GOAL_REACHED = "goal_reached"  # at the end of the global path: nothing left to plan
-    NO_PATH = "no_path"  # no collision-free local path: the caller must stop
-    NO_GLOBAL_PATH = "no_global_path"  # set_global_path was not called
-
-
-@dataclass(frozen=True, eq=False)
-class LocalPlanResult:
-    """One local plan: ``path`` (world frame, forward, None unless a path exists), ``status``, ``reason``.
-
-    Diagnostics: ``t`` (s, plan time), ``nodes`` (tree size), ``expansions`` (nodes expanded), ``time_s``
-    (wall clock), ``best_score`` (score of the chosen end node), ``restructured`` (the path is one arc of
-    the restructuring step), ``variant``, ``waypoints`` (K×3 node poses root → end, m/rad), ``kappa``
-    (rear-axle curvature per edge, 1/m) and ``extra`` (step, discretisation radius, front length …).
-    """
-
-    status: LocalPlanStatus
-    path: PathSequence | None = None
-    reason: str = ""
-    t: float = math.nan
-    nodes: int = 0
-    expansions: int = 0
-    time_s: float = 0.0
-    best_score: float = math.nan
-    restructured: bool = False
-    variant: str = ""
-    waypoints: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)), repr=False)
-    kappa: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
-    extra: dict[str, Any] = field(default_factory=dict, repr=False)
-
-    @property
-    def ok(self) -> bool:
-        return self.path is not None
-
-    @property
-    def length_m(self) -> float:
-        return self.path.total_length if self.path is not None else 0.0
 
 
 class LocalPlanner:
@@ -427,17 +282,34 @@ class LocalPlanner:
         }
         if remaining < p.goal_distance_m:
             return self._final_approach(gp, proj.s, pose, fieldobj, t, extra)
+        near_path = proj.distance <= p.handover_m and abs(proj.heading_error) <= p.handover_rad
+        if p.global_when_clear and near_path:
+            res = self._global_when_clear(gp, proj, fieldobj, shape, lookahead, t, extra)
+            if res is not None:
+                return res
         window = PathWindow(gp, proj.s - lookahead - 1.0, proj.s + 2.0 * lookahead + 1.0)
         kappas = steering_curvatures(math.atan(kappa_max * self.axle_m), self.axle_m, p.intermediate_angles)
         r_n = discretisation_radius(step, 1.0 / kappas[0])
         prims = motion_primitives(step, self.offset_m, kappas)
         ctx = Evaluator(p, self.tree, window, fieldobj, shape, step, prims, r_n)
-        ctx.init_root(pose, self._root_kappa(pose, proj.curvature), proj)
+        root_yaw, root_kappa = self._root_state(pose, proj.curvature)
+        root = pose if root_yaw == pose.yaw else Pose2D(pose.x, pose.y, root_yaw, pose.frame)
+        ctx.init_root(root, root_kappa, proj)
         extra.update(r_n=r_n, lookahead_m=lookahead)
-        if self.variant.is_astar:
-            out = search_astar(ctx, f_mode=self.variant.f_mode, batch=p.astar_batch)
-        else:
-            out = search_bfs(ctx)
+        out = self._search(ctx)
+        if out.best < 0 and p.escape and p.obstacle_distance == "footprint" and not fieldobj.empty:
+            # escape: a robot inside its safety margin (tracking error, a stop) may leave on paths that keep
+            # the bare footprint at least ~its present clearance from the cloud, instead of standing still
+            bare = fieldobj.clearance(
+                np.array([pose.x]), np.array([pose.y]), np.array([pose.yaw]), self._bare
+            )
+            clear = float(bare[0][0])
+            if clear > 0.0:
+                ctx = Evaluator(p, self.tree, window, fieldobj, self._bare, step, prims, r_n)
+                ctx.min_clearance_m = min(p.safety_margin_m, 0.9 * clear)
+                ctx.init_root(root, root_kappa, proj)
+                out = self._search(ctx)
+                extra["escape_clearance_m"] = ctx.min_clearance_m
         tree = self.tree
         extra.update(iterations=out.iterations, goal_node=out.goal)
         common = {"t": t, "nodes": tree.n, "expansions": out.expansions, "variant": name, "extra": extra}
@@ -457,10 +329,42 @@ class LocalPlanner:
                 path_ds_m=window.ds,
                 rank=p.restructure_rank,
                 max_length_m=lookahead,
+                # (on the path with the global path blocked, the arc to its target is blocked as well)
+                targets=None
+                if p.global_when_clear and near_path
+                else self._path_targets(gp, proj.s, lookahead),
+                previous=self._previous_polyline(lookahead),
+                consistency=p.consistency_weight,
             )
         return self._extract(ctx, out.best, rec, gp.frame, common)
 
     # ------------------------------------------------------------------ helpers
+    def _search(self, ctx: Evaluator) -> SearchOutcome:
+        if self.variant.is_astar:
+            return search_astar(ctx, f_mode=self.variant.f_mode, batch=self.params.astar_batch)
+        return search_bfs(ctx)
+
+    def _previous_polyline(self, lookahead: float) -> np.ndarray | None:
+        """The previous local path (≤ ~24 points) extended by ``lookahead`` along its end tangent, for the
+        consistency term of the restructuring; None without one."""
+        if self._last_edges is None or self.params.consistency_weight == 0.0:
+            return None
+        path = self._last_edges[0]
+        k = max(1, path.n // 24)
+        xy = path.xy[::k]
+        th = float(path.theta[-1])
+        end = path.xy[-1] + lookahead * np.array([math.cos(th), math.sin(th)])
+        return np.vstack((xy, path.xy[-1:], end[None, :]))
+
+    def _path_targets(self, gp: Path, s: float, lookahead: float) -> np.ndarray | None:
+        """The global path's points ``lookahead``·(1 … ½) of arc length past the projection ``s`` (clamped
+        at its end): the restructuring's extra leaves (``path_targets`` of them; None for 0)."""
+        n = self.params.path_targets
+        if n == 0:
+            return None
+        sk = np.minimum(s + lookahead * np.linspace(1.0, 0.5, n), gp.length)
+        return np.column_stack((np.interp(sk, gp.s, gp.x), np.interp(sk, gp.s, gp.y)))
+
     def _kappa_max(self, v: float) -> float:
         """Rear-axle curvature bound (1/m): max_steering_angle, the robot's steering and yaw-rate limits."""
         p, robot = self.params, self.robot
@@ -484,14 +388,20 @@ class LocalPlanner:
         self._shape_cache = (front_m, shape)
         return shape
 
-    def _root_kappa(self, pose: Pose2D, fallback: float) -> float:
-        """Curvature of the previous local path's edge at the robot (spec §6.1 step 2), else ``fallback``."""
+    def _root_state(self, pose: Pose2D, fallback: float) -> tuple[float, float]:
+        """Heading (rad) and curvature (1/m) of the root. The curvature: that of the previous local path's
+        edge at the robot (spec §6.1 step 2), else ``fallback``. The heading: the robot's yaw, or — the
+        hand-over, when the robot is within ``handover_m`` and ``handover_rad`` of the previous local path
+        — that path's tangent at the robot's projection."""
         if self._last_edges is None:
-            return fallback
+            return pose.yaw, fallback
         path, s_breaks, kappas = self._last_edges
-        s = path.project(pose.x, pose.y, pose.yaw).s
-        i = int(np.clip(np.searchsorted(s_breaks, s, side="right") - 1, 0, len(kappas) - 1))
-        return float(kappas[i])
+        pr = path.project(pose.x, pose.y, pose.yaw)
+        i = int(np.clip(np.searchsorted(s_breaks, pr.s, side="right") - 1, 0, len(kappas) - 1))
+        p = self.params
+        if pr.distance <= p.handover_m and abs(pr.heading_error) <= p.handover_rad and not pr.at_end:
+            return pose.yaw - pr.heading_error, float(kappas[i])
+        return pose.yaw, float(kappas[i])
 
     def _no_successor_reason(self, ctx: Evaluator) -> str:
         """Why the root has no feasible successor (recomputed: this is the rare failure path)."""
@@ -520,14 +430,40 @@ class LocalPlanner:
         bad = idx[d <= 0.0]
         return int(bad[0]) if bad.size else -1
 
+    @staticmethod
+    def _global_piece(gp: Path, s: float, s_end: float) -> tuple[np.ndarray, ...] | None:
+        """The global path from arc length ``s`` to ``s_end`` (m; a new first sample at ``s``) as arrays
+        (xy, s from 0, θ, κ), None if no sample lies beyond ``s``."""
+        i = int(np.searchsorted(gp.s, s + 1e-6, side="right"))  # first sample beyond the projection
+        if i >= gp.n:
+            return None
+        j = max(int(np.searchsorted(gp.s, s_end, side="right")), i + 1)
+        xy = np.vstack(([[np.interp(s, gp.s, gp.x), np.interp(s, gp.s, gp.y)]], gp.xy[i:j]))
+        ss = np.concatenate(([0.0], gp.s[i:j] - s))
+        theta = np.concatenate(([np.interp(s, gp.s, gp.theta)], gp.theta[i:j]))
+        kappa = np.concatenate(([np.interp(s, gp.s, gp.kappa)], gp.kappa[i:j]))
+        return xy, ss, theta, kappa
+
+    @staticmethod
+    def _clear(xy: np.ndarray, theta: np.ndarray, field_: ObstacleField, shape: SafetyShape) -> bool:
+        """Every pose (xy, θ) after the first keeps ``shape`` clear of the cloud (every 8th pose first: a
+        blocked path is usually refused after those)."""
+        if field_.empty:
+            return True
+        for sel in (slice(8, None, 8), slice(1, None)):
+            d, _ = field_.clearance(xy[sel, 0], xy[sel, 1], theta[sel], shape)
+            if (d <= 0.0).any():
+                return False
+        return True
+
     def _final_approach(
         self, gp: Path, s: float, pose: Pose2D, field_: ObstacleField, t: float, extra: dict[str, Any]
     ) -> LocalPlanResult:
         """The remainder of the global path from the robot's projection, if its poses are clear of the
         cloud with the static margin."""
         name = self.variant.name
-        i = int(np.searchsorted(gp.s, s + 1e-6, side="right"))  # first sample beyond the projection
-        if i >= gp.n:
+        piece = self._global_piece(gp, s, gp.length)
+        if piece is None:
             return LocalPlanResult(
                 LocalPlanStatus.GOAL_REACHED,
                 reason="at the end of the global path",
@@ -535,22 +471,37 @@ class LocalPlanner:
                 variant=name,
                 extra=extra,
             )
-        xy = np.vstack(([[np.interp(s, gp.s, gp.x), np.interp(s, gp.s, gp.y)]], gp.xy[i:]))
-        ss = np.concatenate(([0.0], gp.s[i:] - s))
-        theta = np.concatenate(([np.interp(s, gp.s, gp.theta)], gp.theta[i:]))
-        kappa = np.concatenate(([np.interp(s, gp.s, gp.kappa)], gp.kappa[i:]))
-        path = Path._from_arrays(xy, ss, theta, kappa, forward=True, frame=gp.frame)
-        d, _ = field_.clearance(path.x[1:], path.y[1:], path.theta[1:], self._safety_shape(0.0))
-        if (d <= 0.0).any():
+        if not self._clear(piece[0], piece[2], field_, self._safety_shape(0.0)):
             return LocalPlanResult(
                 LocalPlanStatus.NO_PATH, t=t, variant=name, extra=extra,
                 reason="no collision-free local path: the end of the global path is blocked",
             )  # fmt: skip
+        path = Path._from_arrays(*piece, forward=True, frame=gp.frame)
         wp = np.column_stack((path.x[[0, -1]], path.y[[0, -1]], path.theta[[0, -1]]))
         self._last_edges = None
         return LocalPlanResult(
             LocalPlanStatus.FINAL_APPROACH, PathSequence.single(path), t=t, variant=name, extra=extra,
             reason=f"final approach: the last {path.length:.2f} m of the global path", waypoints=wp,
+        )  # fmt: skip
+
+    def _global_when_clear(
+        self, gp: Path, proj: Projection, field_: ObstacleField, shape: SafetyShape, lookahead: float,
+        t: float, extra: dict[str, Any],
+    ) -> LocalPlanResult | None:  # fmt: skip
+        """The next ``lookahead`` of the global path, if its poses keep the safety polygon clear of the cloud
+        (the caller checks that the robot is within the hand-over distance and heading of it); else None."""
+        piece = self._global_piece(gp, proj.s, proj.s + lookahead)
+        if piece is None or not self._clear(piece[0], piece[2], field_, shape):
+            return None
+        path = Path._from_arrays(*piece, forward=True, frame=gp.frame)
+        n = path.n
+        self._last_edges = (path, path.s[: n - 1].copy(), path.kappa[: n - 1].copy())
+        wp = np.column_stack((path.x[[0, -1]], path.y[[0, -1]], path.theta[[0, -1]]))
+        extra["global"] = True
+        return LocalPlanResult(
+            LocalPlanStatus.SUCCESS, PathSequence.single(path), t=t, variant=self.variant.name, extra=extra,
+            reason=f"the global path is clear: its next {path.length:.2f} m", waypoints=wp,
+            kappa=path.kappa[: n - 1].copy(),
         )  # fmt: skip
 
     def _extract(

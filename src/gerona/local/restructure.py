@@ -22,7 +22,10 @@ Deviations from the original (spec §6.1):
 - the constraints are checked along the whole arc (poses every ``check_step_m``, heading included), not
   only at the new leaf and at ¼, ½, ¾ of the root–leaf *chord*; a straight reconnection is checked too;
 - a leaf whose reconnection fails is left untouched (the original leaves it pointing at a discarded
-  copy of its parent, then reads invalid memory if it is the best node).
+  copy of its parent, then reads invalid memory if it is the best node);
+- *new*: points of the global path may compete as extra leaves (``targets``), and the "value" ranking may
+  add a consistency term, the distance of a candidate's end from the previous local path (``previous``,
+  ``consistency``); see the planner's module notes for why.
 """
 
 from __future__ import annotations
@@ -69,6 +72,9 @@ def restructure(
     rank: str = "score",
     max_length_m: float = math.inf,
     chunk: int = 0,
+    targets: np.ndarray | None = None,
+    previous: np.ndarray | None = None,
+    consistency: float = 0.0,
 ) -> Reconnection | None:
     """Reconnect ``leaves`` (tree indices, root excluded) to the root; the best valid arc or None.
 
@@ -81,8 +87,16 @@ def restructure(
     bound of their score that needs no measurement (``ev.score_floor``: level, curvature and
     curvature-change terms), only while that bound is below the best valid score so far. Leaves whose
     parent is the root compete with their own score.
+
+    ``targets`` (K×2, world frame; *new*, see the module notes): points of the global path that compete as
+    extra leaves of level ``max_depth`` (rear-axle points; leaf index −1). For "value" they are measured
+    first and rank by the value h + score of their arc's end; for "score" like the other leaves.
+    ``previous`` (M×2, world frame; *new*): the previous local path, extended along its end tangent; with
+    "value", ``consistency`` × the distance (m) of a candidate's end from it is added to its key, so that
+    successive local paths keep to one side of an obstacle instead of flipping between near-equal ones.
     """
-    if leaves.size == 0:
+    n_tg = 0 if targets is None else len(targets)
+    if leaves.size == 0 and n_tg == 0:
         return None
     rx, ry, rth = float(tree.x[0]), float(tree.y[0]), float(tree.th[0])
     rc, rs = math.cos(rth), math.sin(rth)
@@ -93,12 +107,18 @@ def restructure(
     lth = tree.th[cand]
     olx = tree.x[cand] - offset_m * np.cos(lth)
     oly = tree.y[cand] - offset_m * np.sin(lth)
+    levels = tree.level[cand]
+    if n_tg:
+        assert targets is not None
+        olx, oly = np.concatenate((olx, targets[:, 0])), np.concatenate((oly, targets[:, 1]))
+        cand = np.concatenate((cand, np.full(n_tg, -1, dtype=np.int64)))
+        levels = np.concatenate((levels, np.full(n_tg, ev.max_depth, dtype=np.int64)))
     ex, ey = olx - (rx - offset_m * rc), oly - (ry - offset_m * rs)
     ax, ay = rc * ex + rs * ey, -rs * ex + rc * ey
     a2 = ax * ax + ay * ay
     kappa = 2.0 * ay / np.maximum(a2, 1e-18)
     ok = (ax > 0.0) & (np.abs(kappa) <= kappa_max * (1.0 + 1e-9))
-    cand, olx, oly, kappa, ax, ay, a2 = (v[ok] for v in (cand, olx, oly, kappa, ax, ay, a2))
+    cand, olx, oly, kappa, ax, ay, a2, levels = (v[ok] for v in (cand, olx, oly, kappa, ax, ay, a2, levels))
     straight = np.abs(kappa) < 1e-9
     kappa = np.where(straight, 0.0, kappa)
     theta_n = 2.0 * np.arctan2(ay, ax)
@@ -128,7 +148,7 @@ def restructure(
         )
         q = Batch.new(
             xs.size, x=xs.ravel(), y=ys.ravel(), th=ths.ravel(), kappa=np.repeat(kappa[sel], n_check),
-            level=np.repeat(tree.level[cand[sel]], n_check),
+            level=np.repeat(levels[sel], n_check),
             seg=(tree.seg[0] + np.round(length[sel][:, None] * u / path_ds_m).astype(np.int64)).ravel(),
         )  # fmt: skip
         ev.measure(q, half_width)
@@ -150,8 +170,20 @@ def restructure(
         )  # fmt: skip
 
     if rank == "value":  # the best leaf of the search whose single arc is valid
-        keys = np.concatenate((tree.value[cand], tree.value[direct]))
+        is_tg = cand < 0
+        keys = np.concatenate((tree.value[np.maximum(cand, 0)], tree.value[direct]))
         kinds = np.concatenate((np.arange(cand.size), -1 - np.arange(direct.size)))
+        tg_rec: dict[int, Reconnection] = {}
+        if is_tg.any():  # the global-path targets: measured at once, ranked by their own value
+            sel = np.flatnonzero(is_tg)
+            c, good, clear = measured(sel)
+            keys[sel] = np.where(good, c["value"], np.inf)
+            tg_rec = {int(i): reconnection(int(i), c, w, clear) for w, i in enumerate(sel) if good[w]}
+            keep = np.isfinite(keys)
+            keys, kinds = keys[keep], kinds[keep]
+        if previous is not None and consistency > 0.0 and keys.size:
+            ends = np.vstack((np.column_stack((nx, ny)), np.column_stack((tree.x[direct], tree.y[direct]))))
+            keys = keys + consistency * _distance_to_polyline(ends[kinds_index(kinds, cand.size)], previous)
         order = kinds[np.argsort(keys, kind="stable")]
         n_tree = tree.n
         kap_l, par_l, d2o_l = (a[:n_tree].tolist() for a in (tree.kappa, tree.parent, tree.d2o))
@@ -165,8 +197,16 @@ def restructure(
                 clear, n, j = min(clear, d2o_l[j]), n + 1, par_l[j]
             return None if n == 0 else Reconnection(k0, n * step_m, 0.0, 0.0, 0.0, 0.0, -1, True, clear)
 
-        for start in range(0, order.size, chunk):
-            block = order[start : start + chunk].tolist()
+        order_l = order.tolist()
+        start = 0
+        while start < len(order_l):
+            if order_l[start] in tg_rec:  # a valid global-path target (measured already) ranks here
+                return tg_rec[order_l[start]]
+            end = start + 1  # a block: up to `chunk` leaves, not beyond the next target
+            while end < len(order_l) and end - start < chunk and order_l[end] not in tg_rec:
+                end += 1
+            block = order_l[start:end]
+            start = end
             leaf = [int(direct[-1 - k]) if k < 0 else int(cand[k]) for k in block]
             arcs = [k for k in block if k >= 0]
             c, good, clear = (None, None, None) if arcs else (Batch.new(0), np.zeros(0, bool), np.zeros(0))
@@ -188,7 +228,7 @@ def restructure(
         return None
 
     best: Reconnection | None = as_is(int(direct[np.argmin(tree.score[direct])])) if direct.size else None
-    floor = ev.score_floor(kappa, tree.level[cand], float(tree.d2p[0]), float(tree.kappa[0]))
+    floor = ev.score_floor(kappa, levels, float(tree.d2p[0]), float(tree.kappa[0]))
     order = np.argsort(floor, kind="stable")
     for start in range(0, order.size, chunk):
         sel = order[start : start + chunk]
@@ -202,3 +242,20 @@ def restructure(
             w = int(k[np.argmin(c["score"][k])])
             best = reconnection(int(sel[w]), c, w, clear)
     return best
+
+
+def kinds_index(kinds: np.ndarray, n_cand: int) -> np.ndarray:
+    """Row of each ranked entry (``kinds``: k ≥ 0 a reconnection candidate, −1 − j the direct leaf j) in
+    the stacked [candidates; direct leaves] arrays."""
+    return np.where(kinds >= 0, kinds, n_cand - 1 - kinds)
+
+
+def _distance_to_polyline(pts: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance (m) from each point (P×2) to the polyline ``line`` (M×2, M ≥ 2), vectorised."""
+    a, b = line[:-1], line[1:]
+    d = b - a
+    len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
+    r = pts[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("pmj,mj->pm", r, d) / len2, 0.0, 1.0)
+    e = r - t[..., None] * d[None, :, :]
+    return np.sqrt(np.einsum("pmj,pmj->pm", e, e).min(axis=1))

@@ -352,6 +352,8 @@ class Evaluator:
         self.cost_offset_m = p.obstacle_cost_offset_m if p.obstacle_distance == "footprint" else 0.0
         self.shift = round(step / window.ds)
         self.half_width = math.ceil(step / window.ds) + 3
+        #: footprint mode: the least clearance d2o of a feasible node (m); 0 except in the planner's escape
+        self.min_clearance_m = 0.0
 
     def init_root(self, pose: Pose2D, kappa: float, proj: Projection) -> None:
         """The root = the robot pose, with the global projection's distance and arc length (not scored,
@@ -399,7 +401,8 @@ class Evaluator:
         p = self.p
         d2o = c["d2o"]
         if p.use_distance_to_obstacle_constraint:
-            obst_ok = d2o > (0.0 if p.obstacle_distance == "footprint" else p.safety_distance_forward)
+            floor = self.min_clearance_m if p.obstacle_distance == "footprint" else p.safety_distance_forward
+            obst_ok = d2o > floor
         else:
             obst_ok = np.ones(d2o.size, dtype=bool)
         if p.use_distance_to_path_constraint:

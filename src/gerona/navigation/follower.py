@@ -5,6 +5,12 @@ Per step: supervisors (may end the task), the local planner (its own replanning 
 follows the local path), the controller, the obstacle speed factor of eq. (5.2) on top of the
 controller's own speed law, and the collision avoider as the last line (stop + ``OBSTACLE``). The
 statuses are returned directly (the original lost them, spec §8.4 quirk).
+
+With a local planner: at :meth:`Follower.start` the planner's velocity is set to the controller's desired
+speed (the original: "planner velocity := goal velocity", spec §8.4; without it the planner sized its
+steps for its default 1 m/s); and on every new local path the controller is told how much of the global
+path lies beyond its end, so that the goal term of its speed law (eq. 3.8) brakes for the real goal, not
+for the end of each 2–4 m local path (≈ 11 % of the speed at 2.5 m/s; `Controller.set_goal_beyond`).
 """
 
 from __future__ import annotations
@@ -118,11 +124,19 @@ class Follower:
             sup.reset(path)
         if self.local_planner is not None:
             self.local_planner.set_global_path(path)
+            set_velocity = getattr(self.local_planner, "set_velocity", None)
+            if set_velocity is not None:  # the original: planner velocity := goal velocity (spec §8.4)
+                set_velocity(self.controller.desired_speed_mps)
         else:
             self.controller.set_path(path)
 
     def stop(self) -> None:
         self.running = False
+
+    def _goal_beyond(self, local: PathSequence, state: PathState) -> None:
+        """Tell the controller how far the goal lies beyond the end of the local path: its speed law's goal
+        term (eq. 3.8) otherwise takes the end of every 2–4 m local path for the goal and brakes for it."""
+        self.controller.set_goal_beyond(max(0.0, state.distance_to_goal_m - local.total_length))
 
     # -- the cycle ---------------------------------------------------------------------------------
     def _progress(self, obs: Observation) -> PathState:
@@ -170,6 +184,7 @@ class Follower:
                 speed = self.controller.desired_speed_mps
                 self.controller.set_path(local)
                 self.controller.set_desired_speed(speed)
+                self._goal_beyond(local, state)
         out = self.controller.step(obs, dt)
         if out.status is ControlStatus.REACHED_GOAL:
             if self.local_planner is None:

@@ -16,5 +16,5 @@ sensors:
   lidar: {range_max_m: 12.0, fov_deg: 270, resolution_deg: 1.0, noise_std_m: 0.01, rate_hz: 10}
 local_planner: {name: astar_restructured, k_o: 0.3}
 collision_avoider: {}
-sim: {duration_s: 60}
+sim: {duration_s: 90}
 seed: 0
