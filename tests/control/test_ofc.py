@@ -212,3 +212,22 @@ def test_random_observations_give_finite_commands_within_limits(robot: str) -> N
         assert out.status is ControlStatus.OKAY and cmd.is_finite()
         v, w = (cmd.vx, cmd.omega) if robot == "omni" else (cmd.v, cmd.omega)
         assert 0.0 <= v <= lim.max_speed_mps + 1e-9 and abs(w) <= 0.5 + 1e-9
+
+
+def test_velocity_from_icr_commands_the_treads_that_realise_the_body_velocity() -> None:
+    robot = get_preset("summit_xl")
+    plain = make_controller("ofc", robot, {"max_angular_velocity": 1.5})
+    conv = make_controller("ofc", robot, {"max_angular_velocity": 1.5, "velocity_from_icr": True})
+    obs = Observation(0.0, Pose2D(0.0, 0.0, 0.0), Twist2D(1.0, 0.0, 0.0), target=Pose2D(4.0, 1.5, 0.0))
+    path = PathSequence.single(Path([[0.0, 0.0], [4.0, 1.5]]))
+    outs = []
+    for ctrl in (plain, conv):
+        ctrl.set_desired_speed(2.0)
+        ctrl.set_path(path)
+        outs.append(ctrl.step(obs, 0.02).command)
+    a, b = outs
+    # the base's nominal model turns b into treads; the true (ICR) model turns those into a's (v, ω)
+    icr, w = robot.icr, robot.half_track_m
+    vx, _, omega = icr.body_velocity(b.v - w * b.omega, b.v + w * b.omega)
+    assert vx == pytest.approx(a.v, rel=1e-9) and omega == pytest.approx(a.omega, rel=1e-9)
+    assert abs(b.omega) > abs(a.omega)  # a skid-steer needs more tread difference than a unicycle

@@ -42,6 +42,8 @@ REQUIRE_ROS = bool(os.environ.get("GERONA_REQUIRE_ROS"))
 pytestmark = [
     pytest.mark.filterwarnings("ignore:notifyAll\\(\\) is deprecated:DeprecationWarning"),
     pytest.mark.filterwarnings("ignore:The 'warn' method is deprecated:DeprecationWarning"),
+    # genpy compiles the runtime action messages from ROS message texts whose comments hold a backslash
+    pytest.mark.filterwarnings("ignore:invalid escape sequence:DeprecationWarning"),
 ]
 
 

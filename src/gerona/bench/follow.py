@@ -17,14 +17,16 @@ from typing import Any
 from gerona.bench.jobs import Job, job_scenario, run_jobs
 from gerona.bench.tables import aggregate
 
-#: method → (controller, its parameters, local planner kept). OFC and the DWA get the Summit XL's turn
-#: and braking abilities (ω ≤ 1.5 rad/s, DWA braking 3 m/s²): with the original defaults (0.5 rad/s; the
-#: DWA's 0.5 m/s² braking) both lose the jogger at the first corner of the park loop.
+#: method → (controller, its parameters, local planner kept). As in `gerona bench avoidance`, the
+#: reactive methods command the Summit XL through its ICR model (``velocity_from_icr``: its base otherwise
+#: turns at ≈ 0.48 of the commanded rate), and OFC and the DWA get the robot's turn and braking abilities
+#: (ω ≤ 1.5 rad/s, DWA braking 3 m/s²). With the original settings (0.5 rad/s, 0.5 m/s², plain (v, ω))
+#: all three lose the jogger at the first corners of the park loop (measured: time lost 44–118 s of 160).
 METHODS: dict[str, tuple[str, dict[str, Any], bool]] = {
     "HBZ-TT": ("kinematic_hbz_tt", {}, True),
-    "OFC": ("ofc", {"max_angular_velocity": 1.5}, False),
-    "PFM-TT": ("potential_field_tt", {}, False),
-    "DWA-TT": ("dynamic_window_tt", {"max_ang_vel": 1.5, "lin_dec": 3.0}, False),
+    "OFC": ("ofc", {"max_angular_velocity": 1.5, "velocity_from_icr": True}, False),
+    "PFM-TT": ("potential_field_tt", {"velocity_from_icr": True}, False),
+    "DWA-TT": ("dynamic_window_tt", {"max_ang_vel": 1.5, "lin_dec": 3.0, "velocity_from_icr": True}, False),
 }
 SCENARIOS = ("jogger_park_loop", "jogger_park_pedestrians", "jogger_long_run")
 METRICS = (

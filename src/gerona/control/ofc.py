@@ -61,6 +61,9 @@ class OFCParams:
     - ``max_angular_velocity`` (rad/s): clamp on ω (0.5; also the robot's limit).
     - ``signed_error``, ``feedforward``, ``anti_windup``, ``still_speed_mps`` (m/s): module doc.
     - ``velocity_filter_s`` (s): time constant of the target velocity estimated from positions (0.2).
+    - ``velocity_from_icr``: command the chosen (v, ω) through the robot's ICR model (eq. 4.2), as the
+      DWA's option of the same name (a skid-steered base otherwise turns at a fraction of ω: ≈ 0.48 for
+      the Summit XL on grass); off, as the original.
     """
 
     kp_lin: float = 1.0
@@ -77,6 +80,7 @@ class OFCParams:
     anti_windup: bool = True
     still_speed_mps: float = 0.0
     velocity_filter_s: float = 0.2
+    velocity_from_icr: bool = False
 
     def __post_init__(self) -> None:
         for name in (
@@ -160,6 +164,9 @@ class OFC(Controller):
         self._vel = FiniteDifferenceVelocity(p.velocity_filter_s)
         self._w_max = min(p.max_angular_velocity, robot.limits.max_yaw_rate_rps)
         self._omni = robot.kinematics is Kinematics.OMNI
+        icr = robot.icr
+        use = p.velocity_from_icr and not self._omni and icr is not None and icr != robot.nominal_icr
+        self._icr = icr if use else None
 
     def _reset_state(self) -> None:
         self._lin.reset()
@@ -171,7 +178,12 @@ class OFC(Controller):
         super().reset()
 
     def _command(self, v: float, omega: float) -> Any:
-        return OmniCommand(v, 0.0, omega) if self._omni else VelocityCommand(v, omega)
+        if self._omni:
+            return OmniCommand(v, 0.0, omega)
+        if self._icr is not None:  # the tread speeds of eq. (4.2), as the base's nominal model reads them
+            vl, vr = self._icr.track_speeds(v, omega)
+            return VelocityCommand(0.5 * (vl + vr), (vr - vl) / (2.0 * self.robot.half_track_m))
+        return VelocityCommand(v, omega)
 
     def compute(self, obs: Observation, proj: Projection, segment: Any, dt: float) -> ControlOutput:
         p: OFCParams = self.params
