@@ -4,7 +4,7 @@ and person, the speed law and the forces by hand, registration and parameters.""
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pytest
@@ -21,86 +21,16 @@ from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
 from gerona.path import Path, PathSequence
 from gerona.robots import Kinematics, OmniCommand, VelocityCommand, get_preset, stop_command
-from gerona.sim import BoxObstacle, LidarConfig, Simulator, Terrain, World
-from gerona.testing import IDEAL_ROBOT
+from gerona.sim import BoxObstacle
+from gerona.testing import IDEAL_ROBOT, TargetRun, follow_target, slows_and_stops, walking
 
 NAME = "potential_field_tt"
 ROBOTS = ["differential", "summit_xl", "omni", "ackermann", "bi_steer"]
 
 
-# -- the closed loop: a person walking along +x ahead, the path replanned to them every 0.5 s -------------
-@dataclass
-class Run:
-    t: np.ndarray
-    x: np.ndarray  # robot (true), m
-    y: np.ndarray
-    v: np.ndarray  # robot's true forward speed, m/s
-    tx: np.ndarray  # person, m
-    clearance: np.ndarray  # footprint → obstacles, m (inf without obstacles)
-    status: list[ControlStatus]
-    reason: list[str]
-    collided: bool
-
-    @property
-    def gap(self) -> np.ndarray:
-        return np.hypot(self.tx - self.x, self.y)
-
-    def window(self, t0: float, t1: float = math.inf) -> np.ndarray:
-        return (self.t >= t0) & (self.t < t1)
-
-
-def follow(
-    robot: str,
-    speed: Callable[[float], float],
-    *,
-    duration_s: float,
-    start_gap_m: float = 2.0,
-    box: BoxObstacle | None = None,
-    desired_speed: float | None = None,
-    with_velocity: bool = False,
-    lost: tuple[float, float] | None = None,
-    params: dict | None = None,
-) -> Run:
-    """The robot starts at rest at the origin facing +x, the person ``start_gap_m`` ahead walks along +x at
-    ``speed(t)``; with ``box`` the world holds it and a lidar sees it (the person is not in the world, so
-    the cloud has no person points, as the caller guarantees). ``lost`` = (t0, t1): no target then."""
-    rb = get_preset(robot)
-    ctrl = make_controller(NAME, rb, params)
-    ctrl.set_desired_speed(desired_speed if desired_speed is not None else rb.limits.max_speed_mps)
-    terrain = Terrain("grass" if rb.kinematics is Kinematics.SKID_STEER else "flat")
-    world = World((box,)) if box is not None else None
-    sim = Simulator(rb, terrain=terrain, world=world, lidar=LidarConfig() if box is not None else None)
-    obs = sim.reset(pose=Pose2D(0.0, 0.0, 0.0))
-    tx = start_gap_m
-    rows, status, reason = [], [], []
-    for k in range(round(duration_s / sim.control_dt)):
-        t, p = obs.t, obs.pose
-        seen = lost is None or not lost[0] <= t < lost[1]
-        if k % 25 == 0 and seen:
-            ctrl.set_path(PathSequence.single(Path([[p.x, p.y], [tx, 0.0]])))  # ends at the person
-        o = obs._replace(
-            target=Pose2D(tx, 0.0, 0.0) if seen else None,
-            target_velocity=(speed(t), 0.0) if with_velocity and seen else None,
-        )
-        out = ctrl.step(o, sim.control_dt)
-        veh = sim.vehicle
-        rows.append((t, veh.x, veh.y, veh.vx, tx, sim.clearance() if box is not None else math.inf))
-        status.append(out.status)
-        reason.append(out.reason)
-        obs = sim.step(out.command)
-        tx += speed(t) * sim.control_dt
-    a = np.array(rows)
-    return Run(a[:, 0], a[:, 1], a[:, 2], a[:, 3], a[:, 4], a[:, 5], status, reason, sim.collided)
-
-
-def walking(robot: str) -> float:
-    """The person's pace: 80 % of the robot's top speed (2.4 m/s for the Summit XL, 0.96 m/s differential)."""
-    return 0.8 * get_preset(robot).limits.max_speed_mps
-
-
-def slows_and_stops(v: float, t_stop: float = 8.0) -> Callable[[float], float]:
-    """Speed v, then a stop at 1 m/s² from ``t_stop``."""
-    return lambda t: v if t < t_stop else max(0.0, v - (t - t_stop))
+def follow(robot: str, speed: Callable[[float], float], **kwargs: Any) -> TargetRun:
+    """The shared closed loop (`gerona.testing.follow_target`) with this module's controller."""
+    return follow_target(NAME, robot, speed, **kwargs)
 
 
 # -- closed loop ---------------------------------------------------------------------------------------

@@ -37,24 +37,16 @@ import numpy as np
 
 from gerona.errors import ConfigError
 from gerona.io import ros2_msgs as rm
-from gerona.io.log_scene import GOAL_RGBA, dumps, marker, path_arrays, scene_markers
+from gerona.io.log_scene import GOAL_RGBA, dumps, marker, scene_markers
 from gerona.io.mcap_file import McapFile, message_header, message_header_slots
-from gerona.io.mcap_log import FORMAT_VERSION, REQUIRED_COLUMNS
+from gerona.io.mcap_log import FORMAT_VERSION, REQUIRED_COLUMNS, RecorderStreams, _ns
 
 _STRING = "std_msgs/msg/String"
 _MARKERS = "visualization_msgs/msg/MarkerArray"
-_PATH = "nav_msgs/msg/Path"
 #: A chunk is also written once it holds this many bytes (a large map or many clouds).
 MAX_CHUNK_BYTES = 4 << 20
 #: Part of ``cloud_period_s`` after which the next cloud is recorded.
 CLOUD_SLACK = 0.75
-
-
-def _ns(t_s: float) -> int:
-    """A time in s as integer ns (not below 0)."""
-    if not math.isfinite(t_s):
-        raise ConfigError(f"log time must be finite, got {t_s}")
-    return max(0, round(t_s * 1e9))
 
 
 def _planar(values: Sequence[float], what: str) -> tuple[float, float, float]:
@@ -64,7 +56,7 @@ def _planar(values: Sequence[float], what: str) -> tuple[float, float, float]:
     return v  # type: ignore[return-value]
 
 
-class BridgeRecorder:
+class BridgeRecorder(RecorderStreams):
     """Writes the MCAP log of a ROS bridge, one message at a time (see the module docstring).
 
     Lifecycle: ``BridgeRecorder(file)`` → `begin` → ``record_*`` as messages come and go → `finish`
@@ -158,17 +150,6 @@ class BridgeRecorder:
     def close(self) -> None:
         """Write the pending chunk, the summary and the footer; close the file (idempotent)."""
         self._file.close()
-
-    def __enter__(self) -> BridgeRecorder:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    @property
-    def topics(self) -> dict[str, int]:
-        """Messages per topic so far."""
-        return self._file.topics
 
     # -- streams ------------------------------------------------------------------------------------
     def record_odometry(
@@ -285,26 +266,6 @@ class BridgeRecorder:
         self._message("/obstacle_cloud", "sensor_msgs/msg/PointCloud2", t_ns, data)
         return True
 
-    def record_map(self, t_s: float, grid: Any) -> None:
-        """An occupancy grid (``data[iy, ix]``, ``resolution``, ``origin`` pose, ``frame``) on ``/map``."""
-        o = grid.origin
-        t_ns = _ns(t_s)
-        frame = getattr(grid, "frame", self.map_frame)
-        data = rm.encode_occupancy_grid(t_ns, frame, grid.data, grid.resolution, (o.x, o.y, o.yaw))
-        self._message("/map", "nav_msgs/msg/OccupancyGrid", t_ns, data)
-
-    def record_global_path(self, t_s: float, path: Any) -> None:
-        """A (re)planned global path (a PathSequence, a Path or N×2 points) on ``/path``."""
-        xy, yaw, _, frame = path_arrays(path)
-        t_ns = _ns(t_s)
-        self._message("/path", _PATH, t_ns, rm.encode_path(t_ns, frame, xy, yaw))
-
-    def record_local_path(self, t_s: float, path: Any) -> None:
-        """The local path (a PathSequence, a Path or N×2 points) on ``/local_path``."""
-        xy, yaw, _, frame = path_arrays(path)
-        t_ns = _ns(t_s)
-        self._message("/local_path", _PATH, t_ns, rm.encode_path(t_ns, frame, xy, yaw))
-
     def record_goal(self, t_s: float, goal: Sequence[float], frame: str | None = None) -> None:
         """A task's goal (x, y[, yaw]) as the ``goal`` SPHERE marker on ``/markers``."""
         x, y = float(goal[0]), float(goal[1])
@@ -314,11 +275,6 @@ class BridgeRecorder:
         f = frame or self.map_frame
         m = marker("goal", 0, rm.MARKER_SPHERE, f, (x, y, 0.0), (0.3, 0.3, 0.3), GOAL_RGBA, z=0.15)
         self._message("/markers", _MARKERS, t_ns, rm.encode_marker_array(t_ns, [m]))
-
-    def record_event(self, event: dict[str, Any]) -> None:
-        """An event (a dict with ``t`` in s) on ``/gerona/events`` as JSON."""
-        t = float(event.get("t", self._t_last))
-        self._message("/gerona/events", _STRING, _ns(t), rm.encode_string(dumps(event)))
 
     # -- writing ------------------------------------------------------------------------------------
     def _require_begun(self) -> None:

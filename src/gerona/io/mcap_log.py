@@ -51,7 +51,13 @@ _MARKERS = "visualization_msgs/msg/MarkerArray"
 
 
 def _ns(t_s: float) -> int:
-    """A time in s as integer ns (not below 0)."""
+    """A time in s as integer ns (not below 0).
+
+    Raises:
+        ConfigError: a non-finite time.
+    """
+    if not math.isfinite(t_s):
+        raise ConfigError(f"log time must be finite, got {t_s}")
     return max(0, round(t_s * 1e9))
 
 
@@ -60,7 +66,60 @@ def _fields(topic: str, **values: Any) -> dict[str, Any]:
     return {f"{topic}.{k}": v for k, v in values.items()}
 
 
-class RunRecorder:
+class RecorderStreams:
+    """The occasional streams both recorders write (`RunRecorder`, `gerona.io.mcap_bridge.BridgeRecorder`):
+    events, paths, the map; and the context-manager protocol. A subclass provides ``_file`` (an
+    `McapFile`), ``_t_last`` (s), ``close()`` and ``_message(topic, msgtype, t_ns, data)``; ``map_frame``
+    (default "map") is the frame of a grid that names none."""
+
+    map_frame = "map"
+    _file: McapFile
+    _t_last: float
+
+    def _message(self, topic: str, msgtype: str, t_ns: int, data: bytes) -> None:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self) -> Any:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def topics(self) -> dict[str, int]:
+        """Messages per topic so far (a run log's buffered cycles count once their chunk is built)."""
+        return self._file.topics
+
+    def record_event(self, event: dict[str, Any]) -> None:
+        """An event (a dict with ``t`` in s) on ``/gerona/events`` as JSON."""
+        t = float(event.get("t", self._t_last))
+        self._message("/gerona/events", _STRING, _ns(t), rm.encode_string(dumps(event)))
+
+    def record_local_path(self, t_s: float, path: Any) -> None:
+        """The local path (a PathSequence, a Path or N×2 points) on ``/local_path``."""
+        xy, yaw, _, frame = path_arrays(path)
+        t_ns = _ns(t_s)
+        self._message("/local_path", "nav_msgs/msg/Path", t_ns, rm.encode_path(t_ns, frame, xy, yaw))
+
+    def record_global_path(self, t_s: float, path: Any) -> None:
+        """A (re)planned global path (a PathSequence, a Path or N×2 points) on ``/path``."""
+        xy, yaw, _, frame = path_arrays(path)
+        t_ns = _ns(t_s)
+        self._message("/path", "nav_msgs/msg/Path", t_ns, rm.encode_path(t_ns, frame, xy, yaw))
+
+    def record_map(self, t_s: float, grid: Any) -> None:
+        """An occupancy grid (``data[iy, ix]``, ``resolution``, ``origin`` pose, ``frame``) on ``/map``."""
+        o = grid.origin
+        t_ns = _ns(t_s)
+        frame = getattr(grid, "frame", self.map_frame)
+        data = rm.encode_occupancy_grid(t_ns, frame, grid.data, grid.resolution, (o.x, o.y, o.yaw))
+        self._message("/map", "nav_msgs/msg/OccupancyGrid", t_ns, data)
+
+
+class RunRecorder(RecorderStreams):
     """Records one run into an MCAP log, live (one `record_cycle` per control cycle) or from arrays.
 
     Lifecycle: ``RunRecorder(file)`` → `begin` (or `begin_setup`) → `record_cycle` per cycle (and
@@ -187,17 +246,6 @@ class RunRecorder:
         self._flush_rows()
         self._file.close()
 
-    def __enter__(self) -> RunRecorder:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    @property
-    def topics(self) -> dict[str, int]:
-        """Messages per topic so far (buffered cycles not counted until their chunk is built)."""
-        return self._file.topics
-
     # -- per cycle ----------------------------------------------------------------------------------
     def record_cycle(self, row: Sequence[float], obs: Any = None, local_path: Any = None) -> None:
         """One control cycle: ``row`` in the order of `begin`'s ``columns``; optionally the cycle's
@@ -235,30 +283,8 @@ class RunRecorder:
     # -- occasional messages ------------------------------------------------------------------------
     def record_event(self, event: dict[str, Any]) -> None:
         """A run / navigator event (a dict with ``t`` in s) on ``/gerona/events`` as JSON."""
-        t = float(event.get("t", self._t_last))
-        self._message("/gerona/events", _STRING, _ns(t), rm.encode_string(dumps(event)))
+        super().record_event(event)
         self._events += 1
-
-    def record_local_path(self, t_s: float, path: Any) -> None:
-        """The local path (a PathSequence, a Path or N×2 points) on ``/local_path``."""
-        xy, yaw, _, frame = path_arrays(path)
-        t_ns = _ns(t_s)
-        self._message("/local_path", "nav_msgs/msg/Path", t_ns, rm.encode_path(t_ns, frame, xy, yaw))
-
-    def record_global_path(self, t_s: float, path: Any) -> None:
-        """A (re)planned global path (a PathSequence, a Path or N×2 points) on ``/path``."""
-        xy, yaw, _, frame = path_arrays(path)
-        t_ns = _ns(t_s)
-        self._message("/path", "nav_msgs/msg/Path", t_ns, rm.encode_path(t_ns, frame, xy, yaw))
-
-    def record_map(self, t_s: float, grid: Any) -> None:
-        """An occupancy grid (``data[iy, ix]``, ``resolution``, ``origin`` pose, ``frame``) on ``/map``."""
-        o = grid.origin
-        t_ns = _ns(t_s)
-        data = rm.encode_occupancy_grid(
-            t_ns, getattr(grid, "frame", "map"), grid.data, grid.resolution, (o.x, o.y, o.yaw)
-        )
-        self._message("/map", "nav_msgs/msg/OccupancyGrid", t_ns, data)
 
     def _cloud(self, t_s: float, cloud: np.ndarray) -> None:
         if self._cloud_obj is None and not len(cloud):
