@@ -177,6 +177,7 @@ class PersonFollowingSystem:
         self._local_active = False
         self._t_plan = -math.inf
         self._last_scan: object = None
+        self._predicted = np.zeros((0, 2))  # world frame, from the last scan
         if self.movers is not None:
             self.movers.reset()
         self._had_target = False
@@ -196,11 +197,12 @@ class PersonFollowingSystem:
     def _with_predicted_movers(self, obs: Observation, cloud: np.ndarray) -> np.ndarray:
         """The cloud plus the predicted positions of the moving obstacles in it (robot frame)."""
         raw = obs.obstacles
-        if raw is not self._last_scan:  # a new scan: track (the simulator repeats a scan between scans)
+        if raw is not self._last_scan:  # a new scan: track and predict (a scan is repeated until the next)
             self._last_scan = raw
             world = transform_points(cloud, obs.pose) if len(cloud) else cloud
             self.movers.update(obs.t, world)  # type: ignore[union-attr]
-        pred = self.movers.predicted_points(obs.t)  # type: ignore[union-attr]
+            self._predicted = self.movers.predicted_points(obs.t)  # type: ignore[union-attr]
+        pred = self._predicted
         if not len(pred):
             return cloud
         return np.vstack((cloud, inverse_transform_points(pred, obs.pose)))
