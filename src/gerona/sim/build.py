@@ -20,7 +20,7 @@ from gerona.sim.faults import ActuatorFault, CommandDropout, Fault, Localization
 from gerona.sim.lidar import LidarConfig
 from gerona.sim.movers import ConstantVelocity, MovingObstacle, WaypointMotion
 from gerona.sim.scenario import FootprintSpec, ObstacleSpec, RobotSpec, Scenario
-from gerona.sim.simulator import PoseSourceConfig, Simulator, Terrain
+from gerona.sim.simulator import PoseSourceConfig, Simulator, Terrain, TerrainPatch
 from gerona.sim.world import BoxObstacle, CircleObstacle, PolygonObstacle, World
 
 if TYPE_CHECKING:
@@ -228,6 +228,11 @@ def lidar_config(scn: Scenario) -> LidarConfig | None:
     )
 
 
+def terrain_patches(scn: Scenario) -> tuple[TerrainPatch, ...]:
+    """The scenario's ``terrain_patches`` for the simulator (each terrain must be one of the robot's)."""
+    return tuple(TerrainPatch(p.terrain, p.x_min, p.x_max, p.y_min, p.y_max) for p in scn.terrain_patches)
+
+
 def build_faults(scn: Scenario) -> tuple[Fault, ...]:
     out: list[Fault] = []
     for f in scn.faults:
@@ -318,6 +323,11 @@ def build(scn: Scenario) -> RunSetup:
     engine: type[Simulator] | type[MujocoSimulator] = Simulator
     if scn.sim.engine == "mujoco":
         from gerona.sim.mujoco.simulator import MujocoSimulator as engine
+    extra: dict[str, Any] = {}
+    if scn.terrain_patches:
+        if scn.sim.engine == "mujoco":
+            raise ConfigError("terrain_patches: the mujoco engine has one ground; use the builtin engine")
+        extra["terrain_patches"] = terrain_patches(scn)
     sim = engine(
         robot,
         world=world,
@@ -330,6 +340,7 @@ def build(scn: Scenario) -> RunSetup:
         faults=build_faults(scn),
         stop_on_collision=scn.sim.stop_on_collision,
         seed=scn.seed,
+        **extra,
     )
     start = start_pose(scn, path)
     ctrl.set_path(path)

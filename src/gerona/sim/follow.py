@@ -7,7 +7,8 @@ hit. The detector (`gerona.sim.detector.PersonDetector`: noise, range, field of 
 occlusion) reports the person at its own rate, relative to the robot's true pose and expressed in the
 frame of the robot's pose source (so drifting odometry shifts detections like it shifts the obstacle
 cloud). `gerona.following.PersonFollowingSystem` tracks, replans, plans locally and controls.
-``terrain_patches`` change the robot's true ICR set while it is inside a patch (skid-steer robots).
+``terrain_patches`` change the robot's true ICR set while it is inside a patch (the simulator's; events
+``terrain`` say when).
 
 Figures (``summary``), all from ground truth:
 
@@ -44,6 +45,7 @@ from gerona.sim.build import (
     build_robot,
     build_world,
     lidar_config,
+    terrain_patches,
 )
 from gerona.sim.detector import DetectorParams, PersonDetector
 from gerona.sim.person import PacedRoute, PaceLeg, person
@@ -144,10 +146,6 @@ def _start_behind(motion: PacedRoute, gap: float) -> Pose2D:
     return Pose2D(x - back * math.cos(yaw), y - back * math.sin(yaw), yaw)
 
 
-def _patch_lookup(scn: Scenario) -> list[tuple[float, float, float, float, str]]:
-    return [(p.x_min, p.x_max, p.y_min, p.y_max, p.terrain) for p in scn.terrain_patches]
-
-
 def follow(
     scenario: Scenario | str | FsPath,
     *,
@@ -228,6 +226,7 @@ def follow(
         faults=build_faults(scn),
         stop_on_collision=scn.sim.stop_on_collision,
         seed=scn.seed,
+        terrain_patches=terrain_patches(scn),
     )
     d = tgt.detector
     detector = PersonDetector(
@@ -296,9 +295,7 @@ def _loop(
     robot = sim.robot
     n_max = math.ceil(scn.sim.duration_s / dt)
     det_every = max(1, round(1.0 / (tgt.detector.rate_hz * dt)))
-    patches = _patch_lookup(scn)
-    terrain_now = scn.terrain.name
-    set_icr = getattr(veh, "set_true_icr", None)
+    terrain_now = sim.terrain_now
     rows: list[tuple[float, ...]] = []
     events: list[dict[str, Any]] = []
     reasons: dict[str, int] = {}
@@ -382,15 +379,10 @@ def _loop(
             break
         if k == n_max:
             break
-        if patches and set_icr is not None:
-            name = next(
-                (p[4] for p in patches if p[0] <= veh.x <= p[1] and p[2] <= veh.y <= p[3]), scn.terrain.name
-            )
-            if name != terrain_now:
-                set_icr(robot.true_icr(name))
-                events.append({"t": t, "type": "terrain", "terrain": name})
-                terrain_now = name
         obs = sim.step(out.command)
+        if sim.terrain_now != terrain_now:
+            terrain_now = sim.terrain_now
+            events.append({"t": sim.t, "type": "terrain", "terrain": terrain_now})
         if progress is not None and k % every == 0:
             progress(sim.t / scn.sim.duration_s)
     wall = time.perf_counter() - wall0

@@ -41,6 +41,21 @@ class Terrain:
             raise ConfigError(f"terrain.correlation_s must be > 0, got {self.correlation_s}")
 
 
+@dataclass(frozen=True)
+class TerrainPatch:
+    """An axis-aligned rectangle (world frame, m) whose ground is ``terrain`` (a name of the robot's ICR
+    sets): while the robot's reference point is inside, the true vehicle uses that set."""
+
+    terrain: str
+    x_min: float
+    x_max: float
+    y_min: float
+    y_max: float
+
+    def contains(self, x: float, y: float) -> bool:
+        return self.x_min <= x <= self.x_max and self.y_min <= y <= self.y_max
+
+
 @dataclass(frozen=True, slots=True)
 class PoseSourceConfig:
     """Where the controller's pose comes from.
@@ -96,6 +111,7 @@ class Simulator(PoseSourceMixin):
         faults: tuple[Fault, ...] = (),
         stop_on_collision: bool = True,
         seed: int = 0,
+        terrain_patches: tuple[TerrainPatch, ...] = (),
     ) -> None:
         if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
             raise ConfigError(f"control_rate_hz must be > 0, got {control_rate_hz}")
@@ -121,6 +137,20 @@ class Simulator(PoseSourceMixin):
         self._allowed = ACCEPTED_COMMANDS[robot.kinematics]
         self._stop = stop_command(robot.kinematics)
         self.vehicle = make_vehicle(robot, self.actuators, terrain=self.terrain.name)
+        #: terrain patches: the true ICR set under the robot changes (skid-steer / differential vehicles)
+        self.terrain_patches = tuple(terrain_patches)
+        if self.terrain_patches and not hasattr(self.vehicle, "set_true_icr"):
+            raise ConfigError(
+                f"terrain_patches change a skid-steer's ICR set; a {robot.kinematics.value} robot has none"
+            )
+        for i, patch in enumerate(self.terrain_patches):
+            if patch.terrain not in robot.icr_by_terrain:
+                known = ", ".join(sorted(robot.icr_by_terrain)) or "none"
+                raise ConfigError(
+                    f"terrain_patches.{i}.terrain: {patch.terrain!r} is not one of the {robot.name} ICR sets "
+                    f"({known})"
+                )
+        self.terrain_now = self.terrain.name
         self._footprint = robot.footprint
         self._check_collisions = not self.world.is_empty
         #: moving obstacles: advanced at every physics sub-step (their poses are functions of time)
@@ -159,6 +189,9 @@ class Simulator(PoseSourceMixin):
         )
         self._cloud = None
         self.vehicle.reset(pose.x, pose.y, pose.yaw)
+        if self.terrain_patches:
+            self.terrain_now = ""  # re-read at the start pose
+            self._update_terrain()
         self.t = 0.0
         self.cycles = 0
         self.physics_steps = 0
@@ -199,9 +232,20 @@ class Simulator(PoseSourceMixin):
         self.physics_steps += n
         self.cycles += 1
         self.t = self.cycles * self.control_dt
+        if self.terrain_patches:
+            self._update_terrain()
         if self._pose_offsets:
             self._update_pose_source()
         return self.observe()
+
+    def _update_terrain(self) -> None:
+        """The terrain under the robot: the first patch containing it, else the scenario's terrain."""
+        veh = self.vehicle
+        x, y = veh.x, veh.y
+        name = next((p.terrain for p in self.terrain_patches if p.contains(x, y)), self.terrain.name)
+        if name != self.terrain_now:
+            veh.set_true_icr(self.robot.true_icr(name))  # type: ignore[attr-defined]
+            self.terrain_now = name
 
     def _through_faults_and_delay(self, command: Command) -> Command:
         """Command dropouts, the command delay and actuator faults (skipped when there are none)."""
