@@ -224,6 +224,22 @@ def test_first_contact_is_exact() -> None:
         assert np.allclose(dq, d[rows, first[rows]].min(axis=-1))
 
 
+def test_first_contact_with_a_tiny_radius_stays_exact_on_a_bounded_grid() -> None:
+    """A cloud point almost at the robot makes the test radius tiny: the cull grid must not grow with
+    1/radius (it once asked for 544 GiB) and must still find exactly the points within the radius."""
+    rng = np.random.default_rng(11)
+    cloud = np.array([[0.0, 1.2e-7], [0.3, 0.0], [-1.0, 1.0]])
+    px, py = rng.uniform(-1e-6, 1e-6, (2, 30, 13))
+    px[3, 5], py[3, 5] = 0.3, 0.0  # one point on the second cloud point
+    for radius in (1e-7, 2e-7, 1e-9):
+        hit, first, q = first_contact(px, py, cloud, radius, 2.2)
+        d = np.hypot(px[..., None] - cloud[:, 0], py[..., None] - cloud[:, 1])
+        bh = d.min(axis=-1) <= radius
+        assert np.array_equal(hit, bh.any(axis=1))
+        assert np.array_equal(first[hit], np.argmax(bh, axis=1)[hit])
+    assert hit[3] and q[3] == 1
+
+
 def test_free_line_drives_straight_at_the_top_of_the_window() -> None:
     c = _ctrl()
     c._v_cmd, c._w_cmd = 0.5, 0.0
@@ -267,7 +283,13 @@ def test_reverse_segment_drives_backwards_towards_the_path() -> None:
 # -- singularities, limits, validation ---------------------------------------------------------------
 @pytest.mark.parametrize(
     "cloud",
-    [np.zeros((0, 2)), np.array([[0.0, 0.0]]), np.array([[1e-12, 0.0], [0.5, 0.5]]), np.full((3, 2), 1e3)],
+    [
+        np.zeros((0, 2)),
+        np.array([[0.0, 0.0]]),
+        np.array([[1e-12, 0.0], [0.5, 0.5]]),
+        np.array([[0.0, 1.192092896e-07]]),  # a point almost at the robot: a tiny test radius
+        np.full((3, 2), 1e3),
+    ],
 )
 @pytest.mark.parametrize("dt", [0.02, 0.0, 1e-9, 5.0])
 def test_commands_stay_finite_and_within_limits(cloud: np.ndarray, dt: float) -> None:

@@ -16,6 +16,7 @@ __all__ = ["arc_points", "disc_contact", "first_contact", "predict_pose"]
 #: The cull grid's cells are the largest test radius / this; a point is measured when a cloud point lies
 #: in the (2·this + 1)² cells about it (every cloud point within the radius does).
 _CULL_CELLS = 2
+_CULL_GRID_MAX = 400  # cells per side at most: a tiny radius (a cloud point at the robot) widens the cells
 #: Above this many (predicted point, cloud point) pairs the exact test uses a cKDTree.
 _KDTREE_MIN_PAIRS = 20_000
 _KAPPA_EPS = 1e-9
@@ -97,10 +98,10 @@ def first_contact(
 
     ``reach`` (m) bounds |point| and |cloud point| − radius; ``bound`` (K,), if given, bounds |point| per
     instant (e.g. the arc length). Exact: instants whose points are all nearer the origin than the nearest
-    cloud point less the radius are skipped; a coarse grid of cells half as wide as the largest radius
-    marks the points with an occupied cell among their 5×5 neighbours (every cloud point within the radius
-    of a point lies in one of them); only those are measured, instant by instant, and an arc that has hit is
-    not measured further.
+    cloud point less the radius are skipped; a coarse grid of cells at least half as wide as the largest
+    radius (wider where that would make more than 400 cells a side) marks the points with an occupied cell
+    among their 5×5 neighbours (every cloud point within the radius of a point lies in one of them); only
+    those are measured, instant by instant, and an arc that has hit is not measured further.
     """
     radius = np.broadcast_to(np.asarray(radius, dtype=float), px.shape)
     m = px.shape[0]
@@ -115,7 +116,9 @@ def first_contact(
     if not len(ks):
         return hit, first, which
     r_max = float(r_k[ks].max())
-    cell = r_max / _CULL_CELLS
+    # cells at least r_max / g wide, so that the g neighbours each way cover the radius; wider cells (a
+    # bounded grid) only flag more points for the exact measurement
+    cell = max(r_max / _CULL_CELLS, 2.0 * reach / _CULL_GRID_MAX)
     g = _CULL_CELLS
     n = int(2.0 * reach / cell) + 2
     occ = np.zeros((n + 2 * g, n + 2 * g), dtype=bool)
