@@ -127,7 +127,10 @@ def test_the_bridge_log_reads_with_rosbags_and_gerona(tmp_path: Path) -> None:
 
     d = read_run(path)
     assert d["complete"] and d["info"]["mode"] == "ros-node" and d["info"]["columns"] == list(COLUMNS)
-    np.testing.assert_array_equal(np.column_stack([d["trajectory"][c] for c in COLUMNS]), rows)
+    assert d["t0_s"] == T0  # times count from the log's start; its absolute time is kept
+    expected = rows.copy()
+    expected[:, 0] -= T0
+    np.testing.assert_array_equal(np.column_stack([d["trajectory"][c] for c in COLUMNS]), expected)
     assert d["path"].total_length == pytest.approx(plan.total_length)
     assert [e["kind"] for e in d["events"]] == ["accepted", "result"]
     assert d["metrics"] == {"results": {"success": 1}}
@@ -168,8 +171,9 @@ def test_a_killed_recorder_leaves_a_log_that_reads_up_to_its_last_chunk(tmp_path
     d = read_run(log)
     assert d["truncated"] and "cut off" in d["warning"]
     t = d["trajectory"]["t"]
-    assert 102.7 <= t[-1] <= 103.3 and np.all(np.diff(t) > 0)
-    np.testing.assert_allclose(d["trajectory"]["x"], t - 100.0, atol=1e-9)
+    assert d["t0_s"] == pytest.approx(100.0)
+    assert 2.7 <= t[-1] <= 3.3 and np.all(np.diff(t) > 0)
+    np.testing.assert_allclose(d["trajectory"]["x"], t, atol=1e-9)
     fixed = repair(log, tmp_path / "fixed.mcap")
     assert not fixed["complete"] and fixed["messages"] == d["message_count"]
     _, msgs, _ = _bag(tmp_path / "fixed.mcap")  # rosbags needs the summary: the repaired copy has it

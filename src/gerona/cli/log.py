@@ -1,7 +1,9 @@
 """``gerona plot LOG.mcap [--out DIR] [--prefix NAME] [--json]``: the thesis's three figures of a run
 (desired vs driven path, lateral error and speed over the distance along the path) redrawn from an MCAP
-run log (:mod:`gerona.io.mcap_log`). A log cut off mid-write is read up to its last complete chunk; the
-reason is printed on stderr and returned in ``warning``.
+run log (:mod:`gerona.io.mcap_log`, or a ROS bridge's, :mod:`gerona.io.mcap_bridge`). A log cut off
+mid-write is read up to its last complete chunk; the reason is printed on stderr and returned in
+``warning``. Times are relative to the log's start (``t0_s``, its absolute log time: ≈ 1.7e9 s for a
+bridge log), so ``start_s`` is 0; a run that replanned shows every global path (``paths`` of them).
 
 Registered on the main app by :func:`register`.
 """
@@ -24,12 +26,14 @@ PLOT_KEYS = (
     "controller",
     "cycles",
     "duration_s",
+    "t0_s",
     "start_s",
     "end_s",
     "message_count",
     "messages",
     "types",
     "events",
+    "paths",
     "complete",
     "truncated",
     "warning",
@@ -47,12 +51,14 @@ def plot_summary(run: Any, plots: list[Path]) -> dict[str, Any]:
         "controller": run.scenario.controller.name,
         "cycles": len(run.trajectory["x"]),
         "duration_s": log["duration_s"],
+        "t0_s": log["t0_s"],
         "start_s": log["start_s"],
         "end_s": log["end_s"],
         "message_count": log["message_count"],
         "messages": {t: d["count"] for t, d in log["topics"].items()},
         "types": {t: d["type"] for t, d in log["topics"].items()},
         "events": len(run.events),
+        "paths": len(run.paths),
         "complete": log["complete"],
         "truncated": log["truncated"],
         "warning": log["warning"],
@@ -82,8 +88,12 @@ def plot_command(log: Path, *, out: Path, prefix: str | None, as_json: bool) -> 
         t.add_row(topic, summary["types"][topic], str(n))
     out_console.print(t)
     state = "complete" if summary["complete"] else "cut off"
+    n = summary["paths"] - 1
+    replans = f", {n} replan{'s' if n > 1 else ''}" if n > 0 else ""
     out_console.print(
-        f"{summary['cycles']} cycles, {summary['duration_s']:.2f} s of log time, {state}", highlight=False
+        f"{summary['cycles']} cycles, {summary['duration_s']:.2f} s of log time from "
+        f"t0 = {summary['t0_s']:.3f} s{replans}, {state}",
+        highlight=False,
     )
     for p in plots:
         out_console.print(f"wrote {p}", highlight=False)

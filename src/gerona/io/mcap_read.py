@@ -1,5 +1,7 @@
-"""Reading run logs written by :mod:`gerona.io.mcap_log` (or any ROS 2 MCAP file with the same topics)
-back into a trajectory, a path, events and metrics — complete files and files cut off mid-write alike."""
+"""Reading run logs written by :mod:`gerona.io.mcap_log`, :mod:`gerona.io.mcap_bridge` (or any ROS 2 MCAP
+file with the same topics) back into a trajectory, the global path(s), events and metrics — complete files
+and files cut off mid-write alike. Times read back are relative to the log's start (`read_run`'s
+``t0_s``), so a simulator log (its clock starts at 0) and a bridge log (absolute ROS time) read alike."""
 
 from __future__ import annotations
 
@@ -37,14 +39,14 @@ def _trajectory_from_rows(raw: list[bytes]) -> dict[str, np.ndarray]:
     return {c: np.ascontiguousarray(table[:, j], dtype=float) for j, c in enumerate(cols)}
 
 
-def _trajectory_from_odometry(raw: list[bytes]) -> dict[str, np.ndarray]:
-    """t, x, y, yaw, vx, vy, omega, speed of Odometry messages (a log without ``/gerona/trajectory``)."""
+def _trajectory_from_odometry(raw: list[bytes], t0_ns: int) -> dict[str, np.ndarray]:
+    """t, x, y, yaw, vx, vy, omega, speed of Odometry messages (a log without ``/gerona/trajectory``);
+    ``t`` is the message stamp less ``t0_ns``, the log's start."""
     rows = []
     for b in raw:
         stamp, _, _, pose, twist = rm.decode_odometry(b)
-        rows.append(
-            (stamp * 1e-9, pose[0], pose[1], float(rm.yaw_of(pose[5], pose[6])), twist[0], twist[1], twist[5])
-        )
+        t = (stamp - t0_ns) * 1e-9
+        rows.append((t, pose[0], pose[1], float(rm.yaw_of(pose[5], pose[6])), twist[0], twist[1], twist[5]))
     a = np.array(rows, dtype=float).reshape(-1, 7)
     out = {
         k: np.ascontiguousarray(a[:, j]) for j, k in enumerate(("t", "x", "y", "yaw", "vx", "vy", "omega"))
@@ -59,9 +61,12 @@ def _path_from(raw: bytes, info: dict[str, Any]) -> Any:
     from gerona.path import PathSequence
 
     frame, xy, _ = rm.decode_path(raw)
-    segs_info = info.get("path_segments") or [{"points": len(xy), "forward": True}]
+    whole = [{"points": len(xy), "forward": True}]
     segs, i = [], 0
     try:
+        segs_info = info.get("path_segments") or whole
+        if sum(int(s["points"]) for s in segs_info) != len(xy):
+            segs_info = whole  # a replanned path: the table describes the first one only
         for s in segs_info:
             n = int(s["points"])
             segs.append(GPath(xy[i : i + n], forward=bool(s.get("forward", True)), frame=frame or "map"))
@@ -71,15 +76,31 @@ def _path_from(raw: bytes, info: dict[str, Any]) -> Any:
         return None
 
 
+def _relative_event(event: Any, t0_s: float) -> Any:
+    """An event with its numeric ``t`` made relative to the log's start ``t0_s``."""
+    t = event.get("t") if isinstance(event, dict) else None
+    if isinstance(t, int | float) and not isinstance(t, bool):
+        event["t"] = t - t0_s
+    return event
+
+
 def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a run log.
 
     Returns a dict: ``trajectory`` (column → array; exact from ``/gerona/trajectory``, else t, x, y, yaw,
-    vx, vy, omega, speed from ``/ground_truth/odom`` or ``/odom``), ``path`` (a ``PathSequence`` or
-    None), ``events`` (list of dicts), ``metrics`` (dict or None), ``info`` (the ``gerona`` metadata),
-    ``topics`` (topic → ``{"type", "count"}``), ``message_count``, ``start_s``, ``end_s``,
+    vx, vy, omega, speed from ``/ground_truth/odom`` or ``/odom``), ``path`` (the first ``/path``
+    message as a ``PathSequence``, None if there is none or it holds no path: the plan the run started
+    with), ``paths`` (every ``/path`` message that holds a path, as ``(t_s, PathSequence)`` in time order:
+    a navigation run that replans has several, the last one is what the robot ended up following),
+    ``events`` (list of dicts), ``metrics`` (dict or None), ``info`` (the ``gerona`` metadata), ``topics``
+    (topic → ``{"type", "count"}``), ``message_count``, ``t0_s``, ``start_s``, ``end_s``,
     ``duration_s``, ``complete`` (the file has its footer), ``truncated`` and ``warning`` (why reading
     stopped early, or None). A file cut off mid-write reads up to its last complete chunk.
+
+    Times are relative to the log's start, ``t0_s`` = the log time of its earliest message (absolute, s;
+    ≈ 1.7e9 for a ROS bridge log, 0 for a simulator log): the trajectory's ``t``, the ``t_s`` of
+    ``paths``, each event's ``t``, ``start_s`` (so 0.0) and ``end_s`` (= ``duration_s``). A simulator log
+    begins at t = 0 and reads unchanged; a bridge log reads the same way.
 
     Raises:
         ConfigError: the file is missing, not an MCAP file, or holds no readable message.
@@ -90,6 +111,7 @@ def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
     channels: dict[int, Channel] = {}
     counts: dict[int, int] = {}
     kept: dict[str, list[bytes]] = {t: [] for t in _KEEP}
+    path_ns: list[int] = []  # the log time of each kept /path message
     info: dict[str, Any] = {}
     t_lo, t_hi = math.inf, -math.inf
     for rec in scan_file(p, state):
@@ -101,6 +123,8 @@ def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
             t_lo, t_hi = min(t_lo, rec.log_time), max(t_hi, rec.log_time)
             if ch.topic in kept and not (ch.topic in _ODOMETRY and kept["/gerona/trajectory"]):
                 kept[ch.topic].append(rec.data)  # odometry only while there is no exact trajectory
+                if ch.topic == "/path":
+                    path_ns.append(rec.log_time)
         elif isinstance(rec, Channel):
             channels.setdefault(rec.id, rec)
         elif isinstance(rec, Schema):
@@ -113,13 +137,18 @@ def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
     if not counts:
         why = f" ({state.error})" if state.error else ""
         raise ConfigError(f"{p}: the log holds no readable message{why}")
+    t0_s = t_lo * 1e-9
     if kept["/gerona/trajectory"]:
         traj = _trajectory_from_rows(kept["/gerona/trajectory"])
+        if "t" in traj:
+            traj["t"] = traj["t"] - t0_s
     elif kept["/ground_truth/odom"] or kept["/odom"]:
-        traj = _trajectory_from_odometry(kept["/ground_truth/odom"] or kept["/odom"])
+        traj = _trajectory_from_odometry(kept["/ground_truth/odom"] or kept["/odom"], int(t_lo))
     else:
         traj = {}
-    events = [json.loads(rm.decode_string(b)) for b in kept["/gerona/events"]]
+    order = sorted(range(len(path_ns)), key=path_ns.__getitem__)  # stable: file order at equal times
+    paths = [((path_ns[k] - t_lo) * 1e-9, _path_from(kept["/path"][k], info)) for k in order]
+    events = [_relative_event(json.loads(rm.decode_string(b)), t0_s) for b in kept["/gerona/events"]]
     metrics = json.loads(rm.decode_string(kept["/gerona/metrics"][-1])) if kept["/gerona/metrics"] else None
     topics = {
         ch.topic: {"type": schemas.get(ch.schema_id, ""), "count": counts.get(cid, 0)}
@@ -133,14 +162,16 @@ def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
     return {
         "file": str(p),
         "trajectory": traj,
-        "path": _path_from(kept["/path"][0], info) if kept["/path"] else None,
+        "path": paths[0][1] if paths else None,
+        "paths": [(t, ps) for t, ps in paths if ps is not None],
         "events": events,
         "metrics": metrics,
         "info": info,
         "topics": topics,
         "message_count": sum(counts.values()),
-        "start_s": t_lo * 1e-9,
-        "end_s": t_hi * 1e-9,
+        "t0_s": t0_s,
+        "start_s": 0.0,
+        "end_s": (t_hi - t_lo) * 1e-9,
         "duration_s": (t_hi - t_lo) * 1e-9,
         "complete": state.complete,
         "truncated": not state.complete,
@@ -207,14 +238,17 @@ def _summary_metrics(traj: dict[str, np.ndarray]) -> dict[str, float]:
 @dataclass
 class LoggedRun:
     """A run read back from a log, with the attributes `gerona.viz.plot_run` uses: ``scenario`` (``name,
-    controller.name, speed``), ``metrics`` (attributes as ``Metrics``), ``trajectory``, ``path``,
-    ``obstacles``, ``footprint``; plus ``events`` and the raw `read_run` dict as ``log``."""
+    controller.name, speed``), ``metrics`` (attributes as ``Metrics``), ``trajectory``, ``path`` (the
+    first global path), ``paths`` (every global path as ``(t_s, PathSequence)``, in time order: more
+    than one when the run replanned), ``obstacles``, ``footprint``; plus ``events`` and the raw
+    `read_run` dict as ``log``. Times are relative to the log's start (``log["t0_s"]``)."""
 
     scenario: Any
     metrics: Any
     trajectory: dict[str, np.ndarray]
     path: Any
     events: list[dict[str, Any]] = field(default_factory=list)
+    paths: list[tuple[float, Any]] = field(default_factory=list)
     obstacles: tuple[Any, ...] = ()
     footprint: Any = None
     log: dict[str, Any] = field(default_factory=dict, repr=False)
@@ -253,6 +287,7 @@ def load_run(file: str | os.PathLike[str]) -> LoggedRun:
         trajectory=traj,
         path=log["path"],
         events=log["events"],
+        paths=log["paths"],
         obstacles=_obstacles(info),
         footprint=Footprint(np.asarray(fp, dtype=float)) if fp else None,
         log=log,

@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from gerona.viz.plots import draw_paths
+
 
 def plot_navigation(run: Any, grid: Any, out_file: str | FsPath) -> FsPath:
     """Write the figure of a `gerona.sim.navigate.NavigationRun` to ``out_file`` (PNG)."""
@@ -29,9 +31,7 @@ def plot_navigation(run: Any, grid: Any, out_file: str | FsPath) -> FsPath:
             vmax=1,
             extent=(o.x, o.x + w, o.y, o.y + h),
         )
-    for i, p in enumerate(run.paths):
-        for seg in p:
-            ax.plot(seg.x, seg.y, "--", color="goldenrod", lw=1.2, label="planned path" if i == 0 else None)
+    draw_paths(ax, run.paths, "planned path")  # after replanning: the last one solid, the earlier faint
     tr = run.trajectory
     ax.plot(tr["x"], tr["y"], color="tab:blue", lw=1.5, label="driven path")
     if len(tr["x"]):

@@ -4,6 +4,7 @@ profile and the speed profile, plotted against the distance along the path as in
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -30,17 +31,47 @@ def _draw_obstacles(ax: Any, obstacles: tuple[Any, ...]) -> None:
             ax.add_patch(Polygon(poly, closed=True, color="tab:red", alpha=0.6))
 
 
-def plot_run(result: Any, out_dir: str | FsPath, *, prefix: str | None = None) -> list[FsPath]:
-    """Write ``<prefix>_path.png``, ``<prefix>_error.png`` and ``<prefix>_speed.png``; returns the files."""
-    out = FsPath(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    prefix = prefix or result.scenario.name
-    tr = result.trajectory
-    files: list[FsPath] = []
+def draw_paths(ax: Any, paths: Sequence[Any], label: str) -> list[Any]:
+    """Draw global paths (``PathSequence`` s, in the order they were planned) on ``ax``; returns the lines.
 
+    One path is dashed, labelled ``label``. After replanning the last path (what the robot ended up
+    following) is solid, labelled ``"<label> (replanned ×N)"`` with N = the number of replans, and the
+    earlier ones are faint, labelled ``"earlier plans"``. Each line has the gid ``"global_path"``.
+    """
+    lines: list[Any] = []
+    n = len(paths)
+    for k, path in enumerate(paths):
+        if n == 1:
+            ls, lw, alpha, name = "--", 1.5, 1.0, label
+        elif k == n - 1:
+            ls, lw, alpha, name = "-", 1.5, 1.0, f"{label} (replanned ×{n - 1})"
+        else:
+            ls, lw, alpha, name = "-", 1.0, 0.3, "earlier plans" if k == 0 else None
+        for i, seg in enumerate(path):
+            lines += ax.plot(
+                seg.x,
+                seg.y,
+                ls=ls,
+                color="goldenrod",
+                lw=lw,
+                alpha=alpha,
+                label=name if i == 0 else None,
+                gid="global_path",
+            )
+    return lines
+
+
+def path_figure(result: Any) -> Any:
+    """The figure of the desired path(s) and the driven path (what `plot_run` writes as ``_path.png``).
+
+    The global paths drawn are ``result.paths`` (``(t_s, PathSequence)`` pairs, a run read back from a log)
+    when there are any, else ``result.path``; see `draw_paths`."""
+    tr = result.trajectory
     fig, ax = plt.subplots(figsize=(7, 6))
-    for i, seg in enumerate(result.path or ()):  # a run read back from a cut-off log may have no path
-        ax.plot(seg.x, seg.y, "--", color="goldenrod", lw=1.5, label="desired path" if i == 0 else None)
+    plans = [ps for _, ps in getattr(result, "paths", None) or ()]
+    if not plans and result.path is not None:  # a run read back from a cut-off log may have no path
+        plans = [result.path]
+    draw_paths(ax, plans, "desired path")
     ax.plot(tr["x"], tr["y"], color="tab:blue", lw=1.2, label="driven path")
     if tr["x"].size:
         ax.plot(tr["x"][0], tr["y"][0], "go", label="start")
@@ -54,6 +85,19 @@ def plot_run(result: Any, out_dir: str | FsPath, *, prefix: str | None = None) -
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_title(_title(result), fontsize=9)
+    return fig
+
+
+def plot_run(result: Any, out_dir: str | FsPath, *, prefix: str | None = None) -> list[FsPath]:
+    """Write ``<prefix>_path.png`` (`path_figure`), ``<prefix>_error.png`` and ``<prefix>_speed.png``;
+    returns the files."""
+    out = FsPath(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    prefix = prefix or result.scenario.name
+    tr = result.trajectory
+    files: list[FsPath] = []
+
+    fig = path_figure(result)
     files.append(out / f"{prefix}_path.png")
     fig.savefig(files[-1], dpi=120, bbox_inches="tight")
     plt.close(fig)
