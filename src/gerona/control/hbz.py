@@ -228,6 +228,11 @@ def lyapunov_printed(x_e: float, y_e: float, u: float, sigma: float) -> float:
     return 0.5 * (x_e * x_e + y_e * y_e + abs(math.sin(u)) / sigma)
 
 
+#: One step's errors at the virtual point (eq. 4.12) and law terms, see `_HBZBase._terms`: (x_e, y_e, θ_e,
+#: c, c′, ICR model, a, b, u, K(u), V printed) — a plain tuple: it is built on every control cycle.
+_Terms = tuple[float, float, float, float, float, ICRParams, float, float, float, float, float]
+
+
 def _samples(segment: Any) -> tuple[Any, ...]:
     """The segment's samples as plain lists (s, x, y, unwrapped θ, κ, κ′) for the scalar per-step lookup."""
     return (
@@ -360,22 +365,38 @@ class _HBZBase(Controller):
             f = lim.max_yaw_rate_rps / abs(w_o)
         return VelocityCommand(v_o * f, w_o * f), v * f, omega * f
 
-    def _speed(
+    def _terms(self, obs: Observation, proj: Projection, segment: Any) -> _Terms:
+        """The errors at the virtual point (eq. 4.12) and the law's terms: ψ's rates (a, b), u (held), K(u)
+        and the printed Lyapunov value — the common head of every HBZ variant's step."""
+        p = self.params
+        x_e, y_e, theta_e, c, dc, icr = self._errors(obs, proj, segment)
+        psi, a, b = transient(p, y_e, icr.x_icr, c, dc)
+        u = self._held_u(math.atan2(math.sin(theta_e - psi), math.cos(theta_e - psi)))
+        k_u = self._k(u)
+        lyap = lyapunov_printed(x_e, y_e, u, p.sigma)
+        return x_e, y_e, theta_e, c, dc, icr, a, b, u, k_u, lyap
+
+    def _scheme_speed(
         self,
         obs: Observation,
         proj: Projection,
         segment: Any,
+        v_max: float,
         lyap: float,
         c: float,
         icr: ICRParams,
         u: float,
+        slow: bool = False,
+        cap: float = math.inf,
     ) -> float:
-        """HBZ's speed scheme (4.33) with V_m = v_n, times the factor (3.10) if ``exp_speed``."""
+        """HBZ's speed scheme (4.33) with V_m = ``v_max`` for the Lyapunov value ``lyap``, the curvature c
+        and the ICR model, at most ``cap``, times the factor (3.10) if ``exp_speed``. The slow large-error
+        branch is taken while cos u < c_min (pointing away from the path, pitfalls §7.2) or when ``slow``."""
         p = self.params
-        if math.cos(u) < p.cos_min:
-            lyap = math.inf  # pointing away from the path: the slow branch (pitfalls §7.2)
+        if slow or math.cos(u) < p.cos_min:
+            lyap = math.inf
         v = hbz_speed(
-            v_max=self.desired_speed_mps,
+            v_max=v_max,
             lyapunov=lyap,
             eps=p.eps,
             omega=obs.twist.omega,
@@ -386,28 +407,20 @@ class _HBZBase(Controller):
             alpha_l=icr.alpha_l,
             alpha_r=icr.alpha_r,
         )
+        if cap < v:
+            v = cap
         if p.exp_speed:
             v *= self.speed_factor(obs, proj, segment)
         return v
 
-
-@register
-class KinematicHBZ(_HBZBase):
-    """The kinematic HBZ controller: lateral law (4.15) with the speed scheme (4.33)."""
-
-    name = "kinematic_hbz"
-    family = "hbz"
-    Params = HBZParams
-
-    def compute(self, obs: Observation, proj: Projection, segment: Any, dt: float) -> ControlOutput:
-        p: HBZParams = self.params
-        x_e, y_e, theta_e, c, dc, icr = self._errors(obs, proj, segment)
+    def _steer(
+        self, obs: Observation, segment: Any, dt: float, t: _Terms, v: float
+    ) -> tuple[Any, dict[str, float]]:
+        """The kinematic law's output stage at speed v: ω of (4.15), the limits, ṡ with the velocities
+        finally commanded and the virtual point's advance. Returns (command, debug values)."""
+        p = self.params
+        x_e, y_e, theta_e, c, _, icr, a, b, u, k_u, _ = t
         x_icr = icr.x_icr
-        psi, a, b = transient(p, y_e, x_icr, c, dc)
-        u = self._held_u(math.atan2(math.sin(theta_e - psi), math.cos(theta_e - psi)))
-        k_u = self._k(u)
-        lyap = lyapunov_printed(x_e, y_e, u, p.sigma)
-        v = self._speed(obs, proj, segment, lyap, c, icr, u)
         omega, _, fallback = hbz_yaw_rate(
             p,
             v=v,
@@ -425,19 +438,38 @@ class KinematicHBZ(_HBZBase):
         cmd, v, omega = self._limit(v, omega, segment.forward, icr)
         # ṡ with the velocities actually commanded (after the limits)
         s_dot = max(0.0, v * math.cos(theta_e) + x_icr * omega * math.sin(theta_e) + p.gamma * x_e)
-        s = self._s
+        debug = self._debug(t, v, omega)
+        debug["fallback"] = float(fallback)
         self._advance(s_dot, dt, segment.length)
-        return ControlOutput(
-            cmd,
-            debug={
-                "x_e": x_e,
-                "y_e": y_e,
-                "theta_e": theta_e,
-                "u": u,
-                "V": lyap,
-                "s": s if s is not None else 0.0,
-                "v": v,
-                "omega": omega,
-                "fallback": float(fallback),
-            },
-        )
+        return cmd, debug
+
+    def _debug(self, t: _Terms, v: float, omega: float) -> dict[str, float]:
+        """The debug values every HBZ variant reports (s: the virtual point before this step's advance)."""
+        s = self._s
+        x_e, y_e, theta_e, _, _, _, _, _, u, _, lyap = t
+        return {
+            "x_e": x_e,
+            "y_e": y_e,
+            "theta_e": theta_e,
+            "u": u,
+            "V": lyap,
+            "s": s if s is not None else 0.0,
+            "v": v,
+            "omega": omega,
+        }
+
+
+@register
+class KinematicHBZ(_HBZBase):
+    """The kinematic HBZ controller: lateral law (4.15) with the speed scheme (4.33)."""
+
+    name = "kinematic_hbz"
+    family = "hbz"
+    Params = HBZParams
+
+    def compute(self, obs: Observation, proj: Projection, segment: Any, dt: float) -> ControlOutput:
+        t = self._terms(obs, proj, segment)
+        _, _, _, c, _, icr, _, _, u, _, lyap = t
+        v = self._scheme_speed(obs, proj, segment, self.desired_speed_mps, lyap, c, icr, u)
+        cmd, debug = self._steer(obs, segment, dt, t, v)
+        return ControlOutput(cmd, debug=debug)

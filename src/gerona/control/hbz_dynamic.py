@@ -40,12 +40,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gerona.control.base import ControlOutput
-from gerona.control.hbz import (
-    HBZParams,
-    _HBZBase,
-    lyapunov_printed,
-    transient,
-)
+from gerona.control.hbz import HBZParams, _HBZBase
 from gerona.control.registry import register
 from gerona.observation import Observation
 from gerona.path import Projection
@@ -154,12 +149,10 @@ class DynamicHBZ(_HBZBase):
         if self._v is None:
             self._v, self._w = obs.twist.vx, obs.twist.omega
         dt = dt if (dt > 0.0 and math.isfinite(dt)) else 0.0
-        x_e, y_e, theta_e, c, dc, icr = self._errors(obs, proj, segment)
+        t = self._terms(obs, proj, segment)
+        x_e, y_e, theta_e, c, dc, icr, a, b, u, k_u, lyap = t
         x_icr = icr.x_icr
         v, w = sign * self._v, self._w  # the virtual forward vehicle's state
-        psi, a, b = transient(p, y_e, x_icr, c, dc)
-        u = self._held_u(math.atan2(math.sin(theta_e - psi), math.cos(theta_e - psi)))
-        k_u = self._k(u)
         ct, st = math.cos(theta_e), math.sin(theta_e)
         # the kinematic quantities at the state (v, ω): eqs. (4.12), (4.15), (4.44)
         s_dot = max(0.0, v * ct + x_icr * w * st + p.gamma * x_e)
@@ -174,8 +167,7 @@ class DynamicHBZ(_HBZBase):
             eps_dot = -f_of_u(u) / p.sigma - p.k_eps * eps_rate
         w_dot = phi_dot + eps_dot + c * s_ddot + dc * s_dot * s_dot  # eq. (4.50) via (4.49)
         # desired speed profile: the kinematic controller's speed scheme
-        lyap = lyapunov_printed(x_e, y_e, u, p.sigma)
-        v_d = self._speed(obs, proj, segment, lyap, c, icr, u)
+        v_d = self._scheme_speed(obs, proj, segment, self.desired_speed_mps, lyap, c, icr, u)
         vd_dot = self._vd.update(v_d, dt) if p.speed_rate_feedforward else 0.0
         v_dot = vd_dot - p.k_vd * (v - v_d)
         # integrate the acceleration command (the base takes velocities), within the limits
@@ -185,22 +177,7 @@ class DynamicHBZ(_HBZBase):
         w_new = w + w_dot * dt
         cmd, v_new, w_new = self._limit(v_new, w_new, fwd, icr)
         self._v, self._w = sign * v_new, w_new
-        s = self._s
+        debug = self._debug(t, v_new, w_new)
+        debug["v_d"], debug["phi"], debug["eps_rate"], debug["omega_dot"] = v_d, phi, eps_rate, w_dot
         self._advance(s_dot, dt, segment.length)
-        return ControlOutput(
-            cmd,
-            debug={
-                "x_e": x_e,
-                "y_e": y_e,
-                "theta_e": theta_e,
-                "u": u,
-                "V": lyap,
-                "s": s if s is not None else 0.0,
-                "v": v_new,
-                "omega": w_new,
-                "v_d": v_d,
-                "phi": phi,
-                "eps_rate": eps_rate,
-                "omega_dot": w_dot,
-            },
-        )
+        return ControlOutput(cmd, debug=debug)

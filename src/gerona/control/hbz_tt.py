@@ -58,13 +58,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from gerona.control.base import ControlOutput, ControlStatus
-from gerona.control.hbz import HBZParams, _HBZBase, hbz_yaw_rate, lyapunov_printed, transient
+from gerona.control.hbz import HBZParams, _HBZBase
 from gerona.control.registry import register
-from gerona.control.speed import hbz_speed
 from gerona.geometry import Pose2D
 from gerona.observation import Observation
 from gerona.path import PathSequence, Projection, Projector
-from gerona.robots import ICRParams, RobotModel
+from gerona.robots import RobotModel
 from gerona.tracking import FiniteDifferenceVelocity
 
 
@@ -196,58 +195,19 @@ class KinematicHBZTT(_HBZBase):
         pose = obs.pose
         return delta_s, v_p, math.hypot(target.x - pose.x, target.y - pose.y)
 
-    def _speed_tt(
-        self,
-        obs: Observation,
-        proj: Projection,
-        segment: Any,
-        *,
-        v_54: float,
-        lyap: float,
-        u: float,
-        theta_e: float,
-        c: float,
-        icr: ICRParams,
-    ) -> float:
-        """(5.4) combined with (4.33): min() (REC) or the thesis's chaining (module doc)."""
-        p: HBZTTParams = self.params
-        if math.cos(u) < p.cos_min or abs(theta_e) >= p.theta_e_max:
-            lyap = math.inf  # pointing away from the path: the slow branch (sheet §7.2, §7.4)
-        v_m = v_54 if p.chain_433 else self._v_cap
-        v = hbz_speed(
-            v_max=v_m,
-            lyapunov=lyap,
-            eps=p.eps,
-            omega=obs.twist.omega,
-            curvature=c,
-            x_icr=icr.x_icr,
-            y_icr_l=icr.y_icr_l,
-            y_icr_r=icr.y_icr_r,
-            alpha_l=icr.alpha_l,
-            alpha_r=icr.alpha_r,
-        )
-        if not p.chain_433 and v_54 < v:
-            v = v_54
-        if p.exp_speed:
-            v *= self.speed_factor(obs, proj, segment)
-        return v
-
     def compute(self, obs: Observation, proj: Projection, segment: Any, dt: float) -> ControlOutput:
         p: HBZTTParams = self.params
         target = obs.target
-        x_e, y_e, theta_e, c, dc, icr = self._errors(obs, proj, segment)
         if target is None:
+            x_e, _, theta_e, _, _, icr = self._errors(obs, proj, segment)
             self._vel.reset()
             # the virtual point keeps pace with the braking robot, so following resumes without a jump
             v_m = obs.twist.vx if segment.forward else -obs.twist.vx
             s_dot = v_m * math.cos(theta_e) + icr.x_icr * obs.twist.omega * math.sin(theta_e) + p.gamma * x_e
             self._advance(max(0.0, s_dot), dt, segment.length)
             return ControlOutput(self._stop, ControlStatus.OKAY, "target lost")
-        x_icr = icr.x_icr
-        psi, a, b = transient(p, y_e, x_icr, c, dc)
-        u = self._held_u(math.atan2(math.sin(theta_e - psi), math.cos(theta_e - psi)))
-        k_u = self._k(u)
-        lyap = lyapunov_printed(x_e, y_e, u, p.sigma)
+        t = self._terms(obs, proj, segment)
+        x_e, _, theta_e, c, _, icr, _, _, u, _, lyap = t
         delta_s, v_p, dist = self._target_motion(obs, target, segment)
         e_p = delta_s - p.des_dist  # eq. (5.3)
         v_54 = person_following_speed(
@@ -256,7 +216,7 @@ class KinematicHBZTT(_HBZBase):
             x_e=x_e,
             theta_e=theta_e,
             omega=obs.twist.omega,
-            x_icr=x_icr,
+            x_icr=icr.x_icr,
             gamma=p.gamma,
             k_e=p.k_l,
             cos_floor=self._cos_floor,
@@ -264,45 +224,13 @@ class KinematicHBZTT(_HBZBase):
         v_top = self.desired_speed_mps
         v_54 = 0.0 if not v_54 > 0.0 else (v_top if v_54 > v_top else v_54)  # also maps NaN to 0
         too_close = delta_s <= self._l_min or dist <= self._l_min
+        slow = abs(theta_e) >= p.theta_e_max  # (4.33)'s large-error branch (sheet §7.4)
         if too_close:
             v = 0.0
-        else:
-            v = self._speed_tt(obs, proj, segment, v_54=v_54, lyap=lyap, u=u, theta_e=theta_e, c=c, icr=icr)
-        omega, _, fallback = hbz_yaw_rate(
-            p,
-            v=v,
-            x_e=x_e,
-            y_e=y_e,
-            theta_e=theta_e,
-            c=c,
-            u=u,
-            k_u=k_u,
-            a=a,
-            b=b,
-            x_icr=x_icr,
-            omega_m=obs.twist.omega,
-        )
-        cmd, v, omega = self._limit(v, omega, segment.forward, icr)
-        s_dot = max(0.0, v * math.cos(theta_e) + x_icr * omega * math.sin(theta_e) + p.gamma * x_e)
-        s = self._s
-        self._advance(s_dot, dt, segment.length)
-        return ControlOutput(
-            cmd,
-            reason="too close to the target" if too_close else "",
-            debug={
-                "x_e": x_e,
-                "y_e": y_e,
-                "theta_e": theta_e,
-                "u": u,
-                "V": lyap,
-                "s": s if s is not None else 0.0,
-                "v": v,
-                "omega": omega,
-                "fallback": float(fallback),
-                "e_p": e_p,
-                "delta_s": delta_s,
-                "v_p": v_p,
-                "v_54": v_54,
-                "distance": dist,
-            },
-        )
+        elif p.chain_433:  # the thesis: V_m := v_x through (4.33)
+            v = self._scheme_speed(obs, proj, segment, v_54, lyap, c, icr, u, slow)
+        else:  # REC: (5.4), at most the scheme's saturation-aware speed with V_m = the hardware maximum
+            v = self._scheme_speed(obs, proj, segment, self._v_cap, lyap, c, icr, u, slow, v_54)
+        cmd, debug = self._steer(obs, segment, dt, t, v)
+        debug.update(e_p=e_p, delta_s=delta_s, v_p=v_p, v_54=v_54, distance=dist)
+        return ControlOutput(cmd, reason="too close to the target" if too_close else "", debug=debug)

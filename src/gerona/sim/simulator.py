@@ -90,7 +90,103 @@ class PoseSourceConfig:
                 raise ConfigError(f"pose_source.{n} must be >= 0, got {v}")
 
 
-class Simulator(PoseSourceMixin):
+def check_rates(control_rate_hz: float, sim_rate_hz: float) -> None:
+    """The checks on an engine's control and physics rates (Hz) that every engine makes (ConfigError)."""
+    if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
+        raise ConfigError(f"control_rate_hz must be > 0, got {control_rate_hz}")
+    if not (math.isfinite(sim_rate_hz) and sim_rate_hz >= control_rate_hz):
+        raise ConfigError(f"sim_rate_hz ({sim_rate_hz}) must be >= control_rate_hz ({control_rate_hz})")
+
+
+class _EngineBase(PoseSourceMixin):
+    """What the simulation engines (the built-in `Simulator`, the MuJoCo ``MujocoSimulator``) share: the
+    constructor's common state, the command check, dropouts, delay and actuator-fault factors, and the
+    per-run counters. An engine sets ``vehicle`` and implements ``_apply_actuator_faults``."""
+
+    def _init_engine(
+        self,
+        robot: RobotModel,
+        *,
+        world: World | None,
+        terrain: Terrain | None,
+        control_rate_hz: float,
+        substeps: int,
+        actuators: ActuatorConfig | None,
+        pose_source: PoseSourceConfig | None,
+        lidar: LidarConfig | None,
+        faults: tuple[Fault, ...],
+        stop_on_collision: bool,
+        seed: int,
+    ) -> None:
+        """The constructor arguments every engine keeps (rates checked by `check_rates` first)."""
+        self.robot = robot
+        self.world = world if world is not None else World(())
+        self.terrain = terrain if terrain is not None else Terrain()
+        self.control_dt = 1.0 / control_rate_hz
+        self.substeps = substeps
+        self.sim_dt = self.control_dt / self.substeps
+        self.actuators = actuators if actuators is not None else ActuatorConfig()
+        self.pose_source = pose_source if pose_source is not None else PoseSourceConfig()
+        self.lidar_config = lidar
+        self.faults = tuple(faults)
+        self.stop_on_collision = stop_on_collision
+        self.seed = seed
+        self._allowed = ACCEPTED_COMMANDS[robot.kinematics]
+        self._stop = stop_command(robot.kinematics)
+        self._jumps = sorted((f for f in self.faults if isinstance(f, LocalizationJump)), key=lambda f: f.t_s)
+        self._act_faults = [f for f in self.faults if isinstance(f, ActuatorFault)]
+        self._dropouts = [f for f in self.faults if isinstance(f, CommandDropout)]
+        self._odometry = self.pose_source.mode == "odometry"
+        #: False when the pose source is the plain truth (no drift, no noise, no jumps): a fast path
+        self._pose_offsets = self._odometry or bool(self._jumps)
+
+    def _reset_counters(self) -> None:
+        """A reset's clock, collision counters, pose-source offsets and command delay line."""
+        self.t = 0.0
+        self.cycles = 0
+        self.physics_steps = 0
+        self.in_collision = False
+        self.collision_count = 0
+        self.collided = False  # any contact so far
+        self._off_x = self._off_y = self._off_yaw = 0.0  # pose-source drift (odometry)
+        self._jump_x = self._jump_y = self._jump_yaw = 0.0  # pose-source offset of localisation jumps
+        self._delay: deque[Command] = deque([self._stop] * self.actuators.delay_cycles)
+        self.last_applied: Command = self._stop
+
+    def _refuse(self, command: object) -> None:
+        raise ConfigError(
+            f"a {self.robot.kinematics.value} robot takes {[c.__name__ for c in self._allowed]}, "
+            f"got {type(command).__name__}"
+        )
+
+    def _through_faults_and_delay(self, command: Command) -> Command:
+        """Command dropouts, the command delay and actuator faults."""
+        t = self.t
+        if self._dropouts and any(d.t_start_s <= t < d.t_end_s for d in self._dropouts):
+            command = self._stop
+        if self._delay:
+            self._delay.append(command)
+            command = self._delay.popleft()
+        if self._act_faults:
+            self._apply_actuator_faults(t)
+        return command
+
+    def _apply_actuator_faults(self, t: float) -> None:
+        raise NotImplementedError
+
+    def _fault_factors(self, t: float) -> tuple[float, float]:
+        """(left, right) drive factors of the actuator faults active at time t (s): the smallest wins."""
+        fl = fr = 1.0
+        for f in self._act_faults:
+            if f.t_start_s <= t < f.t_end_s:
+                if f.side in ("left", "both"):
+                    fl = min(fl, f.factor)
+                if f.side in ("right", "both"):
+                    fr = min(fr, f.factor)
+        return fl, fr
+
+
+class Simulator(_EngineBase):
     """One robot in a world of static and moving obstacles. See the module docstring for the lifecycle.
 
     Movers (``World(..., movers=...)``) are where they are at the end of every physics sub-step for the
@@ -113,29 +209,25 @@ class Simulator(PoseSourceMixin):
         seed: int = 0,
         terrain_patches: tuple[TerrainPatch, ...] = (),
     ) -> None:
-        if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
-            raise ConfigError(f"control_rate_hz must be > 0, got {control_rate_hz}")
-        if not (math.isfinite(sim_rate_hz) and sim_rate_hz >= control_rate_hz):
-            raise ConfigError(f"sim_rate_hz ({sim_rate_hz}) must be >= control_rate_hz ({control_rate_hz})")
+        check_rates(control_rate_hz, sim_rate_hz)
         ratio = sim_rate_hz / control_rate_hz
         if abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(
                 f"sim_rate_hz ({sim_rate_hz}) must be a whole multiple of control_rate_hz ({control_rate_hz})"
             )
-        self.robot = robot
-        self.world = world if world is not None else World(())
-        self.terrain = terrain if terrain is not None else Terrain()
-        self.control_dt = 1.0 / control_rate_hz
-        self.substeps = round(ratio)
-        self.sim_dt = self.control_dt / self.substeps
-        self.actuators = actuators if actuators is not None else ActuatorConfig()
-        self.pose_source = pose_source if pose_source is not None else PoseSourceConfig()
-        self.lidar_config = lidar
-        self.faults = tuple(faults)
-        self.stop_on_collision = stop_on_collision
-        self.seed = seed
-        self._allowed = ACCEPTED_COMMANDS[robot.kinematics]
-        self._stop = stop_command(robot.kinematics)
+        self._init_engine(
+            robot,
+            world=world,
+            terrain=terrain,
+            control_rate_hz=control_rate_hz,
+            substeps=round(ratio),
+            actuators=actuators,
+            pose_source=pose_source,
+            lidar=lidar,
+            faults=faults,
+            stop_on_collision=stop_on_collision,
+            seed=seed,
+        )
         self.vehicle = make_vehicle(robot, self.actuators, terrain=self.terrain.name)
         #: terrain patches: the true ICR set under the robot changes (skid-steer / differential vehicles)
         self.terrain_patches = tuple(terrain_patches)
@@ -157,17 +249,11 @@ class Simulator(PoseSourceMixin):
         self._movers = self.world.has_movers
         if self._movers:
             self._integrate_checked = self._integrate_checked_movers  # type: ignore[method-assign]
-        self._jumps = sorted((f for f in self.faults if isinstance(f, LocalizationJump)), key=lambda f: f.t_s)
-        self._act_faults = [f for f in self.faults if isinstance(f, ActuatorFault)]
-        self._dropouts = [f for f in self.faults if isinstance(f, CommandDropout)]
         self._rough = self.terrain.roughness > 0.0
         #: no dropouts, no command delay, no actuator faults: the step's fast path
         self._plain = not (self._dropouts or self._act_faults or self.actuators.delay_cycles)
-        self._odometry = self.pose_source.mode == "odometry"
         self._encoder_noise = self.pose_source.encoder_noise_mps
         self._gyro_noise = self.pose_source.gyro_noise_rps
-        #: False when the pose source is the plain truth (no drift, no noise, no jumps): a fast path
-        self._pose_offsets = self._odometry or bool(self._jumps)
         self.reset(pose=Pose2D(0.0, 0.0, 0.0), seed=seed)
 
     # -- lifecycle ---------------------------------------------------------------------------------
@@ -192,16 +278,7 @@ class Simulator(PoseSourceMixin):
         if self.terrain_patches:
             self.terrain_now = ""  # re-read at the start pose
             self._update_terrain()
-        self.t = 0.0
-        self.cycles = 0
-        self.physics_steps = 0
-        self.in_collision = False
-        self.collision_count = 0
-        self.collided = False  # any contact so far
-        self._off_x = self._off_y = self._off_yaw = 0.0  # pose-source drift (odometry)
-        self._jump_x = self._jump_y = self._jump_yaw = 0.0  # pose-source offset of localisation jumps
-        self._delay: deque[Command] = deque([self._stop] * self.actuators.delay_cycles)
-        self.last_applied: Command = self._stop
+        self._reset_counters()
         return self.observe()
 
     # -- stepping ----------------------------------------------------------------------------------
@@ -247,33 +324,8 @@ class Simulator(PoseSourceMixin):
             veh.set_true_icr(self.robot.true_icr(name))  # type: ignore[attr-defined]
             self.terrain_now = name
 
-    def _through_faults_and_delay(self, command: Command) -> Command:
-        """Command dropouts, the command delay and actuator faults (skipped when there are none)."""
-        t = self.t
-        if self._dropouts and any(d.t_start_s <= t < d.t_end_s for d in self._dropouts):
-            command = self._stop
-        if self._delay:
-            self._delay.append(command)
-            command = self._delay.popleft()
-        if self._act_faults:
-            self._apply_actuator_faults(t)
-        return command
-
-    def _refuse(self, command: object) -> None:
-        raise ConfigError(
-            f"a {self.robot.kinematics.value} robot takes {[c.__name__ for c in self._allowed]}, "
-            f"got {type(command).__name__}"
-        )
-
     def _apply_actuator_faults(self, t: float) -> None:
-        fl = fr = 1.0
-        for f in self._act_faults:
-            if f.t_start_s <= t < f.t_end_s:
-                if f.side in ("left", "both"):
-                    fl = min(fl, f.factor)
-                if f.side in ("right", "both"):
-                    fr = min(fr, f.factor)
-        self.vehicle.set_fault(fl, fr)
+        self.vehicle.set_fault(*self._fault_factors(t))
 
     def _integrate_checked(self, dt: float) -> None:
         """Physics sub-steps with a footprint collision test after each one (static obstacles only; a world

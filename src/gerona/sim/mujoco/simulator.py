@@ -27,7 +27,6 @@ bit for bit.
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 
@@ -35,23 +34,20 @@ from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import EMPTY_CLOUD, Observation
 from gerona.robots import (
-    ACCEPTED_COMMANDS,
     AckermannCommand,
     Command,
     Kinematics,
     RobotModel,
     TrackCommand,
     VelocityCommand,
-    stop_command,
 )
 from gerona.sim.actuators import ActuatorConfig, clamp, lag_factor, lag_step
-from gerona.sim.faults import ActuatorFault, CommandDropout, Fault, LocalizationJump
+from gerona.sim.faults import Fault
 from gerona.sim.lidar import LidarConfig, _beam_angles
 from gerona.sim.mujoco import require_mujoco
 from gerona.sim.mujoco.models import GROUP_OBSTACLES, MjcfModel, build_mjcf
 from gerona.sim.noise import PairedOrnsteinUhlenbeck, spawn_generators, spawn_streams
-from gerona.sim.pose_source import PoseSourceMixin
-from gerona.sim.simulator import PoseSourceConfig, Terrain
+from gerona.sim.simulator import PoseSourceConfig, Terrain, _EngineBase, check_rates
 from gerona.sim.world import World
 
 __all__ = ["DEFAULT_MIN_PHYSICS_RATE_HZ", "MujocoLidar", "MujocoSimulator", "MujocoVehicle"]
@@ -154,7 +150,7 @@ class MujocoLidar:
         return np.column_stack([cfg.mount_x_m + rh * self._cos[hits], cfg.mount_y_m + rh * self._sin[hits]])
 
 
-class MujocoSimulator(PoseSourceMixin):
+class MujocoSimulator(_EngineBase):
     """One robot among static obstacles in MuJoCo. Same constructor arguments as the built-in
     `Simulator`, plus ``min_physics_rate_hz`` (Hz). ``terrain.name`` selects a friction preset
     (:data:`gerona.sim.mujoco.models.TERRAINS`).
@@ -184,40 +180,31 @@ class MujocoSimulator(PoseSourceMixin):
     ) -> None:
         mujoco = require_mujoco()
         self._mj = mujoco
-        if not (math.isfinite(control_rate_hz) and control_rate_hz > 0):
-            raise ConfigError(f"control_rate_hz must be > 0, got {control_rate_hz}")
-        if not (math.isfinite(sim_rate_hz) and sim_rate_hz >= control_rate_hz):
-            raise ConfigError(f"sim_rate_hz ({sim_rate_hz}) must be >= control_rate_hz ({control_rate_hz})")
+        check_rates(control_rate_hz, sim_rate_hz)
         if not (math.isfinite(min_physics_rate_hz) and min_physics_rate_hz > 0):
             raise ConfigError(f"min_physics_rate_hz must be > 0, got {min_physics_rate_hz}")
-        self.robot = robot
-        self.world = world if world is not None else World(())
-        self.terrain = terrain if terrain is not None else Terrain()
-        self.control_dt = 1.0 / control_rate_hz
-        self.substeps = max(
-            round(sim_rate_hz / control_rate_hz), math.ceil(min_physics_rate_hz / control_rate_hz)
+        self._init_engine(
+            robot,
+            world=world,
+            terrain=terrain,
+            control_rate_hz=control_rate_hz,
+            substeps=max(
+                round(sim_rate_hz / control_rate_hz), math.ceil(min_physics_rate_hz / control_rate_hz)
+            ),
+            actuators=actuators,
+            pose_source=pose_source,
+            lidar=lidar,
+            faults=faults,
+            stop_on_collision=stop_on_collision,
+            seed=seed,
         )
-        self.sim_dt = self.control_dt / self.substeps
         self.sim_rate_hz = 1.0 / self.sim_dt
-        self.actuators = actuators if actuators is not None else ActuatorConfig()
-        self.pose_source = pose_source if pose_source is not None else PoseSourceConfig()
-        self.lidar_config = lidar
-        self.faults = tuple(faults)
-        self.stop_on_collision = stop_on_collision
-        self.seed = seed
-        self._allowed = ACCEPTED_COMMANDS[robot.kinematics]
-        self._stop = stop_command(robot.kinematics)
         self.mjcf: MjcfModel = build_mjcf(
             robot, terrain=self.terrain.name, world=self.world, timestep_s=self.sim_dt
         )
         self.model = mujoco.MjModel.from_xml_string(self.mjcf.xml)
         self.data = mujoco.MjData(self.model)
         self._index_model()
-        self._jumps = sorted((f for f in self.faults if isinstance(f, LocalizationJump)), key=lambda f: f.t_s)
-        self._act_faults = [f for f in self.faults if isinstance(f, ActuatorFault)]
-        self._dropouts = [f for f in self.faults if isinstance(f, CommandDropout)]
-        self._odometry = self.pose_source.mode == "odometry"
-        self._pose_offsets = self._odometry or bool(self._jumps)
         lim = robot.limits
         tau = (
             robot.actuator_time_constant_s
@@ -306,16 +293,7 @@ class MujocoSimulator(PoseSourceMixin):
         d.qpos[0], d.qpos[1] = pose.x, pose.y
         d.qpos[3:7] = (math.cos(0.5 * pose.yaw), 0.0, 0.0, math.sin(0.5 * pose.yaw))
         mj.mj_forward(m, d)
-        self.t = 0.0
-        self.cycles = 0
-        self.physics_steps = 0
-        self.in_collision = False
-        self.collision_count = 0
-        self.collided = False
-        self._off_x = self._off_y = self._off_yaw = 0.0
-        self._jump_x = self._jump_y = self._jump_yaw = 0.0
-        self._delay: deque[Command] = deque([self._stop] * self.actuators.delay_cycles)
-        self.last_applied: Command = self._stop
+        self._reset_counters()
         self._fault_l = self._fault_r = 1.0
         self._dist_a = self._dist_b = 0.0
         self._tl = self._tr = 0.0  # driver targets: track speeds (m/s) or Ackermann (speed, steer)
@@ -330,20 +308,10 @@ class MujocoSimulator(PoseSourceMixin):
     def step(self, command: Command) -> Observation:
         """Apply ``command`` for one control period (``substeps`` physics steps); the next observation."""
         if type(command) not in self._allowed:
-            raise ConfigError(
-                f"a {self.robot.kinematics.value} robot takes {[c.__name__ for c in self._allowed]}, "
-                f"got {type(command).__name__}"
-            )
+            self._refuse(command)
         if not command.is_finite():
             command = self._stop
-        t = self.t
-        if self._dropouts and any(f.t_start_s <= t < f.t_end_s for f in self._dropouts):
-            command = self._stop
-        if self._delay:
-            self._delay.append(command)
-            command = self._delay.popleft()
-        if self._act_faults:
-            self._apply_actuator_faults(t)
+        command = self._through_faults_and_delay(command)
         if self.collided and self.stop_on_collision:
             command = self._stop
         self.last_applied = command
@@ -372,14 +340,7 @@ class MujocoSimulator(PoseSourceMixin):
         return self.observe()
 
     def _apply_actuator_faults(self, t: float) -> None:
-        fl = fr = 1.0
-        for f in self._act_faults:
-            if f.t_start_s <= t < f.t_end_s:
-                if f.side in ("left", "both"):
-                    fl = min(fl, f.factor)
-                if f.side in ("right", "both"):
-                    fr = min(fr, f.factor)
-        self._fault_l, self._fault_r = fl, fr
+        self._fault_l, self._fault_r = self._fault_factors(t)
 
     def _set_targets(self, cmd: Command) -> None:
         """The base driver: a command to targets (track speeds, or Ackermann speed and steering angle)."""
