@@ -1,5 +1,9 @@
-"""Conformance helpers: run any registered controller in ideal conditions and measure it; and a
-target-tracking closed loop (:func:`follow_target`) for the person-following controllers.
+"""Conformance helpers: run any registered controller in ideal conditions and measure it
+(:func:`conformance_cases`, :func:`conformance_failures`, :func:`conformance_failures_of`); a
+target-tracking closed loop (:func:`follow_target`) and the person-following checks on it
+(:func:`target_tracking_failures`) for the person-following controllers; a box on a straight path
+(:func:`box_scenario`) for the reactive methods; observations built by hand (:func:`observation_at`,
+:func:`random_target_observations`) for one-step and property tests.
 
 Ideal conditions: no noise, no roughness, ground-truth pose, no actuator lag, and the true vehicle equals
 the controller's model (a skid-steered robot's true ICR set is the one the controller assumes; laws that
@@ -10,17 +14,20 @@ check their own controllers the same way (compare gymnasium's ``check_env``).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from gerona.control import ControlStatus, make_controller, resolve
-from gerona.geometry import Pose2D
+from gerona.control import ControlStatus, make_controller, registered, resolve
+from gerona.errors import ConfigError
+from gerona.geometry import Pose2D, Twist2D
+from gerona.observation import EMPTY_CLOUD, Observation
 from gerona.path import Path, PathSequence
 from gerona.robots import Kinematics, get_preset
 from gerona.sim.lidar import LidarConfig
+from gerona.sim.metrics import RunStatus
 from gerona.sim.runner import RunResult, simulate
 from gerona.sim.scenario import Scenario, parse_scenario
 from gerona.sim.simulator import Simulator, Terrain
@@ -121,6 +128,147 @@ def goal_distance(result: RunResult) -> float:
     )
 
 
+def conformance_cases(controller: str) -> tuple[list[tuple[Kinematics, bool, str]], list[str]]:
+    """The (kinematics, reverse, path) cases of the conformance check of a registered controller: every
+    kinematics it supports, backwards too where it drives in reverse (an omni robot has no reverse: every
+    direction is forward for it), on each of :data:`PATHS`; and their ids (``"skid_steer-rev-circle"``)."""
+    cls = registered().get(controller)
+    if cls is None:
+        raise ConfigError(f"unknown controller {controller!r}; choose one of {sorted(registered())}")
+    cases = [
+        (kin, reverse, path)
+        for kin in sorted(cls.supports)
+        for reverse in ((False, True) if cls.supports_reverse and kin is not Kinematics.OMNI else (False,))
+        for path in PATHS
+    ]
+    return cases, [f"{k.value}-{'rev' if r else 'fwd'}-{p}" for k, r, p in cases]
+
+
+def conformance_failures(
+    controller: str,
+    kinematics: Kinematics,
+    path: str = "line",
+    *,
+    reverse: bool = False,
+    params: dict[str, Any] | None = None,
+    max_error_m: float = 0.05,
+    max_goal_distance_m: float = 0.2,
+) -> list[str]:
+    """The conformance check of one controller (with ``params``, None = its defaults), kinematics, path
+    and direction: :func:`conformance_failures_of` its :func:`ideal_run`. Returns what failed, ``[]`` when
+    it conforms."""
+    r = ideal_run(controller, kinematics, path, reverse=reverse, params=params)
+    return conformance_failures_of(
+        r, reverse=reverse, max_error_m=max_error_m, max_goal_distance_m=max_goal_distance_m
+    )
+
+
+def conformance_failures_of(
+    result: RunResult,
+    *,
+    reverse: bool = False,
+    max_error_m: float = 0.05,
+    max_goal_distance_m: float = 0.2,
+) -> list[str]:
+    """The conformance checks on a run already made (a test that asserts more of the same run): it
+    completed, the lateral error settled below ``max_error_m`` (:func:`settled_error`), the robot stopped
+    within ``max_goal_distance_m`` of the goal (:func:`goal_distance`), and at mid-run it drove forwards on
+    a forward path and backwards on a reversed one (true body-frame vx > 0 or < 0). Returns what failed."""
+    failures = []
+    if result.status is not RunStatus.COMPLETED:
+        failures.append(f"run {result.status.value}: {result.metrics.reason}")
+    vx = result.trajectory["vx"]
+    if len(vx) == 0:
+        return [*failures, "the run recorded no trajectory"]
+    err = settled_error(result)
+    if not err < max_error_m:
+        failures.append(f"settled lateral error {err:.3f} m, not < {max_error_m} m")
+    gap = goal_distance(result)
+    if not gap < max_goal_distance_m:
+        failures.append(f"stopped {gap:.3f} m from the goal, not < {max_goal_distance_m} m")
+    v_mid = float(vx[len(vx) // 2])
+    if not (v_mid < 0.0 if reverse else v_mid > 0.0):
+        failures.append(f"mid-run vx = {v_mid:.3f} m/s on a {'reversed' if reverse else 'forward'} path")
+    return failures
+
+
+def box_scenario(
+    controller: str,
+    params: dict[str, Any] | None = None,
+    *,
+    speed: float,
+    path_length_m: float,
+    box_x_m: float,
+    duration_s: float,
+) -> Scenario:
+    """The Summit XL (controller ICR: grass) on grass (roughness 0.03, seed 0) following a straight path
+    of ``path_length_m`` at ``speed`` (m/s), a 0.8 m square box centred on it at ``box_x_m``, seen by a
+    12 m, 270°, 1° lidar, with the collision avoider: the reactive methods' obstacle test."""
+    return parse_scenario(
+        {
+            "name": f"{controller}_box",
+            "robot": {"preset": "summit_xl", "controller_icr": "grass"},
+            "terrain": {"name": "grass", "roughness": 0.03},
+            "path": {"generator": "straight", "params": {"length_m": path_length_m}},
+            "controller": {"name": controller, "params": params or {}},
+            "speed": speed,
+            "obstacles": [{"type": "box", "x": box_x_m, "y": 0.0, "length": 0.8, "width": 0.8}],
+            "sensors": {"lidar": {"range_max_m": 12.0, "fov_deg": 270, "resolution_deg": 1.0}},
+            "collision_avoider": {},
+            "sim": {"duration_s": duration_s},
+            "seed": 0,
+        },
+        source="box scenario",
+    )
+
+
+def observation_at(
+    x: float,
+    y: float,
+    yaw: float,
+    target: tuple[float, float] | None = None,
+    *,
+    t: float = 0.0,
+    v: float = 0.0,
+    w: float = 0.0,
+    cloud: Any = None,
+    tv: tuple[float, float] | None = None,
+) -> Observation:
+    """An observation at time ``t`` (s) of a robot at (x, y, yaw) (m, rad, map frame) moving at v (m/s)
+    and w (rad/s), seeing the obstacle points ``cloud`` (N×2, robot frame, m; None = none) and the person
+    at ``target`` (x, y) (m, map frame; None = not seen) walking at ``tv`` (m/s, map frame; None =
+    unknown)."""
+    pts = EMPTY_CLOUD if cloud is None else np.asarray(cloud, dtype=float).reshape(-1, 2)
+    return Observation(
+        t,
+        Pose2D(x, y, yaw),
+        Twist2D(v, 0.0, w),
+        obstacles=pts,
+        target=Pose2D(*target, 0.0) if target is not None else None,
+        target_velocity=tv,
+    )
+
+
+def random_target_observations(
+    rng: np.random.Generator, steps: int, *, yaw_rate: bool = True, dt: float = 0.02
+) -> Iterator[tuple[PathSequence | None, Observation]]:
+    """Random inputs for a target-tracking property test: ``steps`` (new path or None, observation) pairs,
+    a new random 4-point path every 20 steps, the target unseen 15 % of the time and its velocity unknown
+    half of it, up to five obstacle points around the robot, random measured speed (and yaw rate when
+    ``yaw_rate``, else 0), at time ``dt``·k."""
+    for k in range(steps):
+        path = None
+        if k % 20 == 0:
+            path = PathSequence.single(Path(np.cumsum(rng.uniform(-1.0, 3.0, size=(4, 2)), axis=0)))
+        tgt = None if rng.random() < 0.15 else (rng.uniform(-3.0, 10.0), rng.uniform(-4.0, 4.0))
+        tv = None if rng.random() < 0.5 else (rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0))
+        cloud = rng.uniform(-4.0, 4.0, size=(int(rng.integers(0, 6)), 2))
+        x, y, yaw = rng.uniform(-3.0, 8.0), rng.uniform(-3.0, 3.0), rng.uniform(-math.pi, math.pi)
+        v = rng.uniform(-2.0, 2.0)
+        w = rng.uniform(-2.0, 2.0) if yaw_rate else 0.0
+        yield path, observation_at(x, y, yaw, tgt, tv=tv, cloud=cloud, v=v, w=w, t=dt * k)
+
+
 # -- target tracking: a person walking along +x ahead, the path replanned to them every 0.5 s ----------
 @dataclass
 class TargetRun:
@@ -199,3 +347,86 @@ def walking(robot: str) -> float:
 def slows_and_stops(v: float, t_stop: float = 8.0) -> Callable[[float], float]:
     """Speed v, then a stop at 1 m/s² from ``t_stop``."""
     return lambda t: v if t < t_stop else max(0.0, v - (t - t_stop))
+
+
+#: The cases of :func:`target_tracking_failures`.
+TARGET_TRACKING_CASES = ("stop", "abrupt_stop", "comes_back", "lost")
+
+
+def target_tracking_failures(
+    controller: str,
+    case: str,
+    robot: str = "differential",
+    *,
+    des_dist_m: float = 2.0,
+    margin_m: float = 0.5,
+) -> list[str]:
+    """The person-following checks of :func:`follow_target` for a controller on ``robot`` (a preset name)
+    that keeps ``des_dist_m`` (l) behind the person and stops at l − ``margin_m``; ``case`` (one of
+    :data:`TARGET_TRACKING_CASES`):
+
+    The person starts l ahead of the robot at rest (1 m farther in ``"comes_back"``).
+
+    - ``"stop"``: the person walks (:func:`walking`), then stops at 1 m/s² from 8 s: the robot is never
+      closer than l − margin, stands still from 16 s, about l behind (within (l − margin, l + 0.1)), and
+      never backs off;
+    - ``"abrupt_stop"``: the person stops dead from 1 m/s at 8 s: never closer than l − margin, still
+      from 11 s;
+    - ``"comes_back"``: the person stands, then walks back at 0.5 m/s from 1 s: the robot says "too close
+      to the target" whenever the gap is at most l − margin, never backs off and ends at rest;
+    - ``"lost"``: the person at 0.8 m/s is unseen from 8 s to 10 s: an OKAY stop with the reason "target
+      lost" meanwhile, at rest from 9.5 s, back within 0.1 m of l from 17 s.
+
+    Returns what failed, ``[]`` when every check holds; an unknown case raises ConfigError.
+    """
+    if case not in TARGET_TRACKING_CASES:
+        raise ConfigError(f"unknown target-tracking case {case!r}; choose one of {TARGET_TRACKING_CASES}")
+    l_des = des_dist_m
+    l_min = l_des - margin_m
+    fails: list[str] = []
+
+    def check(ok: Any, what: str) -> None:
+        if not ok:
+            fails.append(what)
+
+    if case == "stop":
+        r = follow_target(
+            controller, robot, slows_and_stops(walking(robot)), duration_s=18.0, start_gap_m=l_des
+        )
+        check(np.min(r.gap) > l_min, f"closer than l - margin: {np.min(r.gap):.3f} m")
+        check(np.max(np.abs(r.v[r.window(16.0)])) < 0.01, "not stopped from 16 s")
+        check(l_min < r.gap[-1] < l_des + 0.1, f"at rest {r.gap[-1]:.3f} m behind")
+        check(np.all(r.v > -1e-3), "backed off")
+    elif case == "abrupt_stop":
+        r = follow_target(
+            controller, robot, lambda t: 1.0 if t < 8.0 else 0.0, duration_s=12.0, start_gap_m=l_des
+        )
+        check(np.min(r.gap) > l_min, f"closer than l - margin: {np.min(r.gap):.3f} m")
+        check(np.max(np.abs(r.v[r.window(11.0)])) < 0.01, "not stopped from 11 s")
+    elif case == "comes_back":
+        r = follow_target(
+            controller, robot, lambda t: 0.0 if t < 1.0 else -0.5, duration_s=4.0, start_gap_m=l_des + 1.0
+        )
+        close = r.gap <= l_min
+        check(np.any(close), "the person never came within l - margin")
+        check(
+            all(rs == "too close to the target" for rs, c in zip(r.reason, close, strict=True) if c),
+            "no 'too close to the target' stop within l - margin",
+        )
+        check(np.all(r.v > -1e-6) and np.max(np.abs(r.v[-10:])) < 0.02, "backed off or not at rest")
+    else:  # "lost"
+        r = follow_target(
+            controller, robot, lambda t: 0.8, duration_s=20.0, start_gap_m=l_des, lost=(8.0, 10.0)
+        )
+        during = r.window(8.0, 10.0)
+        check(
+            all(
+                s is ControlStatus.OKAY and rs == "target lost"
+                for s, rs, d in zip(r.status, r.reason, during, strict=True)
+                if d
+            ),
+            "no OKAY 'target lost' stop while the person was unseen",
+        )
+        check(np.max(np.abs(r.v[r.window(9.5, 10.0)])) < 0.01, "not stopped while the person was unseen")
+        check(np.max(np.abs(r.gap[r.window(17.0)] - l_des)) < 0.1, "did not catch up again")
+    return fails

@@ -1,4 +1,5 @@
-"""Ackermann-PID (eq. 6.22): conformance, the waypoint-line errors, timing, stop before reversing."""
+"""Ackermann-PID (eq. 6.22): the waypoint-line errors, timing, stop before reversing (the default
+conformance runs are in test_conformance.py)."""
 
 import math
 
@@ -19,17 +20,6 @@ from gerona.sim.runner import simulate
 from gerona.testing import goal_distance, ideal_run, ideal_scenario, settled_error
 
 K = Kinematics
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize("reverse", [False, True], ids=["fwd", "rev"])
-def test_converges_and_stops_at_goal(reverse: bool, path: str) -> None:
-    r = ideal_run("ackermann_pid", K.ACKERMANN, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    if reverse:
-        assert r.trajectory["vx"][len(r.trajectory["vx"]) // 2] < 0
 
 
 def test_original_law_leaves_the_p_offset_on_the_circle() -> None:

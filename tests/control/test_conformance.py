@@ -2,25 +2,30 @@
 
 For every supported (controller, kinematics) pair, in ideal conditions (gerona.testing): starting 0.5 m
 off the path and 30° askew, on a straight line, a circle (R = 3 m) and a lemniscate (a = 6 m), the run
-completes, the lateral error settles below 5 cm, and the robot stops within 0.2 m of the goal; pairs that
-drive in reverse do the same backwards. New controllers are picked up from the registry automatically.
+completes, the lateral error settles below 5 cm, the robot stops within 0.2 m of the goal and at mid-run
+drives forwards; pairs that drive in reverse do the same backwards (and drive backwards at mid-run)
+(:func:`gerona.testing.conformance_failures`). New controllers are picked up from the registry
+automatically; this is the one place the default-parameter conformance runs happen (the per-controller
+files check other parameter sets and tighter, controller-specific properties). Target trackers follow a
+person, not a path: their checks are :func:`gerona.testing.target_tracking_failures`, in their own files.
 """
+
+import dataclasses
 
 import pytest
 
 from gerona.control import registered
+from gerona.errors import ConfigError
 from gerona.robots import Kinematics
-from gerona.sim import RunStatus
-from gerona.testing import goal_distance, ideal_run, settled_error
+from gerona.testing import PATHS, conformance_cases, conformance_failures, conformance_failures_of, ideal_run
 
-CASES = [
-    (name, kin, reverse)
-    for name, cls in registered().items()
-    if not cls.target_tracking
-    for kin in sorted(cls.supports)
-    # an omni robot has no "reverse": every direction of motion is forward for it
-    for reverse in ((False, True) if cls.supports_reverse and kin is not Kinematics.OMNI else (False,))
-]
+CASES: list[tuple[str, Kinematics, bool, str]] = []
+CASE_IDS: list[str] = []
+for _name, _cls in registered().items():
+    if not _cls.target_tracking:
+        _cases, _ids = conformance_cases(_name)
+        CASES += [(_name, *c) for c in _cases]
+        CASE_IDS += [f"{_name}-{i}" for i in _ids]
 
 
 def test_every_family_of_the_thesis_is_registered() -> None:
@@ -46,14 +51,31 @@ def test_every_family_of_the_thesis_is_registered() -> None:
         assert n in names, n
 
 
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("name", "kin", "reverse"), CASES, ids=[f"{n}-{k.value}-{'rev' if r else 'fwd'}" for n, k, r in CASES]
-)
+@pytest.mark.parametrize(("name", "kin", "reverse", "path"), CASES, ids=CASE_IDS)
 def test_converges_and_stops_at_goal(name: str, kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run(name, kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    if reverse:
-        assert r.trajectory["vx"][len(r.trajectory["vx"]) // 2] < 0  # it really drives backwards
+    assert not conformance_failures(name, kin, path, reverse=reverse)
+
+
+def test_the_cases_cover_every_kinematics_direction_and_path() -> None:
+    """conformance_cases: each supported kinematics × each direction it drives × each path, in order."""
+    cases, ids = conformance_cases("ackermann_stanley")  # Ackermann and bi-steer, reverses
+    assert len(cases) == len(ids) == 2 * 2 * len(PATHS)
+    assert cases[0] == (Kinematics.ACKERMANN, False, "line") and ids[0] == "ackermann-fwd-line"
+    assert ids[-1] == "bi_steer-rev-lemniscate"
+    # no reverse: the EKM; an omni robot's every direction is forward for it
+    assert [r for _, r, _ in conformance_cases("ekm")[0]] == [False] * len(PATHS)
+    assert not any(r for k, r, _ in conformance_cases("potential_field")[0] if k is Kinematics.OMNI)
+    with pytest.raises(ConfigError, match="unknown controller 'no_such'"):
+        conformance_cases("no_such")
+
+
+def test_the_check_names_what_failed() -> None:
+    """conformance_failures_of: one reason per failed check (the passing runs are the cases above)."""
+    r = ideal_run("kinematic_hbz", Kinematics.DIFFERENTIAL, "line", duration_s=3.0)  # stopped after 3 s
+    fails = conformance_failures_of(r, reverse=True)  # and checked as if the path were reversed
+    assert len(fails) == 4, fails
+    assert fails[0] == "run timeout: duration 3 s elapsed"
+    assert "settled lateral error inf m" in fails[1] and "from the goal" in fails[2]
+    assert "on a reversed path" in fails[3]
+    empty = dataclasses.replace(r, trajectory={k: v[:0] for k, v in r.trajectory.items()})
+    assert conformance_failures_of(empty)[-1] == "the run recorded no trajectory"  # no IndexError

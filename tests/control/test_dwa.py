@@ -1,4 +1,5 @@
-"""The Dynamic Window Approach (thesis §5.6, eqs. 5.7–5.14): conformance, obstacles, geometry, limits."""
+"""The Dynamic Window Approach (thesis §5.6, eqs. 5.7–5.14): obstacles, geometry, limits (the conformance
+runs are in test_conformance.py)."""
 
 import math
 
@@ -12,24 +13,10 @@ from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
 from gerona.path import PathSequence, straight
 from gerona.robots import Kinematics, VelocityCommand, get_preset
-from gerona.sim import RunStatus
-from gerona.testing import goal_distance, ideal_run, settled_error
+from gerona.sim import RunResult, RunStatus, simulate
+from gerona.testing import box_scenario, ideal_run, settled_error
 
 K = Kinematics
-CASES = [(k, rev) for k in (K.DIFFERENTIAL, K.SKID_STEER) for rev in (False, True)]
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("kin", "reverse"), CASES, ids=[f"{k.value}-{'rev' if r else 'fwd'}" for k, r in CASES]
-)
-def test_converges_and_stops_at_goal(kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run("dynamic_window", kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    if reverse:
-        assert r.trajectory["vx"][len(r.trajectory["vx"]) // 2] < 0
 
 
 def test_original_target_cuts_the_circle() -> None:
@@ -340,26 +327,11 @@ def test_defaults_follow_the_robot() -> None:
 
 
 # -- the Summit XL on grass (the avoidance benchmark's settings) ---------------------------------------
-def _box_run(duration_s: float = 30.0, **params: object):  # type: ignore[no-untyped-def]
+def _box_run(duration_s: float = 30.0, **params: object) -> RunResult:
     """The Summit XL at 2 m/s on grass, a 0.8 m box centred on a 25 m straight path at x = 10 m."""
-    from gerona.sim import simulate
-    from gerona.sim.scenario import parse_scenario
-
     return simulate(
-        parse_scenario(
-            {
-                "name": "dwa_box",
-                "robot": {"preset": "summit_xl", "controller_icr": "grass"},
-                "terrain": {"name": "grass", "roughness": 0.03},
-                "path": {"generator": "straight", "params": {"length_m": 25.0}},
-                "controller": {"name": "dynamic_window", "params": params},
-                "speed": 2.0,
-                "obstacles": [{"type": "box", "x": 10.0, "y": 0.0, "length": 0.8, "width": 0.8}],
-                "sensors": {"lidar": {"range_max_m": 12.0, "fov_deg": 270, "resolution_deg": 1.0}},
-                "collision_avoider": {},
-                "sim": {"duration_s": duration_s},
-                "seed": 0,
-            }
+        box_scenario(
+            "dynamic_window", params, speed=2.0, path_length_m=25.0, box_x_m=10.0, duration_s=duration_s
         )
     )
 

@@ -1,5 +1,6 @@
-"""EKM (reference spec §4.18): conformance on the differential robot, the original's unwrapped angles,
-hand-computed steps, path tables, guards and parameters."""
+"""EKM (reference spec §4.18): the speed bound and the u_d variant on the differential robot, the original's
+unwrapped angles, hand-computed steps, path tables, guards and parameters (the default conformance runs
+are in test_conformance.py)."""
 
 import math
 
@@ -14,32 +15,33 @@ from gerona.observation import Observation
 from gerona.path import PathSequence, circle, straight
 from gerona.robots import Kinematics, VelocityCommand, get_preset
 from gerona.sim import RunStatus
-from gerona.testing import goal_distance, ideal_run, settled_error
+from gerona.testing import (
+    conformance_failures,
+    conformance_failures_of,
+    goal_distance,
+    ideal_run,
+    settled_error,
+)
 
 D = Kinematics.DIFFERENTIAL
 
 
 @pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-def test_converges_and_stops_at_goal(path: str) -> None:
+def test_speed_stays_below_u_d_plus_the_bounded_pull(path: str) -> None:
+    """(The default runs' conformance is checked in test_conformance.py; here the EKM's speed bound.)"""
     r = ideal_run("ekm", D, path)
     assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
     assert float(np.max(r.trajectory["speed"])) < 0.75  # u_d = 0.3 plus the bounded pull (l_x, l_y = 0.4)
 
 
-def test_desired_speed_variant_converges_on_lemniscate() -> None:
+def test_desired_speed_variant_conforms_on_lemniscate() -> None:
     r = ideal_run("ekm", D, "lemniscate", params={"u_d": None})  # u_d := the scenario's 0.8 m/s
-    assert r.status is RunStatus.COMPLETED
-    assert settled_error(r) < 0.05
+    assert not conformance_failures_of(r)
     assert float(np.mean(r.trajectory["speed"])) > 0.6
 
 
 def test_original_unwrapped_meets_line_conformance() -> None:
-    r = ideal_run("ekm", D, "line", params={"wrap_angles": False})
-    assert r.status is RunStatus.COMPLETED
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
+    assert not conformance_failures("ekm", D, "line", params={"wrap_angles": False})
 
 
 def test_original_unwrapped_turns_the_long_way_where_the_heading_crosses_pi() -> None:

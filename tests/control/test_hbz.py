@@ -1,5 +1,6 @@
-"""The kinematic HBZ controller (thesis ch. 4, eqs. 4.12–4.33): conformance, the law against hand-computed
-values, singularity guards, the virtual point, the output stage, parameters, and the vinyl run of §4.9.1."""
+"""The kinematic HBZ controller (thesis ch. 4, eqs. 4.12–4.33): track-command conformance, the law against
+hand-computed values, singularity guards, the virtual point, the output stage, parameters, and the vinyl
+run of §4.9.1 (the default conformance runs are in test_conformance.py)."""
 
 import math
 
@@ -18,14 +19,13 @@ from gerona.control.hbz import (
     transient,
 )
 from gerona.errors import ConfigError
-from gerona.geometry import Pose2D, Twist2D
-from gerona.observation import Observation
 from gerona.path import Path, PathSequence, circle, lemniscate, straight
 from gerona.robots import SUMMIT_XL_ICR, Kinematics, TrackCommand, VelocityCommand, get_preset
 from gerona.sim import RunStatus
 from gerona.sim.build import build
 from gerona.sim.metrics import ErrorTracker
-from gerona.testing import goal_distance, ideal_run, ideal_scenario, settled_error
+from gerona.testing import ideal_run, ideal_scenario
+from gerona.testing import observation_at as obs_at
 
 K = Kinematics
 GRASS = SUMMIT_XL_ICR["grass"]
@@ -33,31 +33,10 @@ VINYL = SUMMIT_XL_ICR["vinyl"]
 ICR_KEYS = ("x_icr", "y_icr_l", "y_icr_r", "alpha_l", "alpha_r")
 
 
-def obs_at(x: float, y: float, yaw: float, v: float = 0.0, w: float = 0.0) -> Observation:
-    return Observation(t=0.0, pose=Pose2D(x, y, yaw), twist=Twist2D(v, 0.0, w))
-
-
 def controller(robot: str = "summit_xl", path: PathSequence | None = None, **params) -> KinematicHBZ:  # type: ignore[no-untyped-def]
     ctrl = KinematicHBZ(get_preset(robot), params)
     ctrl.set_path(path if path is not None else straight(length_m=10.0))
     return ctrl
-
-
-# ---------------------------------------------------------------------------------------- conformance
-CASES = [(k, rev) for k in (K.SKID_STEER, K.DIFFERENTIAL) for rev in (False, True)]
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("kin", "reverse"), CASES, ids=[f"{k.value}-{'rev' if r else 'fwd'}" for k, r in CASES]
-)
-def test_conformance(kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run("kinematic_hbz", kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    vx = r.trajectory["vx"]
-    assert (vx[len(vx) // 2] < 0) == reverse  # it really drives backwards when reversing
 
 
 def run_loop(scn_kwargs: dict, n_max: int = 20000) -> tuple[float, float, ControlStatus]:  # type: ignore[type-arg]
@@ -258,7 +237,7 @@ def test_singular_states_give_finite_commands_within_limits(
         ctrl = KinematicHBZ(robot, params)
         ctrl.set_path(PathSequence([seg.with_direction(not reverse)]))
         for w in (0.0, 2.0, -3.0):
-            out = ctrl.step(obs_at(x, y, yaw, 0.5, w), 0.02)
+            out = ctrl.step(obs_at(x, y, yaw, v=0.5, w=w), 0.02)
             assert out.status is ControlStatus.OKAY
             cmd = out.command
             assert cmd.is_finite()
@@ -279,7 +258,7 @@ def test_random_states_stay_within_limits() -> None:
         ctrl.set_path(path)
         ctrl.set_desired_speed(float(rng.uniform(0.1, 5.0)))
         x, y = rng.uniform(-5, 5, 2)
-        out = ctrl.step(obs_at(x, y, rng.uniform(-4, 4), rng.uniform(-3, 3), rng.uniform(-3, 3)), 0.02)
+        out = ctrl.step(obs_at(x, y, rng.uniform(-4, 4), v=rng.uniform(-3, 3), w=rng.uniform(-3, 3)), 0.02)
         cmd = out.command
         assert cmd.is_finite()
         assert abs(cmd.v) + robot.half_track_m * abs(cmd.omega) <= 3.0 + 1e-9

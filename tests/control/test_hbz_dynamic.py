@@ -1,6 +1,6 @@
-"""The dynamic extension of HBZ (thesis §4.6, eqs. 4.44–4.50): conformance, one hand-computed step of the
-corrected and the printed ε dynamics, the integrated acceleration command and its limits, singularities,
-parameters."""
+"""The dynamic extension of HBZ (thesis §4.6, eqs. 4.44–4.50): one hand-computed step of the corrected and
+the printed ε dynamics, the integrated acceleration command and its limits, singularities, parameters (the
+conformance runs are in test_conformance.py)."""
 
 import math
 
@@ -10,42 +10,19 @@ import pytest
 from gerona.control import ControlStatus, make_controller, resolve
 from gerona.control.hbz_dynamic import DynamicHBZ, f_of_u
 from gerona.errors import ConfigError
-from gerona.geometry import Pose2D, Twist2D
-from gerona.observation import Observation
 from gerona.path import Path, PathSequence, circle, straight
 from gerona.robots import Kinematics, VelocityCommand, get_preset
-from gerona.sim import RunStatus
 from gerona.sim.build import build
-from gerona.testing import goal_distance, ideal_run, ideal_scenario, settled_error
+from gerona.testing import ideal_scenario
+from gerona.testing import observation_at as obs_at
 
 K = Kinematics
-
-
-def obs_at(x: float, y: float, yaw: float, v: float = 0.0, w: float = 0.0) -> Observation:
-    return Observation(t=0.0, pose=Pose2D(x, y, yaw), twist=Twist2D(v, 0.0, w))
 
 
 def controller(robot: str = "differential", path: PathSequence | None = None, **params) -> DynamicHBZ:  # type: ignore[no-untyped-def]
     ctrl = DynamicHBZ(get_preset(robot), params)
     ctrl.set_path(path if path is not None else straight(length_m=10.0))
     return ctrl
-
-
-# ---------------------------------------------------------------------------------------- conformance
-CASES = [(k, rev) for k in (K.SKID_STEER, K.DIFFERENTIAL) for rev in (False, True)]
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("kin", "reverse"), CASES, ids=[f"{k.value}-{'rev' if r else 'fwd'}" for k, r in CASES]
-)
-def test_conformance(kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run("dynamic_hbz", kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    vx = r.trajectory["vx"]
-    assert (vx[len(vx) // 2] < 0) == reverse
 
 
 def eps_run(params: dict) -> tuple[float, float]:  # type: ignore[type-arg]
@@ -122,7 +99,7 @@ def test_integrators_start_from_the_measured_velocity_and_respect_limits() -> No
     assert out.command.v == pytest.approx(0.5 + 0.02 * 4.0 * 0.5, abs=1e-9)  # v̇ = −k_vd(0.5 − 1)
     v_prev, w_prev = out.command.v, out.command.omega
     for k in range(200):
-        out = ctrl.step(obs_at(0.02 * k, 0.5, 0.3, v_prev, w_prev), 0.02)
+        out = ctrl.step(obs_at(0.02 * k, 0.5, 0.3, v=v_prev, w=w_prev), 0.02)
         assert abs(out.command.v - v_prev) <= 2.0 * 0.02 + 1e-9  # the robot's acceleration limit
         assert abs(out.command.omega - w_prev) <= 5.0 * 0.02 + 1e-9  # max_yaw_accel
         v_prev, w_prev = out.command.v, out.command.omega
@@ -156,7 +133,7 @@ def test_singular_states_give_finite_commands_within_limits(
         ctrl = DynamicHBZ(robot, params)
         ctrl.set_path(PathSequence([seg.with_direction(not reverse)]))
         for k, w in enumerate((0.0, 2.0, -3.0, 3.0)):
-            out = ctrl.step(obs_at(x + 0.01 * k, y, yaw, 0.5, w), 0.02)
+            out = ctrl.step(obs_at(x + 0.01 * k, y, yaw, v=0.5, w=w), 0.02)
             cmd = out.command
             assert out.status is ControlStatus.OKAY and cmd.is_finite()
             assert all(math.isfinite(v) for v in out.debug.values())

@@ -1,4 +1,5 @@
-"""Input scaling for Ackermann and bi-steer robots (eqs. 6.12–6.17): conformance, the law, guards."""
+"""Input scaling for Ackermann and bi-steer robots (eqs. 6.12–6.17): the original gain's conformance, the
+law, guards (the default conformance runs are in test_conformance.py)."""
 
 import math
 
@@ -19,36 +20,14 @@ from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
 from gerona.path import Path, PathSequence, circle, straight
 from gerona.robots import AckermannCommand, BiSteerCommand, Kinematics, get_preset
-from gerona.sim import RunStatus
-from gerona.testing import goal_distance, ideal_run, settled_error
+from gerona.testing import conformance_failures
 
 K = Kinematics
-PAIRS = [
-    ("ackermann_inputscaling", K.ACKERMANN),
-    ("ackermann_inputscaling", K.BI_STEER),
-    ("2steer_inputscaling", K.BI_STEER),
-]
-CASES = [(n, k, rev) for n, k in PAIRS for rev in (False, True)]
 NO_SPEED_LAW = {"enabled": False}
 
 
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("name", "kin", "reverse"), CASES, ids=[f"{n}-{k.value}-{'rev' if r else 'fwd'}" for n, k, r in CASES]
-)
-def test_converges_and_stops_at_goal(name: str, kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run(name, kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    if reverse:
-        assert r.trajectory["vx"][len(r.trajectory["vx"]) // 2] < 0
-
-
-def test_original_gain_also_converges_in_ideal_conditions() -> None:
-    r = ideal_run("ackermann_inputscaling", K.ACKERMANN, "circle", params={"k": 7.0})
-    assert r.status is RunStatus.COMPLETED
-    assert settled_error(r) < 0.05
+def test_original_gain_also_conforms_in_ideal_conditions() -> None:
+    assert not conformance_failures("ackermann_inputscaling", K.ACKERMANN, "circle", params={"k": 7.0})
 
 
 def test_registration_and_family() -> None:

@@ -1,5 +1,6 @@
 """The orthogonal-exponential family (thesis §3.2–3.4): ackermann_orthexp, differential_orthexp and the
-modes of omnidrive_orthexp — conformance, hand-computed steps, singularities, the original approach."""
+modes of omnidrive_orthexp — the original modes' conformance (the defaults' is in test_conformance.py),
+hand-computed steps, singularities, the original approach."""
 
 import math
 
@@ -21,38 +22,22 @@ from gerona.robots import (
     get_preset,
 )
 from gerona.sim import RunStatus
-from gerona.testing import goal_distance, ideal_run, settled_error
+from gerona.testing import conformance_failures, ideal_run
 
 K = Kinematics
 NO_SPEED_LAW = {"enabled": False}
 
+
 # ---------------------------------------------------------------------------------------- conformance
-PAIRS = [
-    ("ackermann_orthexp", K.ACKERMANN, {}),
-    ("ackermann_orthexp", K.BI_STEER, {}),
-    ("differential_orthexp", K.DIFFERENTIAL, {}),
-    ("differential_orthexp", K.SKID_STEER, {}),
-]
-CASES = [(n, k, p, rev) for n, k, p in PAIRS for rev in (False, True)]
-# the omni default is checked in test_conformance_existing; its constant-speed mode here
-CASES.append(("omnidrive_orthexp", K.OMNI, {"mode": "original"}, False))
-
-
+# (the defaults of every pair are checked in test_conformance.py; the original constant-speed mode here)
 @pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("name", "kin", "params", "reverse"),
-    CASES,
-    ids=[f"{n}-{k.value}{'-' + p['mode'] if p else ''}-{'rev' if r else 'fwd'}" for n, k, p, r in CASES],
-)
-def test_converges_and_stops_at_goal(
-    name: str, kin: Kinematics, params: dict, reverse: bool, path: str
-) -> None:
-    r = ideal_run(name, kin, path, reverse=reverse, params=params)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    if reverse:
-        assert r.trajectory["vx"][len(r.trajectory["vx"]) // 2] < 0  # it really drives backwards
+def test_omni_original_mode_conforms(path: str) -> None:
+    assert not conformance_failures("omnidrive_orthexp", K.OMNI, path, params={"mode": "original"})
+
+
+@pytest.mark.parametrize("kin", [K.ACKERMANN, K.BI_STEER])
+def test_original_steering_meets_line_conformance(kin: Kinematics) -> None:
+    assert not conformance_failures("ackermann_orthexp", kin, "line", params={"mode": "original"})
 
 
 def test_family_resolves_per_kinematics() -> None:
@@ -92,14 +77,6 @@ def test_original_constant_speed_offset_on_circle_differential() -> None:
     assert r.status is RunStatus.COMPLETED
     assert float(np.max(r.trajectory["speed"])) == pytest.approx(v, abs=0.01)  # no speed law
     assert _mean_settled_error(r) == pytest.approx(-x, abs=0.003)
-
-
-def test_original_steering_meets_line_conformance() -> None:
-    for kin in (K.ACKERMANN, K.BI_STEER):
-        r = ideal_run("ackermann_orthexp", kin, "line", params={"mode": "original"})
-        assert r.status is RunStatus.COMPLETED
-        assert settled_error(r) < 0.05
-        assert goal_distance(r) < 0.2
 
 
 # ------------------------------------------------------------------ the U-curve of thesis §3.5.2

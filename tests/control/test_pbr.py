@@ -1,4 +1,5 @@
-"""PBR (thesis eqs. 4.55–4.58): conformance, the online ICR estimate, the law by hand, guards."""
+"""PBR (thesis eqs. 4.55–4.58): the online ICR estimate, the law by hand, guards (the default conformance
+runs are in test_conformance.py)."""
 
 import math
 
@@ -20,29 +21,14 @@ from gerona.robots import (
     VelocityCommand,
     get_preset,
 )
-from gerona.sim import RunStatus
 from gerona.sim.metrics import ErrorTracker
 from gerona.sim.simulator import Simulator, Terrain
-from gerona.testing import goal_distance, ideal_run, settled_error
+from gerona.testing import conformance_failures
 
 K = Kinematics
 GRASS = SUMMIT_XL_ICR["grass"]
 #: The grass set with α = 1: a vehicle that PBR's α-free model (eq. 4.55) describes exactly.
 GRASS_A1 = ICRParams(GRASS.x_icr, GRASS.y_icr_l, GRASS.y_icr_r, 1.0, 1.0)
-CASES = [(k, rev) for k in (K.DIFFERENTIAL, K.SKID_STEER) for rev in (False, True)]
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("kin", "reverse"), CASES, ids=[f"{k.value}-{'rev' if r else 'fwd'}" for k, r in CASES]
-)
-def test_conformance(kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run("pbr", kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    vx = r.trajectory["vx"][len(r.trajectory["vx"]) // 2]
-    assert (vx < 0) if reverse else (vx > 0)
 
 
 def test_registration() -> None:
@@ -104,11 +90,8 @@ def test_tilt_compensation_removes_the_side_slip_offset() -> None:
 
 
 def test_estimating_alpha_on_grass() -> None:
-    r = ideal_run(
-        "pbr", K.SKID_STEER, "lemniscate", params={"estimate_alpha": True, "tilt_compensation": True}
-    )
-    assert r.status is RunStatus.COMPLETED
-    assert settled_error(r) < 0.025
+    params = {"estimate_alpha": True, "tilt_compensation": True}
+    assert not conformance_failures("pbr", K.SKID_STEER, "lemniscate", params=params, max_error_m=0.025)
 
 
 def assert_cmd(cmd: object, want: object) -> None:

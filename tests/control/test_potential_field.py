@@ -1,4 +1,5 @@
-"""The potential field method (thesis §5.5, eqs. 5.5–5.6) on every kinematics."""
+"""The potential field method (thesis §5.5, eqs. 5.5–5.6) on every kinematics (the conformance runs are
+in test_conformance.py)."""
 
 import math
 
@@ -19,24 +20,15 @@ from gerona.robots import (
     VelocityCommand,
     get_preset,
 )
-from gerona.sim import RunStatus
-from gerona.testing import IDEAL_ROBOT, goal_distance, ideal_run, settled_error
+from gerona.sim import RunResult, RunStatus, simulate
+from gerona.testing import (
+    IDEAL_ROBOT,
+    box_scenario,
+    ideal_run,
+    settled_error,
+)
 
 K = Kinematics
-CASES = [(k, False) for k in K] + [(k, True) for k in K if k is not K.OMNI]
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("kin", "reverse"), CASES, ids=[f"{k.value}-{'rev' if r else 'fwd'}" for k, r in CASES]
-)
-def test_converges_and_stops_at_goal(kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run("potential_field", kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    if reverse:
-        assert r.trajectory["vx"][len(r.trajectory["vx"]) // 2] < 0
 
 
 def test_original_steering_cuts_curves() -> None:
@@ -234,26 +226,11 @@ def test_a_repulsion_from_ahead_turns_the_robot_on_the_spot() -> None:
     assert out.command.v == pytest.approx(0.8)
 
 
-def _box_run(duration_s: float, **params: object):  # type: ignore[no-untyped-def]
+def _box_run(duration_s: float, **params: object) -> RunResult:
     """The Summit XL at 1 m/s on grass, a 0.8 m box centred on a 20 m straight path at x = 8 m."""
-    from gerona.sim import simulate
-    from gerona.sim.scenario import parse_scenario
-
     return simulate(
-        parse_scenario(
-            {
-                "name": "pfm_box",
-                "robot": {"preset": "summit_xl", "controller_icr": "grass"},
-                "terrain": {"name": "grass", "roughness": 0.03},
-                "path": {"generator": "straight", "params": {"length_m": 20.0}},
-                "controller": {"name": "potential_field", "params": params},
-                "speed": 1.0,
-                "obstacles": [{"type": "box", "x": 8.0, "y": 0.0, "length": 0.8, "width": 0.8}],
-                "sensors": {"lidar": {"range_max_m": 12.0, "fov_deg": 270, "resolution_deg": 1.0}},
-                "collision_avoider": {},
-                "sim": {"duration_s": duration_s},
-                "seed": 0,
-            }
+        box_scenario(
+            "potential_field", params, speed=1.0, path_length_m=20.0, box_x_m=8.0, duration_s=duration_s
         )
     )
 

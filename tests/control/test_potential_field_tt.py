@@ -17,12 +17,18 @@ from gerona.control.potential_field_tt import (
     corridor_blocked,
 )
 from gerona.errors import ConfigError
-from gerona.geometry import Pose2D, Twist2D
-from gerona.observation import Observation
 from gerona.path import Path, PathSequence
 from gerona.robots import Kinematics, OmniCommand, VelocityCommand, get_preset, stop_command
 from gerona.sim import BoxObstacle
-from gerona.testing import IDEAL_ROBOT, TargetRun, follow_target, slows_and_stops, walking
+from gerona.testing import (
+    IDEAL_ROBOT,
+    TargetRun,
+    follow_target,
+    random_target_observations,
+    target_tracking_failures,
+    walking,
+)
+from gerona.testing import observation_at as obs_at
 
 NAME = "potential_field_tt"
 ROBOTS = ["differential", "summit_xl", "omni", "ackermann", "bi_steer"]
@@ -58,39 +64,17 @@ def test_tracker_velocity_and_the_slip_adaptation() -> None:
     assert abs(float(np.mean(r.gap[r.window(8.0)])) - 2.0) < 0.25 * lag
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
-def test_slows_and_stops_behind_a_stopping_person(robot: str) -> None:
-    v = walking(robot)
-    r = follow(robot, slows_and_stops(v), duration_s=18.0)
-    assert np.min(r.gap) > 2.0 - 0.5  # never closer than l − margin
-    assert np.max(np.abs(r.v[r.window(16.0)])) < 0.01  # stopped
-    assert 1.5 < r.gap[-1] < 2.1  # at rest about l behind (measured 1.76–1.84 m)
-    assert np.all(r.v > -1e-3)  # it never backs off
+#: gerona.testing's person-following checks: "stop" on every robot, the others on the differential one
+TT_CASES = [("stop", r) for r in ROBOTS] + [
+    (c, "differential") for c in ("abrupt_stop", "comes_back", "lost")
+]
 
 
-def test_an_abrupt_stop_at_1_mps_respects_the_margin() -> None:
-    r = follow("differential", lambda t: 1.0 if t < 8.0 else 0.0, duration_s=12.0)
-    assert np.min(r.gap) > 1.5 and np.max(np.abs(r.v[r.window(11.0)])) < 0.01
-
-
-def test_a_person_coming_back_stops_the_robot_at_the_margin() -> None:
-    r = follow("differential", lambda t: 0.0 if t < 1.0 else -0.5, duration_s=4.0, start_gap_m=3.0)
-    close = r.gap <= 1.5
-    assert np.any(close)
-    assert all(rs == "too close to the target" for rs, c in zip(r.reason, close, strict=True) if c)
-    assert np.all(r.v > -1e-6) and np.max(np.abs(r.v[-10:])) < 0.02
-
-
-def test_a_lost_target_stops_the_robot_and_following_resumes() -> None:
-    r = follow("differential", lambda t: 0.8, duration_s=20.0, lost=(8.0, 10.0))
-    during = r.window(8.0, 10.0)
-    assert all(
-        s is ControlStatus.OKAY and rs == "target lost"
-        for s, rs, d in zip(r.status, r.reason, during, strict=True)
-        if d
-    )
-    assert np.max(np.abs(r.v[r.window(9.5, 10.0)])) < 0.01  # stopped while the person was not seen
-    assert np.max(np.abs(r.gap[r.window(17.0)] - 2.0)) < 0.1  # caught up again
+@pytest.mark.parametrize(("case", "robot"), TT_CASES, ids=[f"{c}-{r}" for c, r in TT_CASES])
+def test_person_following_checks(case: str, robot: str) -> None:
+    """Slowing and stopping with the person (at rest 1.76–1.84 m behind, measured), an abrupt stop at 1 m/s,
+    a person coming back (a stop at l − margin), a lost target (a stop, then following resumes)."""
+    assert not target_tracking_failures(NAME, case, robot)
 
 
 # -- obstacles -----------------------------------------------------------------------------------------
@@ -130,19 +114,6 @@ def test_the_stop_corridor_grows_with_the_braking_distance() -> None:
 
 
 # -- the law by hand -------------------------------------------------------------------------------------
-def obs_at(x: float, y: float, yaw: float, target: tuple[float, float] | None, **kw) -> Observation:  # type: ignore[no-untyped-def]
-    tgt = Pose2D(*target, 0.0) if target is not None else None
-    cloud = np.asarray(kw.get("cloud", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
-    return Observation(
-        kw.get("t", 0.0),
-        Pose2D(x, y, yaw),
-        Twist2D(kw.get("v", 0.0), 0.0, 0.0),
-        obstacles=cloud,
-        target=tgt,
-        target_velocity=kw.get("tv"),
-    )
-
-
 def controller(robot: str = "differential", **params) -> PotentialFieldTT:  # type: ignore[no-untyped-def]
     c = PotentialFieldTT(get_preset(robot), params)
     c.set_desired_speed(1.0)
@@ -251,16 +222,9 @@ def test_random_observations_give_finite_commands_within_limits(robot: str) -> N
     rng = np.random.default_rng(5)
     c = make_controller(NAME, rb)
     c.set_desired_speed(float(rng.uniform(0.1, 5.0)))
-    for k in range(300):
-        if k % 20 == 0:
-            c.set_path(PathSequence.single(Path(np.cumsum(rng.uniform(-1.0, 3.0, size=(4, 2)), axis=0))))
-        tgt = None if rng.random() < 0.15 else (rng.uniform(-3.0, 10.0), rng.uniform(-4.0, 4.0))
-        tv = None if rng.random() < 0.5 else (rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0))
-        cloud = rng.uniform(-4.0, 4.0, size=(int(rng.integers(0, 6)), 2))
-        o = obs_at(
-            rng.uniform(-3.0, 8.0), rng.uniform(-3.0, 3.0), rng.uniform(-math.pi, math.pi), tgt,
-            tv=tv, cloud=cloud, v=rng.uniform(-2.0, 2.0), t=0.02 * k,
-        )  # fmt: skip
+    for path, o in random_target_observations(rng, 300, yaw_rate=False):
+        if path is not None:
+            c.set_path(path)
         out = c.step(o, 0.02)
         cmd = out.command
         assert out.status is not ControlStatus.ERROR and cmd.is_finite()

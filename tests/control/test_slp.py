@@ -1,4 +1,5 @@
-"""SLP / SLPINL (thesis eqs. 4.51–4.54): conformance, the law by hand, guards, parameters."""
+"""SLP / SLPINL (thesis eqs. 4.51–4.54): the law by hand, guards, parameters (the conformance runs are in
+test_conformance.py)."""
 
 import math
 
@@ -12,24 +13,8 @@ from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
 from gerona.path import Path, PathSequence
 from gerona.robots import Kinematics, VelocityCommand, get_preset
-from gerona.sim import RunStatus
-from gerona.testing import goal_distance, ideal_run, settled_error
 
 K = Kinematics
-CASES = [(k, rev) for k in (K.DIFFERENTIAL, K.SKID_STEER) for rev in (False, True)]
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("kin", "reverse"), CASES, ids=[f"{k.value}-{'rev' if r else 'fwd'}" for k, r in CASES]
-)
-def test_conformance(kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run("kinematic_slp", kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    vx = r.trajectory["vx"][len(r.trajectory["vx"]) // 2]
-    assert (vx < 0) if reverse else (vx > 0)
 
 
 def test_registration() -> None:

@@ -1,4 +1,5 @@
-"""Stanley steering (eq. 6.21, front-axle reference) for Ackermann and bi-steer robots."""
+"""Stanley steering (eq. 6.21, front-axle reference) for Ackermann and bi-steer robots (the conformance
+runs are in test_conformance.py)."""
 
 import math
 
@@ -14,29 +15,9 @@ from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
 from gerona.path import Path, PathSequence, circle, straight
 from gerona.robots import AckermannCommand, BiSteerCommand, Kinematics, get_preset
-from gerona.sim import RunStatus
-from gerona.testing import goal_distance, ideal_run, settled_error
+from gerona.testing import ideal_run, settled_error
 
 K = Kinematics
-PAIRS = [
-    ("ackermann_stanley", K.ACKERMANN),
-    ("ackermann_stanley", K.BI_STEER),
-    ("2steer_stanley", K.BI_STEER),
-]
-CASES = [(n, k, rev) for n, k in PAIRS for rev in (False, True)]
-
-
-@pytest.mark.parametrize("path", ["line", "circle", "lemniscate"])
-@pytest.mark.parametrize(
-    ("name", "kin", "reverse"), CASES, ids=[f"{n}-{k.value}-{'rev' if r else 'fwd'}" for n, k, r in CASES]
-)
-def test_converges_and_stops_at_goal(name: str, kin: Kinematics, reverse: bool, path: str) -> None:
-    r = ideal_run(name, kin, path, reverse=reverse)
-    assert r.status is RunStatus.COMPLETED, r.metrics.reason
-    assert settled_error(r) < 0.05
-    assert goal_distance(r) < 0.2
-    if reverse:
-        assert r.trajectory["vx"][len(r.trajectory["vx"]) // 2] < 0
 
 
 def test_reference_point_offset_on_the_circle_is_geometric() -> None:
