@@ -34,7 +34,7 @@ from gerona.planning import make_planner
 from gerona.planning.base import PlanRequest
 from gerona.planning.grid import OccupancyGrid
 
-__all__ = ["GlobalPlan", "RollingGridPlanner", "straight_path", "truncate_path"]
+__all__ = ["GlobalPlan", "RollingGridPlanner", "straight_path", "towards", "truncate_path"]
 
 
 @dataclass(frozen=True)
@@ -48,13 +48,33 @@ class GlobalPlan:
 
 
 def straight_path(start: Pose2D, goal_xy: tuple[float, float], *, frame: str = "map") -> PathSequence:
-    """The straight segment start → goal, resampled every 0.1 m (at least two points)."""
+    """The straight segment start → goal, resampled every 0.1 m (at least two points).
+
+    Raises:
+        PathError: the goal is at the start (no segment).
+    """
     gx, gy = goal_xy
     d = math.hypot(gx - start.x, gy - start.y)
     n = max(2, math.ceil(d / 0.1) + 1)
     t = np.linspace(0.0, 1.0, n)
     xy = np.column_stack((start.x + t * (gx - start.x), start.y + t * (gy - start.y)))
-    return PathSequence([Path(xy, frame=frame)])
+    try:
+        return PathSequence([Path(xy, frame=frame)])
+    except PathError:
+        raise PathError(
+            f"no straight path: the goal ({gx:.3f}, {gy:.3f}) m is at the start "
+            f"({start.x:.3f}, {start.y:.3f}) m"
+        ) from None
+
+
+def towards(start: Pose2D, goal_xy: tuple[float, float], max_m: float) -> tuple[float, float]:
+    """``goal_xy``, or the point ``max_m`` (m) from ``start`` on the line to it when it is farther."""
+    gx, gy = float(goal_xy[0]), float(goal_xy[1])
+    d = math.hypot(gx - start.x, gy - start.y)
+    if d <= max_m:
+        return gx, gy
+    f = max_m / d
+    return start.x + f * (gx - start.x), start.y + f * (gy - start.y)
 
 
 def truncate_path(path: Path, length_m: float) -> Path | None:
@@ -78,6 +98,9 @@ class RollingGridPlanner:
       path may detour around an obstacle between them.
     - ``inflate_m``: obstacle growth (the robot's half width plus a margin).
     - ``static_map``: an `OccupancyGrid` (e.g. the scenario's map) sampled into each window, or None.
+    - ``max_distance_m``: a person farther away is planned towards for this distance only (50 m: four times
+      a detector's 12 m range), so the window stays small (a spurious detection 10 km away would need a
+      window of 10⁹ cells).
     """
 
     def __init__(
@@ -88,10 +111,19 @@ class RollingGridPlanner:
         margin_m: float = 6.0,
         static_map: OccupancyGrid | None = None,
         unknown_is_occupied: bool = False,
+        max_distance_m: float = 50.0,
     ) -> None:
-        for name, v in (("resolution_m", resolution_m), ("margin_m", margin_m), ("inflate_m", inflate_m)):
-            if not (math.isfinite(v) and v >= 0.0) or (name == "resolution_m" and v <= 0.0):
+        for name, v in (
+            ("resolution_m", resolution_m),
+            ("margin_m", margin_m),
+            ("inflate_m", inflate_m),
+            ("max_distance_m", max_distance_m),
+        ):
+            if not (math.isfinite(v) and v >= 0.0) or (
+                name in ("resolution_m", "max_distance_m") and v <= 0.0
+            ):
                 raise ConfigError(f"following global planner: {name} must be a positive number, got {v!r}")
+        self.max_distance_m = float(max_distance_m)
         self.resolution_m = float(resolution_m)
         self.margin_m = float(margin_m)
         self.inflate_m = float(inflate_m)
@@ -165,8 +197,14 @@ class RollingGridPlanner:
 
     def plan(self, start: Pose2D, goal_xy: tuple[float, float], cloud_world: np.ndarray) -> GlobalPlan:
         """A path from ``start`` to ``goal_xy`` around the obstacles of ``cloud_world`` (N×2, world):
-        the straight line when it is free, otherwise the A* cell path pulled taut (module doc)."""
+        the straight line when it is free, otherwise the A* cell path pulled taut (module doc). A goal
+        farther than ``max_distance_m`` is replaced by the point that far along the line to it.
+
+        Raises:
+            PathError: the goal is at the start (the caller keeps its last path instead).
+        """
         t0 = time.perf_counter()
+        goal_xy = towards(start, goal_xy, self.max_distance_m)
         grid = self._window(start, goal_xy, np.asarray(cloud_world, dtype=float).reshape(-1, 2))
         blocked = grid.occupied_mask()
         a = (start.x, start.y)

@@ -39,7 +39,7 @@ import numpy as np
 from gerona.control import Controller, ControlStatus
 from gerona.control.speed import nearest_obstacle, obstacle_factor
 from gerona.errors import ConfigError, GeronaError
-from gerona.following.global_path import RollingGridPlanner, straight_path, truncate_path
+from gerona.following.global_path import RollingGridPlanner, straight_path, towards, truncate_path
 from gerona.geometry import inverse_transform_points, transform_points
 from gerona.navigation.follower import scale_command
 from gerona.navigation.status import Feedback, NavEvent
@@ -78,6 +78,8 @@ class FollowingParams:
     - ``predict_movers``: track the moving obstacles and add their predicted positions (module doc, 2.).
     - ``stitch_max_m`` (m): a local path is continued by the global path beyond its end (so the controller
       always has a path to the person); one that ends farther than this off the global path is ignored.
+    - ``max_plan_distance_m`` (m): a person farther away gets a global path of this length towards them
+      (50; a spurious far detection would otherwise cost a huge window or a line of 10⁷ samples).
     """
 
     desired_distance_m: float = 2.0
@@ -91,13 +93,14 @@ class FollowingParams:
     obstacle_k_o: float = 0.3
     stitch_max_m: float = 1.0
     predict_movers: bool = True
+    max_plan_distance_m: float = 50.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.predict_movers, bool):
             raise ConfigError(f"following.predict_movers must be true or false, got {self.predict_movers!r}")
         if self.planner not in ("grid", "straight"):
             raise ConfigError(f"following.planner must be 'grid' or 'straight', got {self.planner!r}")
-        for name in ("desired_distance_m", "replan_period_s", "resolution_m"):
+        for name in ("desired_distance_m", "replan_period_s", "resolution_m", "max_plan_distance_m"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"following.{name} must be a positive number, got {v!r}")
@@ -162,7 +165,11 @@ class PersonFollowingSystem:
         )
         inflate = p.inflate_m if p.inflate_m is not None else 0.5 * robot.footprint.width + 0.15
         self.global_planner = RollingGridPlanner(
-            inflate_m=inflate, resolution_m=p.resolution_m, margin_m=p.window_margin_m, static_map=static_map
+            inflate_m=inflate,
+            resolution_m=p.resolution_m,
+            margin_m=p.window_margin_m,
+            static_map=static_map,
+            max_distance_m=p.max_plan_distance_m,
         )
         self._stop = stop_command(robot.kinematics)
         self.reset()
@@ -223,6 +230,7 @@ class PersonFollowingSystem:
         if math.hypot(est.x - obs.pose.x, est.y - obs.pose.y) < 0.3:
             return  # the person is on top of the robot: keep the last path
         if p.planner == "straight":
+            goal = towards(obs.pose, goal, p.max_plan_distance_m)
             self.global_path = straight_path(obs.pose, goal, frame=obs.pose.frame)
         else:
             world = transform_points(cloud, obs.pose) if len(cloud) else cloud

@@ -36,15 +36,17 @@ sets the original's):
   running mean is dead code, spec §6.1): step = step_scale·v·update_interval, look-ahead max_depth·step.
   The :class:`~gerona.navigation.Follower` sets v to the task's speed (:meth:`LocalPlanner.set_velocity`,
   the original's "planner velocity := goal velocity"; before, a robot at 2.5 m/s planned 1.5 m local
-  paths for 1 m/s). The measured speed sizes only the front safety area.
+  paths for 1 m/s), at most the robot's top speed (a goal velocity of 10⁴ m/s made 1.5 km steps, arcs
+  wound round their circle a thousand times). The measured speed sizes only the front safety area.
 - **Curvature bound**: TH = max_steering_angle, further limited by a steered robot's steering limit and
   by the yaw-rate limit at the planning speed (κ ≤ ω_max/v); the unsteered robots use the original's
   L = 0.458 m.
 - **Near the goal** (remaining < ``goal_distance_m``, the original's 0.8 m): the remainder of the global
   path is returned if it is collision-free (the original returns no path once, then keeps the old one).
 - **Final check**: the sampled local path is checked with the bare footprint wherever its nodes'
-  clearance does not already prove it clear (:func:`~gerona.local.tree.poses_to_check`); the path is cut
-  before a colliding pose (a safety net; it does not trigger in the tests).
+  clearance does not already prove it clear (:func:`~gerona.local.tree.poses_to_check`), and so are the
+  motions between those poses (:func:`~gerona.local.tree.first_touch`); the path is cut before a
+  colliding pose or motion (a safety net; it does not trigger in the tests).
 - **A\* batches**: A* expands the ``astar_batch`` best open nodes together (vectorised); 1 = strict A*.
   Children are measured together with their own children (one numpy pass for two levels), which
   changes no result.
@@ -99,6 +101,7 @@ from gerona.local.scoring import (
 from gerona.local.tree import (
     NodeTree,
     discretisation_radius,
+    first_touch,
     motion_primitives,
     path_from_arcs,
     poses_to_check,
@@ -129,6 +132,9 @@ __all__ = [
 #: The original's hard-coded axle distance L (m) of the Summit XL (spec §6.1), used for unsteered robots.
 ORIGINAL_AXLE_M = 0.458
 GRAVITY_MPS2 = 9.81
+#: Largest spacing (m) of the checked poses of a local path (tree edges, the global path's pieces); at most
+#: half the footprint's smaller side. The default subdivisions stay below it up to the presets' top speeds.
+SAMPLE_DS_M = 0.3
 
 
 class LocalPlanner:
@@ -166,6 +172,9 @@ class LocalPlanner:
         self._footprint_vertices = np.asarray(robot.footprint.vertices, dtype=float)
         self._bare = SafetyShape(self._footprint_vertices)
         self._margin_vertices = np.asarray(robot.footprint.inflated(p.safety_margin_m).vertices, dtype=float)
+        #: the largest spacing (m) of the poses a local path is checked at (shorter than the footprint, so
+        #: that no cloud point fits between the footprints of two successive poses)
+        self._sample_ds_m = min(SAMPLE_DS_M, 0.5 * min(robot.footprint.length, robot.footprint.width))
         self._shape_cache: tuple[float, SafetyShape] | None = None
         self.tree = NodeTree(p.max_num_nodes + p.astar_batch * (2 * p.intermediate_angles + 3) + 1)
         self.offset_m = 0.5 * self.axle_m if p.original_axle_offset else 0.0
@@ -201,8 +210,8 @@ class LocalPlanner:
         self.reset()
 
     def set_velocity(self, velocity_mps: float) -> None:
-        """The goal velocity v (m/s) that sizes the step (step_scale·v·update_interval); takes effect at the
-        next replanning.
+        """The goal velocity v (m/s) that sizes the step (step_scale·v·update_interval, v at most the robot's
+        top speed); takes effect at the next replanning.
 
         Raises:
             ConfigError: not a positive finite number.
@@ -261,7 +270,7 @@ class LocalPlanner:
                 t=t,
                 variant=name,
             )
-        v = self._velocity
+        v = min(self._velocity, self.robot.limits.max_speed_mps)  # (module notes, "Step length")
         step = p.step_scale * v * p.update_interval_s
         kappa_max = self._kappa_max(v)
         v_meas = max(0.0, float(obs.twist.vx))
@@ -418,26 +427,26 @@ class LocalPlanner:
             f"{int((obst_ok & ~path_ok).sum())} outside the corridor)"
         )
 
-    def _first_collision(
-        self, field_: ObstacleField, x: np.ndarray, y: np.ndarray, th: np.ndarray, check: np.ndarray
-    ) -> int:
-        """Index of the first pose (among those marked in ``check``) whose bare footprint touches a cloud
-        point, −1 if none."""
-        idx = np.flatnonzero(check)
-        if idx.size == 0:
-            return -1
-        d, _ = field_.clearance(x[idx], y[idx], th[idx], self._bare)
-        bad = idx[d <= 0.0]
-        return int(bad[0]) if bad.size else -1
-
     @staticmethod
-    def _global_piece(gp: Path, s: float, s_end: float) -> tuple[np.ndarray, ...] | None:
+    def _global_piece(gp: Path, s: float, s_end: float, max_ds: float) -> tuple[np.ndarray, ...] | None:
         """The global path from arc length ``s`` to ``s_end`` (m; a new first sample at ``s``) as arrays
-        (xy, s from 0, θ, κ), None if no sample lies beyond ``s``."""
+        (xy, s from 0, θ, κ), None if no sample lies beyond ``s``.
+
+        Samples farther apart than ``max_ds`` (a sparse global path, e.g. a two-point line) get points in
+        between (x, y, θ, κ interpolated along s) and the piece then ends at ``s_end``: the pose checks of
+        the caller see every ``max_ds`` of it, not only its far end."""
         i = int(np.searchsorted(gp.s, s + 1e-6, side="right"))  # first sample beyond the projection
         if i >= gp.n:
             return None
         j = max(int(np.searchsorted(gp.s, s_end, side="right")), i + 1)
+        sk = np.concatenate(([s], gp.s[i:j]))
+        if np.diff(sk).max() > max_ds:
+            m = np.ceil(np.diff(sk) / max_ds).astype(np.int64)
+            fill = [a + (b - a) * np.arange(1, k + 1) / k for a, b, k in zip(sk[:-1], sk[1:], m, strict=True)]
+            sk = np.concatenate([sk[:1], *fill])
+            sk = sk[: max(2, int(np.searchsorted(sk, s_end, side="right")))]
+            xy = np.column_stack((np.interp(sk, gp.s, gp.x), np.interp(sk, gp.s, gp.y)))
+            return xy, sk - s, np.interp(sk, gp.s, gp.theta), np.interp(sk, gp.s, gp.kappa)
         xy = np.vstack(([[np.interp(s, gp.s, gp.x), np.interp(s, gp.s, gp.y)]], gp.xy[i:j]))
         ss = np.concatenate(([0.0], gp.s[i:j] - s))
         theta = np.concatenate(([np.interp(s, gp.s, gp.theta)], gp.theta[i:j]))
@@ -462,7 +471,7 @@ class LocalPlanner:
         """The remainder of the global path from the robot's projection, if its poses are clear of the
         cloud with the static margin."""
         name = self.variant.name
-        piece = self._global_piece(gp, s, gp.length)
+        piece = self._global_piece(gp, s, gp.length, self._sample_ds_m)
         if piece is None:
             return LocalPlanResult(
                 LocalPlanStatus.GOAL_REACHED,
@@ -490,7 +499,7 @@ class LocalPlanner:
     ) -> LocalPlanResult | None:  # fmt: skip
         """The next ``lookahead`` of the global path, if its poses keep the safety polygon clear of the cloud
         (the caller checks that the robot is within the hand-over distance and heading of it); else None."""
-        piece = self._global_piece(gp, proj.s, proj.s + lookahead)
+        piece = self._global_piece(gp, proj.s, proj.s + lookahead, self._sample_ds_m)
         if piece is None or not self._clear(piece[0], piece[2], field_, shape):
             return None
         path = Path._from_arrays(*piece, forward=True, frame=gp.frame)
@@ -510,7 +519,8 @@ class LocalPlanner:
         """Sample the chosen branch (or the restructured arc) into the local path and check it."""
         tree, p, step = self.tree, self.params, ctx.step
         root = np.array([tree.x[0], tree.y[0], tree.th[0]])
-        sub = p.curve_segment_subdivisions
+        # a huge step (a goal velocity far above the robot's) gets more poses per edge: ≤ _sample_ds_m apart
+        sub = max(p.curve_segment_subdivisions, math.ceil(step / self._sample_ds_m))
         chain = None
         if rec is not None:
             kap, lens = np.array([rec.kappa]), np.array([rec.length_m])
@@ -543,7 +553,12 @@ class LocalPlanner:
         else:  # a plain point distance (or a footprint whose growth is not an exact offset): check all
             check = np.ones(kap.size * n_sub, dtype=bool)
         extra["checked_poses"] = int(check.sum())
-        cut = self._first_collision(ctx.field, x[1:], y[1:], th[1:], check)
+        field_ = ctx.field
+        cut = first_touch(
+            lambda px, py, pth: field_.clearance_lower(px, py, pth, self._bare), (x, y, th, k_pt),
+            np.repeat(lens / n_sub, n_sub), check, grow_m=self.offset_m + self.robot.footprint.radius,
+            offset_m=self.offset_m,
+        )  # fmt: skip
         if cut >= 0:  # safety net: should not happen (the nodes keep the static margin)
             x, y, th, k_pt = x[: cut + 1], y[: cut + 1], th[: cut + 1], k_pt[: cut + 1]
             extra["cut_at_pose"] = cut + 1

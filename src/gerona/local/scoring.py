@@ -99,10 +99,15 @@ class PathWindow:
 
         Returns ``(d2p m, s m, x m, y m, tangent rad, segment index)``, arrays like ``px``.
         """
-        offs = self._offsets.get(half_width)
-        if offs is None:
-            offs = self._offsets[half_width] = np.arange(-half_width, half_width + 1)
-        cand = np.minimum(np.maximum(hint[:, None] + offs, 0), self.nseg - 1)
+        if half_width >= self.nseg:
+            # every segment: the same candidates without the (P, 2·half_width + 1) table that a huge step
+            # (half_width ~ step / ds, e.g. 30 000 at 10⁴ m/s) would build
+            cand = np.broadcast_to(np.arange(self.nseg), (len(px), self.nseg))
+        else:
+            offs = self._offsets.get(half_width)
+            if offs is None:
+                offs = self._offsets[half_width] = np.arange(-half_width, half_width + 1)
+            cand = np.minimum(np.maximum(hint[:, None] + offs, 0), self.nseg - 1)
         g = self.table[cand]  # (P, W, 8)
         dx, dy = g[..., 2], g[..., 3]
         rx, ry = px[:, None] - g[..., 0], py[:, None] - g[..., 1]
@@ -274,6 +279,12 @@ class ObstacleField:
             d[far] = np.inf
             nop[far] = np.nan
         return d, nop
+
+    def clearance_lower(self, x: np.ndarray, y: np.ndarray, th: np.ndarray, shape: SafetyShape) -> np.ndarray:
+        """Lower bounds (m) of :meth:`clearance`'s true values: exact up to δ, within δ below
+        ``exact_below_m``, at least ``exact_below_m`` − δ above it."""
+        d, _ = self.clearance(x, y, th, shape)
+        return np.where(d <= self.delta, d, np.minimum(d, self.exact_below_m) - self.delta)
 
     def _brute(
         self,

@@ -27,6 +27,7 @@ expansion (or of a whole BFS level) is one set of numpy operations.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -377,6 +378,91 @@ def poses_to_check(
     safe = np.minimum(clearance_m[:-1], clearance_m[1:]) > bound
     safe[0] = False  # the root is not measured
     return np.repeat(~safe, n_sub)
+
+
+def first_touch(
+    clearance: Callable[[FloatArray, FloatArray, FloatArray], FloatArray],
+    poses: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    seg_len: FloatArray,
+    check: np.ndarray,
+    *,
+    grow_m: float,
+    offset_m: float,
+) -> int:
+    """Index k (among the poses after the root, as ``check``) of the first pose whose footprint touches the
+    cloud, or that the motion into it from pose k − 1 touches; −1 if none (the planner's final check).
+
+    ``clearance(x, y, th)``: lower bounds (m) of the footprint's clearance; ``poses`` = (x, y, θ, κ) as
+    :func:`sample_edges` (root first, κ of the arc each pose ends); ``seg_len`` the rear-axle arc length
+    between successive poses; ``check`` marks the poses to check (:func:`poses_to_check`); ``grow_m`` =
+    e + ρ (:func:`motion_touches`). The motions into and out of the checked poses are checked as well: the
+    poses are samples 2–17 cm apart, and a point can lie between two clear footprints. Not the first motion
+    of a robot that touches the cloud already (it may leave).
+    """
+    x, y, th, k_pt = poses
+    idx = np.flatnonzero(check) + 1  # pose indices, the root 0
+    if idx.size == 0:
+        return -1
+    d = np.full(x.size, np.nan)
+    d[idx] = clearance(x[idx], y[idx], th[idx])
+    bad = idx[d[idx] <= 0.0]
+    first = int(bad[0]) if bad.size else x.size  # no motion beyond the first touching pose matters
+    ends = np.unique(np.concatenate((idx, idx + 1)))
+    ends = ends[ends < first]
+    need = np.unique(np.concatenate((ends, ends - 1)))
+    need = need[np.isnan(d[need])]
+    if need.size:
+        d[need] = clearance(x[need], y[need], th[need])
+    if d[0] <= 0.0:
+        ends = ends[ends > 1]
+    grow = 1.0 + np.abs(k_pt[ends]) * grow_m
+    for i in ends[np.minimum(d[ends - 1], d[ends]) <= 0.5 * seg_len[ends - 1] * grow]:  # in order
+        start = (float(x[i - 1]), float(y[i - 1]), float(th[i - 1]))
+        kappa, length = float(k_pt[i]), float(seg_len[i - 1])
+        grow_i = 1.0 + abs(kappa) * grow_m
+        if motion_touches(clearance, start, kappa, length, (d[i - 1], d[i]), grow=grow_i, offset_m=offset_m):
+            return int(i) - 1
+    return first - 1 if bad.size else -1
+
+
+def motion_touches(
+    clearance: Callable[[FloatArray, FloatArray, FloatArray], FloatArray],
+    start: tuple[float, float, float],
+    kappa: float,
+    length_m: float,
+    ends: tuple[float, float],
+    *,
+    grow: float,
+    offset_m: float,
+    min_step_m: float = 1e-4,
+) -> bool:
+    """Does the footprint touch the cloud anywhere on the arc between two sampled poses?
+
+    ``clearance(x, y, th)`` gives lower bounds (m) of the footprint's clearance at poses; ``ends`` those of
+    the two sampled poses, the arc starting at ``start`` (x, y, θ) with rear-axle curvature ``kappa`` and
+    length ``length_m``. A pose within arc length a of a measured pose has every footprint point moved by at
+    most a·``grow`` (grow = 1 + |κ|(e + ρ), e the reference point's offset, ρ the footprint radius about
+    it), so a sub-interval is clear when both its ends have clearance above half its length × grow. The arc
+    is halved until every sub-interval is clear (False), a sub-pose touches (True), or the sub-intervals
+    are ``min_step_m`` short (False: a contact, if any, is shallower than min_step_m·grow).
+    """
+    dist = np.array(ends, dtype=float)
+    m = 1
+    while True:
+        if (dist <= 0.0).any():
+            return True
+        half = 0.5 * length_m / m
+        if (np.minimum(dist[:-1], dist[1:]) > half * grow).all() or half <= min_step_m:
+            return False
+        m *= 2
+        u = np.arange(1, m, 2) / m  # the new midpoints
+        xs, ys, ths = arc_poses(
+            np.array([start[0]]), np.array([start[1]]), np.array([start[2]]), np.array([kappa]),
+            np.array([length_m]), offset_m, u,
+        )  # fmt: skip
+        both = np.empty(m + 1)
+        both[0::2], both[1::2] = dist, clearance(xs[0], ys[0], ths[0])
+        dist = both
 
 
 def path_from_arcs(

@@ -25,6 +25,9 @@ from gerona.errors import ConfigError, PathError
 from gerona.path import static_segments
 from gerona.planning.base import Planner, PlanRequest, PlanResult, PlanStatus, register_planner
 
+#: Shortest straight or arc (m) of a segment list.
+MIN_ITEM_LENGTH_M = 1e-6
+
 
 @dataclass(frozen=True)
 class StaticParams:
@@ -71,6 +74,12 @@ def validate_segments(segments: Any) -> list[list[float]]:
         if item[0] == 0 or (len(item) == 2 and item[1] == 0):
             what = "length" if len(item) == 1 else ("angle" if item[0] == 0 else "radius")
             raise ConfigError(f"static planner: segments[{k}] has a zero {what}: {item!r}")
+        length = abs(item[0]) if len(item) == 1 else abs(item[0] * item[1])
+        if length < MIN_ITEM_LENGTH_M:  # (a 1e-12 m straight divided by zero steps)
+            raise ConfigError(
+                f"static planner: segments[{k}] is {length:.3g} m long, shorter than "
+                f"{MIN_ITEM_LENGTH_M:g} m: {item!r}"
+            )
         out.append([float(v) for v in item])
     return out
 

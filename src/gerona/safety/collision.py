@@ -66,6 +66,10 @@ _MIN_CELLS = 4096
 #: Up to this many candidates a single-pose query runs in scalar python (numpy costs 1–2 µs per call on
 #: small arrays here, which dominates for the few points near one footprint).
 _SCALAR_MAX = 40
+#: A sweep samples at most this many poses (ConfigError beyond: margin_m / tol_m tiny for length_m).
+MAX_SWEEP_POSES = 200_000
+#: (cloud point, pose) pairs a sweep measures at once (the poses in chunks, so memory stays bounded).
+_PAIR_CHUNK = 1 << 20
 
 _Edge = tuple[float, float, float, float, float]  # ax, ay, ex, ey, 1/|e|² (body frame)
 _Pairs = tuple[np.ndarray, np.ndarray, np.ndarray]  # pose index, body-frame point (complex), box gap (m)
@@ -221,6 +225,11 @@ def _arc(
     if not (math.isfinite(kappa) and math.isfinite(length)):
         raise ConfigError(f"sweep kappa and length_m must be finite, got {kappa}, {length}")
     n = max(1, math.ceil(abs(length) / spacing)) if length != 0.0 else 0
+    if n > MAX_SWEEP_POSES:
+        raise ConfigError(
+            f"a sweep of length_m {length} at a pose spacing of {spacing:.3g} m needs {n} poses (at most "
+            f"{MAX_SWEEP_POSES}): margin_m / tol_m is too small for that length"
+        )
     s = np.arange(n + 1) * (length / n) if n else np.zeros(1)
     e0 = cmath.exp(1j * yaw)
     if abs(kappa) > 1e-9:
@@ -234,8 +243,12 @@ class _Grid:
 
     def __init__(self, pts: np.ndarray, cell_m: float) -> None:
         self.x0, self.y0 = float(pts[:, 0].min()), float(pts[:, 1].min())
-        span = max(float(pts[:, 0].max()) - self.x0, 1e-9) * max(float(pts[:, 1].max()) - self.y0, 1e-9)
-        self.cell = max(cell_m, math.sqrt(span / max(_MIN_CELLS, _CELLS_PER_POINT * len(pts))))
+        wx = max(float(pts[:, 0].max()) - self.x0, 1e-9)
+        wy = max(float(pts[:, 1].max()) - self.y0, 1e-9)
+        budget = max(_MIN_CELLS, _CELLS_PER_POINT * len(pts))
+        # cells of the area span/budget, and at least the longer side/budget wide: a flat cloud (points on
+        # one line, one of them 10⁷ m away) would otherwise get 0.3 m cells along its length (3·10⁷ cells)
+        self.cell = max(cell_m, math.sqrt(wx * wy / budget), max(wx, wy) / budget)
         ix = ((pts[:, 0] - self.x0) / self.cell).astype(np.int64)
         iy = ((pts[:, 1] - self.y0) / self.cell).astype(np.int64)
         self.nx, self.ny = int(ix.max()) + 1, int(iy.max()) + 1
@@ -527,18 +540,36 @@ class CloudChecker:
         if self._index is None:
             return None, len(t)
         x0, y0, x1, y1 = self._sweep_box(shape, t, rot)
-        pair = _pairs(shape, t, rot, m, self._index.box(x0 - m, y0 - m, x1 + m, y1 + m))
-        inside, d2 = _pair_clearance(shape, pair)
-        hit = inside | (d2 <= m * m)
-        return (int(pair[0][hit].min()) if hit.any() else None), len(t)
+        cand = self._index.box(x0 - m, y0 - m, x1 + m, y1 + m)
+        step = _poses_per_chunk(len(cand))
+        for k0 in range(0, len(t), step):  # in order: the first chunk with a hit holds the first hit
+            pair = _pairs(shape, t[k0 : k0 + step], rot[k0 : k0 + step], m, cand)
+            inside, d2 = _pair_clearance(shape, pair)
+            hit = inside | (d2 <= m * m)
+            if hit.any():
+                return k0 + int(pair[0][hit].min()), len(t)
+        return None, len(t)
 
     def _sweep_min_d2(
         self, shape: FootprintShape, t: np.ndarray, rot: np.ndarray, box: _Box, h: float
     ) -> float:
         """Min squared distance (m²) to the sampled footprints over the points within ``h`` of their boxes."""
         cand = self._index.box(box[0] - h, box[1] - h, box[2] + h, box[3] + h)  # type: ignore[union-attr]
-        inside, d2 = _pair_clearance(shape, _pairs(shape, t, rot, h, cand))
-        return math.inf if not len(d2) else (0.0 if inside.any() else float(d2.min()))
+        best, step = math.inf, _poses_per_chunk(len(cand))
+        for k0 in range(0, len(t), step):
+            inside, d2 = _pair_clearance(
+                shape, _pairs(shape, t[k0 : k0 + step], rot[k0 : k0 + step], h, cand)
+            )
+            if inside.any():
+                return 0.0
+            if len(d2):
+                best = min(best, float(d2.min()))
+        return best
+
+
+def _poses_per_chunk(n_points: int) -> int:
+    """Poses measured at once against ``n_points`` candidates (≤ ``_PAIR_CHUNK`` pairs, at least one)."""
+    return max(1, _PAIR_CHUNK // max(1, n_points))
 
 
 def _pairs(shape: FootprintShape, t: np.ndarray, rot: np.ndarray, reach_m: float, cand: np.ndarray) -> _Pairs:

@@ -34,13 +34,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from scipy import ndimage
+from scipy import ndimage, sparse
+from scipy.sparse import csgraph
+from scipy.spatial import cKDTree
 
 from gerona.errors import ConfigError
 
 __all__ = ["MovingObstacleParams", "MovingObstacleTracker", "ObstacleTrack"]
+
+#: Above this many cells of the grid over a scan's bounding box, clusters come from the occupied cells only.
+DENSE_MAX_CELLS = 1 << 22
+#: Up to this many (cluster, track) pairs are all gated; more are first culled with a KD-tree.
+_ALL_PAIRS_MAX = 4096
 
 
 @dataclass(frozen=True)
@@ -102,19 +110,25 @@ class MovingObstacleTracker:
 
     # ------------------------------------------------------------------ clustering
     def clusters(self, cloud: np.ndarray) -> list[np.ndarray]:
-        """The clusters (lists of points) of ``cloud`` no wider than ``max_extent_m``."""
+        """The clusters (lists of points) of ``cloud`` no wider than ``max_extent_m``: the 8-connected
+        components of the occupied ``cell_m`` cells (`scipy.ndimage.label` on the grid over the cloud's
+        bounding box; above :data:`DENSE_MAX_CELLS` cells — a far point: 30 km away asked for 107 GiB —
+        the same components and numbering from the occupied cells alone, :func:`_sparse_labels`)."""
         p = self.params
         if len(cloud) == 0:
             return []
         lo = cloud.min(axis=0)
         idx = np.floor((cloud - lo) / p.cell_m).astype(np.int64)
         shape = (int(idx[:, 1].max()) + 1, int(idx[:, 0].max()) + 1)
-        occ = np.zeros(shape, dtype=bool)
-        occ[idx[:, 1], idx[:, 0]] = True
-        labels, n = ndimage.label(occ, structure=np.ones((3, 3), dtype=bool))
+        if shape[0] * shape[1] <= DENSE_MAX_CELLS:
+            occ = np.zeros(shape, dtype=bool)
+            occ[idx[:, 1], idx[:, 0]] = True
+            labels, n = ndimage.label(occ, structure=np.ones((3, 3), dtype=bool))
+            lab = labels[idx[:, 1], idx[:, 0]]
+        else:
+            lab, n = _sparse_labels(idx)
         if n == 0:
             return []
-        lab = labels[idx[:, 1], idx[:, 0]]
         order = np.argsort(lab, kind="stable")
         bounds = np.searchsorted(lab[order], np.arange(1, n + 2))
         out = []
@@ -134,11 +148,15 @@ class MovingObstacleTracker:
         self._t = t
         self.tracks = [tr for tr in self.tracks if t - tr.t <= p.keep_s]
         cents = [(float(c[:, 0].mean()), float(c[:, 1].mean())) for c in clusters]
+        pred = [(tr.cx + tr.vx * (t - tr.t), tr.cy + tr.vy * (t - tr.t)) for tr in self.tracks]
+        if len(cents) * len(pred) <= _ALL_PAIRS_MAX:
+            near: Any = [range(len(pred))] * len(cents)
+        else:  # candidates from a KD-tree (a scan of a thousand small clusters: a million pairs, 0.6 s)
+            near = cKDTree(np.array(pred)).query_ball_point(np.array(cents), p.gate_m * (1.0 + 1e-9) + 1e-9)
         pairs = []
         for i, (cx, cy) in enumerate(cents):
-            for j, tr in enumerate(self.tracks):
-                dt = t - tr.t
-                d = math.hypot(cx - (tr.cx + tr.vx * dt), cy - (tr.cy + tr.vy * dt))
+            for j in near[i]:
+                d = math.hypot(cx - pred[j][0], cy - pred[j][1])
                 if d <= p.gate_m:
                     pairs.append((d, i, j))
         pairs.sort()
@@ -179,3 +197,21 @@ class MovingObstacleTracker:
             for tau in taus:
                 out.append(base + np.array([tr.vx, tr.vy]) * tau)
         return np.vstack(out) if out else np.zeros((0, 2))
+
+
+def _sparse_labels(idx: np.ndarray) -> tuple[np.ndarray, int]:
+    """Labels 1…n of the points' cells ``idx`` (N×2 ix, iy) by 8-connected component, numbered as
+    `scipy.ndimage.label` numbers them on the dense grid (raster order of each component's first cell),
+    from the occupied cells alone: their KD-tree gives the neighbours (Chebyshev distance 1)."""
+    cells, inverse = np.unique(idx[:, ::-1], axis=0, return_inverse=True)  # raster order: row, then column
+    n_cells = len(cells)
+    pairs = cKDTree(cells.astype(float)).query_pairs(1.0, p=math.inf, output_type="ndarray")
+    graph = sparse.coo_matrix(
+        (np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n_cells, n_cells)
+    )
+    n, comp = csgraph.connected_components(graph, directed=False)
+    first = np.full(n, n_cells, dtype=np.int64)  # each component's first cell in raster order
+    np.minimum.at(first, comp, np.arange(n_cells))
+    rank = np.empty(n, dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(1, n + 1)
+    return rank[comp[inverse.reshape(-1)]], int(n)
