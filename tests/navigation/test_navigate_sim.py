@@ -19,6 +19,13 @@ def test_navigate_between_rooms_reaches_the_goal() -> None:
     assert run.paths and run.paths[0].total_length > 15.0
 
 
+def test_a_goal_at_the_start_is_success_at_once() -> None:
+    run = navigate("summit_rooms_navigate", Pose2D(2.0, 2.0, 0.0))  # the scenario's start
+    s = run.summary
+    assert s["status"] == "success" and s["reached_goal"] and "already at the goal" in s["reason"]
+    assert not run.paths
+
+
 def test_a_goal_inside_an_obstacle_is_reported() -> None:
     run = navigate("summit_rooms_navigate", Pose2D(5.0, 4.0, 0.0), failure_mode="replan")
     s = run.summary

@@ -114,6 +114,20 @@ def test_follow_path_success() -> None:
     assert res.status is NavStatus.SUCCESS
 
 
+class AtGoalPlanner:
+    """Says what the grid, kinematic and course planners say for a start inside the goal cell."""
+
+    def __call__(self, start, goal, options, obs):  # type: ignore[no-untyped-def]
+        return PlanResult(PlanStatus.SUCCESS, None, "start cell is a goal cell: nothing to plan")
+
+
+def test_a_goal_the_robot_stands_on_is_success_without_driving() -> None:
+    res, _, sim = drive(make_nav(AtGoalPlanner()), Pose2D(0.0, 0.0, 0.0), steps=5)
+    assert res is not None and res.status is NavStatus.SUCCESS and "already at the goal" in res.reason
+    assert [a.follow_status for a in res.attempts] == [NavStatus.SUCCESS]
+    assert sim.t < 0.1  # finished on the first planning step
+
+
 def test_no_path_found_aborts_at_once() -> None:
     planner = FakePlanner(failures=99)
     res, _, _ = drive(make_nav(planner), Pose2D(6.0, 0.0, 0.0))

@@ -144,6 +144,8 @@ def test_static_direction_changes_start_new_segments() -> None:
         ([[2.0], [0.0]], r"segment 1 is a straight of zero length: \[0.0\]"),
         ([[0.0, 1.0]], "segment 0 is an arc of zero angle"),
         ([[1.0, 0.0]], r"segment 0 is an arc of zero radius: \[1.0, 0.0\]"),
+        ([[1.0], [-1e-10]], r"segment 1 is 1e-10 m long, shorter than 1e-06 m"),
+        ([[1e-7, 2.0]], r"segment 0 is 2e-07 m long"),
         (5, "must be a list"),
     ],
 )

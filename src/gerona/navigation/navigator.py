@@ -221,6 +221,12 @@ class Navigator:
         assert self._plan is not None and self._goal is not None
         res = self._plan(obs.pose, self._goal, self._planner_options, obs)
         index = len(self._attempts)
+        if getattr(res, "ok", False) and res.path is None:  # the planner's goal test holds at the start
+            reason = getattr(res, "reason", "") or "already at the goal"
+            self._attempts.append(Attempt(index, "success", NavStatus.SUCCESS, f"planning: {reason}", 0.0))
+            return NavOutput(
+                self._stop, events, self._finish(NavStatus.SUCCESS, f"already at the goal ({reason})", t)
+            )
         if not getattr(res, "ok", False) or res.path is None:
             reason = getattr(res, "reason", "") or "planning failed"
             status = getattr(getattr(res, "status", None), "value", "failed")

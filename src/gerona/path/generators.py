@@ -281,7 +281,7 @@ def static_segments(
         pts = runs[-1][1]
         if len(item) == 1:
             length = item[0]
-            n = math.ceil(abs(length) / resolution - 1e-9)
+            n = max(1, math.ceil(abs(length) / resolution - 1e-9))
             step = length / n
             for _ in range(n):
                 x += step * math.cos(yaw)
@@ -332,5 +332,8 @@ def _validate_segments(segments: Sequence[Sequence[float]]) -> list[tuple[float,
             raise PathError(f"static segment {k} is an arc of zero angle: {item!r}")
         if len(values) == 2 and values[1] == 0.0:
             raise PathError(f"static segment {k} is an arc of zero radius: {item!r}")
+        length = abs(values[0]) if len(values) == 1 else abs(values[0] * values[1])
+        if length < 1e-6:  # shorter than the duplicate-point tolerance allows to sample
+            raise PathError(f"static segment {k} is {length:.3g} m long, shorter than 1e-06 m: {item!r}")
         out.append(values)
     return out
