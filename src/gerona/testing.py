@@ -3,7 +3,9 @@
 target-tracking closed loop (:func:`follow_target`) and the person-following checks on it
 (:func:`target_tracking_failures`) for the person-following controllers; a box on a straight path
 (:func:`box_scenario`) for the reactive methods; observations built by hand (:func:`observation_at`,
-:func:`random_target_observations`) for one-step and property tests.
+:func:`random_target_observations`) for one-step and property tests; for property tests also a
+limits check of any command (:func:`command_within_limits`) and a hypothesis strategy of degenerate
+obstacle clouds (:func:`degenerate_clouds`; needs ``hypothesis``, a dev dependency).
 
 Ideal conditions: no noise, no roughness, ground-truth pose, no actuator lag, and the true vehicle equals
 the controller's model (a skid-steered robot's true ICR set is the one the controller assumes; laws that
@@ -25,7 +27,15 @@ from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import EMPTY_CLOUD, Observation
 from gerona.path import Path, PathSequence
-from gerona.robots import Kinematics, get_preset
+from gerona.robots import (
+    AckermannCommand,
+    BiSteerCommand,
+    Kinematics,
+    OmniCommand,
+    TrackCommand,
+    VelocityCommand,
+    get_preset,
+)
 from gerona.sim.lidar import LidarConfig
 from gerona.sim.metrics import RunStatus
 from gerona.sim.runner import RunResult, simulate
@@ -430,3 +440,69 @@ def target_tracking_failures(
         check(np.max(np.abs(r.v[r.window(9.5, 10.0)])) < 0.01, "not stopped while the person was unseen")
         check(np.max(np.abs(r.gap[r.window(17.0)] - l_des)) < 0.1, "did not catch up again")
     return fails
+
+
+def command_within_limits(cmd: Any, robot: Any, tol: float = 1e-6) -> bool:
+    """Whether a command of any kind keeps ``robot.limits`` (speed — forward or reverse —, yaw rate, track
+    speeds, steering angles) with ``tol`` of slack; False for an unknown command type."""
+    lim = robot.limits
+    if isinstance(cmd, VelocityCommand):
+        v_max = max(lim.max_speed_mps, lim.reverse_speed_mps)
+        return abs(cmd.v) <= v_max + tol and abs(cmd.omega) <= lim.max_yaw_rate_rps + tol
+    if isinstance(cmd, TrackCommand):
+        return max(abs(cmd.v_left), abs(cmd.v_right)) <= lim.max_track_speed_mps + tol
+    if isinstance(cmd, AckermannCommand):
+        return abs(cmd.v) <= lim.max_speed_mps + tol and abs(cmd.steer) <= lim.max_steer_rad + tol
+    if isinstance(cmd, BiSteerCommand):
+        steer = max(abs(cmd.steer_front), abs(cmd.steer_rear))
+        return abs(cmd.v) <= lim.max_speed_mps + tol and steer <= lim.max_steer_rad + tol
+    if isinstance(cmd, OmniCommand):
+        return (
+            math.hypot(cmd.vx, cmd.vy) <= lim.max_speed_mps + tol
+            and abs(cmd.omega) <= lim.max_yaw_rate_rps + tol
+        )
+    return False
+
+
+def degenerate_clouds(
+    *,
+    span_m: float = 6.0,
+    far_m: tuple[float, ...] = (1e3, 1e6, 1e9),
+    far_angles: tuple[float, ...] | None = None,
+    line_points: int = 200,
+    line_x_m: tuple[float, float] = (-3.0, 6.0),
+) -> Any:
+    """A hypothesis strategy of (N, 2) obstacle clouds in the robot frame made of up to three parts, each
+    legal but degenerate: points at the origin, 1e-12 … 1e-4 m from it, duplicates, a thousand identical
+    points, one point ``far_m`` away (at ``far_angles``, or any angle), a line of up to ``line_points``
+    points across x ∈ ``line_x_m``, random points within ±``span_m``; or an empty cloud."""
+    from hypothesis import strategies as st
+
+    @st.composite
+    def clouds(draw: Any) -> np.ndarray:
+        parts = []
+        for _ in range(draw(st.integers(0, 3))):
+            kind = draw(st.sampled_from(["origin", "tiny", "dup", "many_same", "far", "random", "line"]))
+            if kind == "origin":
+                parts.append(np.zeros((draw(st.integers(1, 3)), 2)))
+            elif kind == "tiny":
+                e, a = draw(st.sampled_from([1e-12, 1e-9, 1.2e-7, 1e-4])), draw(st.floats(-math.pi, math.pi))
+                parts.append(np.array([[e * math.cos(a), e * math.sin(a)]]))
+            elif kind in ("dup", "many_same"):
+                xy = st.floats(-span_m, span_m)
+                p = np.array(draw(st.tuples(xy, xy)), dtype=float)
+                parts.append(np.tile(p, (draw(st.integers(2, 5)) if kind == "dup" else 1000, 1)))
+            elif kind == "far":
+                angle = st.floats(-math.pi, math.pi) if far_angles is None else st.sampled_from(far_angles)
+                r, a = draw(st.sampled_from(far_m)), draw(angle)
+                parts.append(np.array([[r * math.cos(a), r * math.sin(a)]]))
+            elif kind == "line":
+                ys = np.linspace(-3.0, 3.0, draw(st.integers(2, line_points)))
+                parts.append(np.column_stack([np.full_like(ys, draw(st.floats(*line_x_m))), ys]))
+            else:
+                xy = st.floats(-span_m, span_m)
+                pts = draw(st.lists(st.tuples(xy, xy), min_size=1, max_size=20))
+                parts.append(np.array(pts, dtype=float))
+        return np.vstack(parts) if parts else np.zeros((0, 2))
+
+    return clouds()

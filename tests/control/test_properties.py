@@ -20,34 +20,11 @@ from gerona.robots import (
     VelocityCommand,
     get_preset,
 )
-from gerona.testing import IDEAL_ROBOT
+from gerona.testing import IDEAL_ROBOT, command_within_limits
 
 PAIRS = sorted(
     (name, kin) for name, cls in registered().items() if not cls.target_tracking for kin in cls.supports
 )
-
-
-def within_limits(cmd, robot) -> bool:  # type: ignore[no-untyped-def]
-    lim = robot.limits
-    tol = 1e-6
-    if isinstance(cmd, VelocityCommand):
-        return abs(cmd.v) <= max(lim.max_speed_mps, lim.reverse_speed_mps) + tol and (
-            abs(cmd.omega) <= lim.max_yaw_rate_rps + tol
-        )
-    if isinstance(cmd, TrackCommand):
-        return max(abs(cmd.v_left), abs(cmd.v_right)) <= lim.max_track_speed_mps + tol
-    if isinstance(cmd, AckermannCommand):
-        return abs(cmd.v) <= lim.max_speed_mps + tol and abs(cmd.steer) <= lim.max_steer_rad + tol
-    if isinstance(cmd, BiSteerCommand):
-        return abs(cmd.v) <= lim.max_speed_mps + tol and max(abs(cmd.steer_front), abs(cmd.steer_rear)) <= (
-            lim.max_steer_rad + tol
-        )
-    if isinstance(cmd, OmniCommand):
-        return (
-            math.hypot(cmd.vx, cmd.vy) <= lim.max_speed_mps + tol
-            and abs(cmd.omega) <= lim.max_yaw_rate_rps + tol
-        )
-    return False
 
 
 @st.composite
@@ -90,7 +67,7 @@ def random_path(draw):  # type: ignore[no-untyped-def]
     speed=st.floats(0.05, 10.0),
     obstacles=st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), max_size=5),
 )
-def test_commands_are_finite_and_within_limits(name, kin, path, dx, dy, yaw, v, w, speed, obstacles):  # type: ignore[no-untyped-def]
+def test_commands_are_finite_and_command_within_limits(name, kin, path, dx, dy, yaw, v, w, speed, obstacles):  # type: ignore[no-untyped-def]
     robot = get_preset(IDEAL_ROBOT[kin])
     ctrl = registered()[name](robot)
     if not ctrl.supports_reverse:
@@ -119,4 +96,4 @@ def test_commands_are_finite_and_within_limits(name, kin, path, dx, dy, yaw, v, 
             OmniCommand,
         )
         if out.status in (ControlStatus.OKAY, ControlStatus.OBSTACLE):
-            assert within_limits(out.command, robot), out.command
+            assert command_within_limits(out.command, robot), out.command

@@ -17,13 +17,11 @@ from gerona.path import Path, PathSequence
 from gerona.robots import (
     AckermannCommand,
     BiSteerCommand,
-    OmniCommand,
-    TrackCommand,
     VelocityCommand,
     get_preset,
     stop_command,
 )
-from gerona.testing import IDEAL_ROBOT
+from gerona.testing import IDEAL_ROBOT, command_within_limits
 
 TARGET_MODE = sorted(name for name, cls in registered().items() if cls.target_tracking)
 PAIRS = sorted(
@@ -32,28 +30,6 @@ PAIRS = sorted(
     if cls.target_tracking or name in ("potential_field", "dynamic_window")
     for kin in cls.supports
 )
-
-
-def within_limits(cmd, robot) -> bool:  # type: ignore[no-untyped-def]
-    lim, tol = robot.limits, 1e-6
-    if isinstance(cmd, VelocityCommand):
-        return abs(cmd.v) <= max(lim.max_speed_mps, lim.reverse_speed_mps) + tol and (
-            abs(cmd.omega) <= lim.max_yaw_rate_rps + tol
-        )
-    if isinstance(cmd, TrackCommand):
-        return max(abs(cmd.v_left), abs(cmd.v_right)) <= lim.max_track_speed_mps + tol
-    if isinstance(cmd, AckermannCommand):
-        return abs(cmd.v) <= lim.max_speed_mps + tol and abs(cmd.steer) <= lim.max_steer_rad + tol
-    if isinstance(cmd, BiSteerCommand):
-        return abs(cmd.v) <= lim.max_speed_mps + tol and (
-            max(abs(cmd.steer_front), abs(cmd.steer_rear)) <= lim.max_steer_rad + tol
-        )
-    if isinstance(cmd, OmniCommand):
-        return (
-            math.hypot(cmd.vx, cmd.vy) <= lim.max_speed_mps + tol
-            and abs(cmd.omega) <= lim.max_yaw_rate_rps + tol
-        )
-    return False
 
 
 def moving(cmd) -> float:  # type: ignore[no-untyped-def]
@@ -149,6 +125,6 @@ def test_commands_are_finite_and_within_limits_for_any_target(  # type: ignore[n
         if out.status is ControlStatus.ERROR:  # only "no path": never a non-finite command caught
             assert ctrl.path is None, out.reason
         if out.status in (ControlStatus.OKAY, ControlStatus.OBSTACLE):
-            assert within_limits(out.command, robot), out.command
+            assert command_within_limits(out.command, robot), out.command
         if seen is None and name in TARGET_MODE and out.status is ControlStatus.OKAY:
             assert moving(out.command) < 1e-9, (name, out.command, out.reason)  # a lost target: stop

@@ -18,8 +18,9 @@ from gerona.following import FollowingParams, PersonFollowingSystem, RollingGrid
 from gerona.geometry import Pose2D, Twist2D
 from gerona.local import LocalPlanner
 from gerona.observation import Observation
-from gerona.robots import AckermannCommand, TrackCommand, VelocityCommand, get_preset, stop_command
+from gerona.robots import TrackCommand, get_preset, stop_command
 from gerona.safety import CollisionAvoider
+from gerona.testing import command_within_limits
 from gerona.tracking import Detection
 
 DETECTIONS = st.one_of(
@@ -43,16 +44,6 @@ def degenerate_cloud(draw: st.DrawFn) -> np.ndarray:
         return np.array([[1e6, 0.0], [-3e4, 3e4], [1.0, 0.5]])
     pts = draw(st.lists(st.tuples(st.floats(-6, 6), st.floats(-6, 6)), min_size=1, max_size=15))
     return np.array(pts, dtype=float)
-
-
-def within_limits(cmd, robot) -> bool:  # type: ignore[no-untyped-def]
-    lim, tol = robot.limits, 1e-6
-    if isinstance(cmd, TrackCommand):
-        return max(abs(cmd.v_left), abs(cmd.v_right)) <= lim.max_track_speed_mps + tol
-    if isinstance(cmd, VelocityCommand):
-        return abs(cmd.v) <= lim.max_speed_mps + tol and abs(cmd.omega) <= lim.max_yaw_rate_rps + tol
-    assert isinstance(cmd, AckermannCommand)
-    return abs(cmd.v) <= lim.max_speed_mps + tol and abs(cmd.steer) <= lim.max_steer_rad + tol
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -116,7 +107,7 @@ def test_every_cycle_is_finite_within_limits_and_a_stop_without_target(  # type:
         obs = Observation(t, Pose2D(x, y, yaw), Twist2D(v_meas, 0.0, 0.0), (v_meas, v_meas), obstacles=cloud)
         out = system.step(obs, det, dt)
         cmd = out.command
-        assert cmd.is_finite() and within_limits(cmd, robot), cmd
+        assert cmd.is_finite() and command_within_limits(cmd, robot), cmd
         if out.estimate is None:
             assert cmd == stop_command(robot.kinematics) and out.reason
         v = 0.5 * (cmd.v_left + cmd.v_right) if isinstance(cmd, TrackCommand) else cmd.v

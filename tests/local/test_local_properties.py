@@ -21,39 +21,15 @@ from gerona.observation import Observation
 from gerona.path import Path, PathSequence, circle, straight
 from gerona.robots import get_preset
 from gerona.robots.footprint import Footprint
+from gerona.testing import degenerate_clouds
+
+CLOUDS = degenerate_clouds()  # degenerate robot-frame clouds (gerona.testing)
 
 ROBOTS = ["summit_xl", "rmp440", "differential", "omni", "ackermann", "bi_steer"]
 VARIANT_NAMES = sorted(v.name for v in VARIANTS.values())
 
 
 # ---------------------------------------------------------------------------------------------- inputs
-@st.composite
-def degenerate_cloud(draw: st.DrawFn) -> np.ndarray:
-    """A robot-frame cloud of up to three parts: points at the robot, 1e-12 … 1e-4 m from it, duplicates,
-    a thousand identical points, a point 1e3 … 1e9 m away, a dense line, random points; or empty."""
-    parts = []
-    for _ in range(draw(st.integers(0, 3))):
-        kind = draw(st.sampled_from(["origin", "tiny", "dup", "many_same", "far", "random", "line"]))
-        if kind == "origin":
-            parts.append(np.zeros((draw(st.integers(1, 3)), 2)))
-        elif kind == "tiny":
-            e, a = draw(st.sampled_from([1e-12, 1e-9, 1.2e-7, 1e-4])), draw(st.floats(-math.pi, math.pi))
-            parts.append(np.array([[e * math.cos(a), e * math.sin(a)]]))
-        elif kind in ("dup", "many_same"):
-            p = np.array(draw(st.tuples(st.floats(-6, 6), st.floats(-6, 6))), dtype=float)
-            parts.append(np.tile(p, (draw(st.integers(2, 5)) if kind == "dup" else 1000, 1)))
-        elif kind == "far":
-            r, a = draw(st.sampled_from([1e3, 1e6, 1e9])), draw(st.floats(-math.pi, math.pi))
-            parts.append(np.array([[r * math.cos(a), r * math.sin(a)]]))
-        elif kind == "line":
-            ys = np.linspace(-3.0, 3.0, draw(st.integers(2, 200)))
-            parts.append(np.column_stack([np.full_like(ys, draw(st.floats(-3, 6))), ys]))
-        else:
-            pts = draw(st.lists(st.tuples(st.floats(-6, 6), st.floats(-6, 6)), min_size=1, max_size=20))
-            parts.append(np.array(pts, dtype=float))
-    return np.vstack(parts) if parts else np.zeros((0, 2))
-
-
 @st.composite
 def global_path(draw: st.DrawFn) -> PathSequence:
     kind = draw(st.sampled_from(["line", "circle", "two_points", "points"]))
@@ -152,7 +128,7 @@ def assert_clear_or_failed(res, robot, params, gp: Path, pose: Pose2D, world: np
     dyaw=st.floats(-math.pi, math.pi),
     v_meas=st.sampled_from([0.0, 1e-9, -1.0, 1.0, 3.0, 1e3, -1e6]),
     velocity=st.sampled_from([None, 1e-6, 0.01, 1.0, 3.0, 50.0, 1e4]),
-    cloud=degenerate_cloud(),
+    cloud=CLOUDS,
 )
 def test_a_plan_is_clear_of_the_cloud_or_a_failure_with_a_reason(  # type: ignore[no-untyped-def]
     robot_name, variant, as_implemented, path, s0, dx, dy, dyaw, v_meas, velocity, cloud

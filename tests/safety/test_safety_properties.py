@@ -40,6 +40,15 @@ from gerona.safety import collision as collision_module
 from gerona.safety import moving_obstacles as mo_module
 from gerona.safety.collision_box import command_motion, points_in_convex_polygon
 from gerona.safety.moving_obstacles import MovingObstacleTracker
+from gerona.testing import degenerate_clouds
+
+CLOUDS = degenerate_clouds(  # degenerate robot-frame clouds (gerona.testing)
+    span_m=3.0,
+    far_m=(1e3, 1e6, 1e7),
+    far_angles=(0.0, 0.7, -math.pi / 2),
+    line_points=100,
+    line_x_m=(-3.0, 3.0),
+)
 
 FOOTPRINTS = [
     Footprint.rectangle(0.73, 0.61),
@@ -48,33 +57,6 @@ FOOTPRINTS = [
 ]
 ROBOTS = ["summit_xl", "rmp440", "differential", "omni", "ackermann", "bi_steer"]
 SPEEDS = st.sampled_from([0.0, 1e-12, -1e-12, 0.5, -0.5, 3.0, -3.0, 1e3, -1e6])
-
-
-@st.composite
-def degenerate_cloud(draw: st.DrawFn) -> np.ndarray:
-    """Up to three parts: points at the origin, 1e-12 … 1e-4 m from it, duplicates, a thousand identical
-    points, a point 1e3 … 1e7 m away, a line of points, random points; or empty."""
-    parts = []
-    for _ in range(draw(st.integers(0, 3))):
-        kind = draw(st.sampled_from(["origin", "tiny", "dup", "many_same", "far", "random", "line"]))
-        if kind == "origin":
-            parts.append(np.zeros((draw(st.integers(1, 3)), 2)))
-        elif kind == "tiny":
-            e, a = draw(st.sampled_from([1e-12, 1e-9, 1.2e-7, 1e-4])), draw(st.floats(-math.pi, math.pi))
-            parts.append(np.array([[e * math.cos(a), e * math.sin(a)]]))
-        elif kind in ("dup", "many_same"):
-            p = np.array(draw(st.tuples(st.floats(-3, 3), st.floats(-3, 3))), dtype=float)
-            parts.append(np.tile(p, (draw(st.integers(2, 5)) if kind == "dup" else 1000, 1)))
-        elif kind == "far":
-            r, a = draw(st.sampled_from([1e3, 1e6, 1e7])), draw(st.sampled_from([0.0, 0.7, -math.pi / 2]))
-            parts.append(np.array([[r * math.cos(a), r * math.sin(a)]]))
-        elif kind == "line":
-            ys = np.linspace(-3.0, 3.0, draw(st.integers(2, 100)))
-            parts.append(np.column_stack([np.full_like(ys, draw(st.floats(-3, 3))), ys]))
-        else:
-            pts = draw(st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), min_size=1, max_size=20))
-            parts.append(np.array(pts, dtype=float))
-    return np.vstack(parts) if parts else np.zeros((0, 2))
 
 
 def clearance(fp: Footprint, x: float, y: float, yaw: float, cloud: np.ndarray) -> float:
@@ -96,7 +78,7 @@ def clearance(fp: Footprint, x: float, y: float, yaw: float, cloud: np.ndarray) 
 # ---------------------------------------------------------------------------------------------- checker
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    cloud=degenerate_cloud(),
+    cloud=CLOUDS,
     k=st.integers(0, len(FOOTPRINTS) - 1),
     backend=st.sampled_from(["grid", "kdtree"]),
     pose=st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(-4, 4)),
@@ -138,7 +120,7 @@ def _command(kin: Kinematics, v: float, w: float, steer: float):  # type: ignore
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    cloud=degenerate_cloud(),
+    cloud=CLOUDS,
     robot_name=st.sampled_from(ROBOTS),
     v=SPEEDS,
     w=SPEEDS,
@@ -175,7 +157,7 @@ def test_the_collision_box_stops_exactly_for_points_inside(
 # ---------------------------------------------------------------------------------------------- supervisors
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    cloud=degenerate_cloud(),
+    cloud=CLOUDS,
     pose=st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-4, 4)),
     s=st.sampled_from([-5.0, 0.0, 1.0, 1e6]),
     t0=st.floats(0.0, 100.0),
@@ -239,7 +221,7 @@ def test_tracker_clusters_from_occupied_cells_are_the_dense_grid_components(pts,
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
-    clouds=st.lists(degenerate_cloud(), min_size=1, max_size=3),
+    clouds=st.lists(CLOUDS, min_size=1, max_size=3),
     dts=st.lists(st.sampled_from([0.0, 1e-9, 0.1, -0.05]), min_size=5, max_size=5),
 )
 def test_tracker_takes_any_scan_sequence(clouds, dts) -> None:  # type: ignore[no-untyped-def]
