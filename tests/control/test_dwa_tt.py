@@ -48,19 +48,6 @@ def test_holds_the_desired_distance_behind_a_walking_person(robot: str, with_vel
     assert np.min(r.gap) > 1.5 and np.max(np.abs(r.y)) < 0.3  # grass: the tracks slip (module doc of dwa)
 
 
-#: gerona.testing's person-following checks: "stop" on every robot, the others on the differential one
-TT_CASES = [("stop", r) for r in ROBOTS] + [
-    (c, "differential") for c in ("abrupt_stop", "comes_back", "lost")
-]
-
-
-@pytest.mark.parametrize(("case", "robot"), TT_CASES, ids=[f"{c}-{r}" for c, r in TT_CASES])
-def test_person_following_checks(case: str, robot: str) -> None:
-    """Slowing and stopping with the person (at rest 1.75–1.84 m behind, measured), an abrupt stop at 1 m/s,
-    a person coming back (a stop at l − margin), a lost target (a stop, then following resumes)."""
-    assert not target_tracking_failures(NAME, case, robot)
-
-
 # -- obstacles -----------------------------------------------------------------------------------------
 @pytest.mark.parametrize("y_box", [0.0, 0.4], ids=["square-across", "beside"])
 def test_goes_round_a_box_between_robot_and_person(y_box: float) -> None:

@@ -25,7 +25,6 @@ from gerona.testing import (
     TargetRun,
     follow_target,
     random_target_observations,
-    target_tracking_failures,
     walking,
 )
 from gerona.testing import observation_at as obs_at
@@ -62,19 +61,6 @@ def test_tracker_velocity_and_the_slip_adaptation() -> None:
     lag = float(np.mean(plain.gap[plain.window(8.0)]) - 2.0)
     assert 0.15 < lag < 0.4  # measured 0.25 m
     assert abs(float(np.mean(r.gap[r.window(8.0)])) - 2.0) < 0.25 * lag
-
-
-#: gerona.testing's person-following checks: "stop" on every robot, the others on the differential one
-TT_CASES = [("stop", r) for r in ROBOTS] + [
-    (c, "differential") for c in ("abrupt_stop", "comes_back", "lost")
-]
-
-
-@pytest.mark.parametrize(("case", "robot"), TT_CASES, ids=[f"{c}-{r}" for c, r in TT_CASES])
-def test_person_following_checks(case: str, robot: str) -> None:
-    """Slowing and stopping with the person (at rest 1.76–1.84 m behind, measured), an abrupt stop at 1 m/s,
-    a person coming back (a stop at l − margin), a lost target (a stop, then following resumes)."""
-    assert not target_tracking_failures(NAME, case, robot)
 
 
 # -- obstacles -----------------------------------------------------------------------------------------

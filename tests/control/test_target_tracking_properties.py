@@ -6,7 +6,6 @@ an ERROR from a non-finite internal value; and a lost target is a stop."""
 
 import math
 
-import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -21,7 +20,7 @@ from gerona.robots import (
     get_preset,
     stop_command,
 )
-from gerona.testing import IDEAL_ROBOT, command_within_limits
+from gerona.testing import IDEAL_ROBOT, command_within_limits, degenerate_clouds
 
 TARGET_MODE = sorted(name for name, cls in registered().items() if cls.target_tracking)
 PAIRS = sorted(
@@ -39,22 +38,7 @@ def moving(cmd) -> float:  # type: ignore[no-untyped-def]
     return max(abs(f) for f in cmd)
 
 
-@st.composite
-def degenerate_cloud(draw: st.DrawFn) -> np.ndarray:
-    """Robot frame: points at the robot, 1e-9 m from it, a thousand identical, 1e6 m away, random; or none."""
-    kind = draw(st.sampled_from(["none", "origin", "tiny", "many_same", "far", "random"]))
-    if kind == "none":
-        return np.zeros((0, 2))
-    if kind == "origin":
-        return np.zeros((draw(st.integers(1, 3)), 2))
-    if kind == "tiny":
-        return np.array([[1e-9, -1e-9], [1.2e-7, 0.0]])
-    if kind == "many_same":
-        return np.tile(np.array(draw(st.tuples(st.floats(-3, 3), st.floats(-3, 3))), dtype=float), (1000, 1))
-    if kind == "far":
-        return np.array([[1e6, 0.0], [0.0, -1e6], [0.7, 0.2]])
-    pts = draw(st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4)), min_size=1, max_size=8))
-    return np.array(pts, dtype=float)
+CLOUDS = degenerate_clouds(span_m=4.0, far_m=(1e6,), line_points=50)  # robot-frame clouds (gerona.testing)
 
 
 TARGETS = st.one_of(
@@ -76,7 +60,7 @@ TARGETS = st.one_of(
     w=st.sampled_from([0.0, 1e-9, 2.0, -50.0]),
     speed=st.sampled_from([1e-9, 0.01, 1.0, 3.0, 1e3]),
     dt=st.sampled_from([0.0, 1e-12, 1e-6, 0.02, 0.5, 10.0]),
-    cloud=degenerate_cloud(),
+    cloud=CLOUDS,
     jump=st.booleans(),
 )
 def test_commands_are_finite_and_within_limits_for_any_target(  # type: ignore[no-untyped-def]

@@ -20,7 +20,7 @@ from gerona.local import LocalPlanner
 from gerona.observation import Observation
 from gerona.robots import TrackCommand, get_preset, stop_command
 from gerona.safety import CollisionAvoider
-from gerona.testing import command_within_limits
+from gerona.testing import command_within_limits, degenerate_clouds
 from gerona.tracking import Detection
 
 DETECTIONS = st.one_of(
@@ -29,21 +29,7 @@ DETECTIONS = st.one_of(
 )
 
 
-@st.composite
-def degenerate_cloud(draw: st.DrawFn) -> np.ndarray:
-    kind = draw(st.sampled_from(["none", "origin", "tiny", "many_same", "far", "random"]))
-    if kind == "none":
-        return np.zeros((0, 2))
-    if kind == "origin":
-        return np.zeros((2, 2))
-    if kind == "tiny":
-        return np.array([[1e-9, 0.0], [0.0, 1.2e-7]])
-    if kind == "many_same":
-        return np.tile(np.array(draw(st.tuples(st.floats(-4, 4), st.floats(-4, 4))), dtype=float), (1000, 1))
-    if kind == "far":
-        return np.array([[1e6, 0.0], [-3e4, 3e4], [1.0, 0.5]])
-    pts = draw(st.lists(st.tuples(st.floats(-6, 6), st.floats(-6, 6)), min_size=1, max_size=15))
-    return np.array(pts, dtype=float)
+CLOUDS = degenerate_clouds(far_m=(3e4, 1e6), line_points=50)  # degenerate robot-frame clouds (gerona.testing)
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -63,7 +49,7 @@ def degenerate_cloud(draw: st.DrawFn) -> np.ndarray:
     planner=st.sampled_from(["grid", "straight"]),
     movers=st.booleans(),
     detections=st.lists(DETECTIONS, min_size=1, max_size=20),
-    clouds=st.lists(degenerate_cloud(), min_size=1, max_size=3),
+    clouds=st.lists(CLOUDS, min_size=1, max_size=3),
     speed=st.sampled_from([0.01, 1.0, 100.0]),
     dt=st.sampled_from([0.02, 1e-9, 0.0, 0.5]),
     v_meas=st.sampled_from([0.0, 1.0, -2.0, 1e3]),
