@@ -108,3 +108,18 @@ class OccupancyGrid:
 
     def with_data(self, data: np.ndarray) -> OccupancyGrid:
         return OccupancyGrid(data, self.resolution, self.origin, self.frame)
+
+    def with_trusted_data(self, data: np.ndarray) -> OccupancyGrid:
+        """The same grid with ``data``, an int8 array of this shape that the caller made from this grid's
+        data by setting cells to valid values: neither copied nor checked again (a sensed-obstacle update
+        of a large map), made read-only."""
+        if data.dtype != np.int8 or data.shape != self.data.shape:
+            raise ConfigError(
+                f"occupancy grid data must be int8 of shape {self.data.shape}, got {data.dtype} {data.shape}"
+            )
+        data.setflags(write=False)
+        grid = object.__new__(OccupancyGrid)
+        for name, value in (("data", data), ("resolution", self.resolution), ("origin", self.origin),
+                            ("frame", self.frame)):  # fmt: skip
+            object.__setattr__(grid, name, value)
+        return grid

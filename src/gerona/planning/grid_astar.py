@@ -32,6 +32,7 @@ time budget is checked every 200 000 expansions (``TIMEOUT``); building the land
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 import weakref
@@ -188,67 +189,34 @@ class GridPlanner(Planner):
         params = self._request_params(request)
         grid = request_grid(request, "grid planner")
         layer = self._layer(request, grid, params)
-        res = grid.resolution
-        goal_pose = request.goal if isinstance(request.goal, Pose2D) else None
-        keep = [request.start] + ([goal_pose] if goal_pose is not None else [])
 
         def result(status: PlanStatus, reason: str, **kw: Any) -> PlanResult:
             return PlanResult(status, reason=reason, time_s=time.perf_counter() - t0, planner=self.name, **kw)
 
-        six, siy = grid.world_to_cell(request.start.x, request.start.y)
-        if not grid.in_bounds(six, siy):
-            return result(
-                PlanStatus.INVALID_START,
-                f"start ({request.start.x:g}, {request.start.y:g}) is outside the map",
-            )
-        free, factor, obstacles, pad_r = _passable(layer, params, grid, keep)
-        start_cell = siy * grid.width + six
-        discs = [_disc_cells(grid, p, pad_r) if pad_r > 0 else None for p in keep]
-        passable = _Cells(free, obstacles, discs)
-        if not passable(six, siy):
-            return result(PlanStatus.INVALID_START, f"start cell ({six}, {siy}) is blocked")
-        goal_mask, reason = self._goal_cells(request, grid, passable, (six, siy))
-        if goal_mask is None:
-            return result(PlanStatus.INVALID_GOAL, reason)
-        found, cells, diag = self._search(
-            request, params, layer, free, obstacles, factor, goal_mask, discs, (six, siy), start_cell, t0
-        )
+        q = self._query(request, params, layer, t0)
+        if isinstance(q, tuple):
+            return result(*q)
+        found, cells, diag = self._search(q)
         if found is not None:
             return result(found, diag.pop("reason"), expansions=diag.pop("expansions"))
         expansions = diag.pop("expansions")
-        cost = _path_cost(cells, grid.width, res, factor)
-        ix, iy = cells % grid.width, cells // grid.width
-        o = grid.origin
-        lx, ly = (ix + 0.5) * res, (iy + 0.5) * res
-        c, s = math.cos(o.yaw), math.sin(o.yaw)
-        xy = np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
-        diag["cost_layer"] = layer_summary(layer, params.cost_weight if factor is not None else 0.0)
+        cost = _path_cost(cells, grid.width, grid.resolution, q.factor)
+        diag["cost_layer"] = layer_summary(layer, params.cost_weight if q.factor is not None else 0.0)
         if len(cells) < 2:
             return result(
                 PlanStatus.SUCCESS, "start cell is a goal cell: nothing to plan", cost=0.0, diagnostics=diag
             )
-        raw = PathSequence.single(Path(xy, forward=True, frame=grid.frame))
+        xy = _cell_centres(grid, cells)
+        raw = PathSequence.single(_polyline(xy, grid.frame))
         t_search = time.process_time() - c0
-        seq = raw
-        if params.smooth:
-            task = SmoothingTask(
-                layer,
-                clearance_target_m(params, request.robot, layer),
-                centre_clearance_m=centre_clearance_m(params, request.robot, layer),
-                prune=True,
-                cost_weight=params.cost_weight if factor is not None else 0.0,
-            )
-            seq, info = drivable_sequence(
-                raw, task, SmootherParams(params.smoother_spacing_m, params.smoothing_length_m)
-            )
-            diag.update(info)
+        seq = self._postprocess(request, params, layer, q.factor, raw, diag)
         t_post = time.process_time() - c0 - t_search
         optimum = None
         if params.report_optimum:
             t1 = time.process_time()
             optimum = optimum_length_m(request, layer)
             diag["time_optimum_s"] = time.process_time() - t1
-        goal_yaw = goal_pose.yaw if goal_pose is not None else None
+        goal_yaw = request.goal.yaw if isinstance(request.goal, Pose2D) else None
         diag["metrics"] = plan_metrics(
             seq, layer, raw=raw, start_yaw=request.start.yaw, goal_yaw=goal_yaw, optimum_length_m=optimum,
             time_search_s=t_search, time_postprocess_s=t_post,
@@ -262,135 +230,151 @@ class GridPlanner(Planner):
             diagnostics=diag,
         )
 
-    def _search(
-        self,
+    def _query(
+        self, request: PlanRequest, params: GridParams, layer: InflationLayer, t0: float
+    ) -> _Query | tuple[PlanStatus, str]:
+        """The cells of ``request`` on ``layer`` (`_Query`), or (INVALID_START / INVALID_GOAL, why)."""
+        grid = layer.grid
+        goal_pose = request.goal if isinstance(request.goal, Pose2D) else None
+        keep = [request.start] + ([goal_pose] if goal_pose is not None else [])
+        six, siy = grid.world_to_cell(request.start.x, request.start.y)
+        if not grid.in_bounds(six, siy):
+            where = f"({request.start.x:g}, {request.start.y:g})"
+            return PlanStatus.INVALID_START, f"start {where} is outside the map"
+        free, factor, obstacles, pad_r = _passable(layer, params, grid, keep)
+        discs = [_disc_cells(grid, p, pad_r) if pad_r > 0 else None for p in keep]
+        passable = _Cells(free, obstacles, discs)
+        if not passable(six, siy):
+            return PlanStatus.INVALID_START, f"start cell ({six}, {siy}) is blocked"
+        goal_mask, reason = self._goal_cells(request, grid, passable, (six, siy))
+        if goal_mask is None:
+            return PlanStatus.INVALID_GOAL, reason
+        return _Query(request, params, layer, free, obstacles, factor, goal_mask, discs, (six, siy),
+                      siy * grid.width + six, t0)  # fmt: skip
+
+    @staticmethod
+    def _postprocess(
         request: PlanRequest,
         params: GridParams,
         layer: InflationLayer,
-        free: np.ndarray,
-        obstacles: np.ndarray,
         factor: CostFactor | None,
-        goal_mask: np.ndarray,
-        discs: list[tuple[float, float, float] | None],
-        start_xy: tuple[int, int],
-        start_cell: int,
-        t0: float,
-    ) -> tuple[PlanStatus | None, np.ndarray, dict[str, Any]]:
+        raw: PathSequence,
+        diag: dict[str, Any],
+    ) -> PathSequence:
+        """The drivable path of the raw cell path (`gerona.planning.smoother.drivable_sequence`; with
+        ``smooth`` off, the raw path); the post-processor's notes go into ``diag``."""
+        if not params.smooth:
+            return PathSequence([_spline_path(seg) for seg in raw])
+        task = SmoothingTask(
+            layer,
+            clearance_target_m(params, request.robot, layer),
+            centre_clearance_m=centre_clearance_m(params, request.robot, layer),
+            prune=True,
+            cost_weight=params.cost_weight if factor is not None else 0.0,
+        )
+        smoother = SmootherParams(params.smoother_spacing_m, params.smoothing_length_m)
+        seq, info = drivable_sequence(raw, task, smoother)
+        diag.update(info)
+        kept = {id(seg) for seg in raw}  # a segment the post-processor kept raw: as a spline, as ever
+        return PathSequence([_spline_path(seg) if id(seg) in kept else seg for seg in seq])
+
+    def _search(self, q: _Query) -> tuple[PlanStatus | None, np.ndarray, dict[str, Any]]:
         """The A* (module doc): (None, the cell nodes of the path, diagnostics) or (a failure status, empty,
         diagnostics with its reason)."""
-        grid, res = layer.grid, layer.grid.resolution
-        w = grid.width
-        goals = np.flatnonzero(goal_mask.reshape(-1))
-        common: dict[str, Any] = {"res": res, "obstacles": obstacles, "factor": factor, "start": start_cell,
-                  "corner_cutting": params.corner_cutting, "start_disc": discs[0]}  # fmt: skip
-        key = None
         t_marks = time.perf_counter()
-        marks = _landmarks(layer, params) if params.inflate_m == 0 else None
-        t0 += time.perf_counter() - t_marks  # building landmarks is not search
-        if isinstance(request.goal, Pose2D) and params.inflate_m == 0:
-            kept = self._field_search(request, params, layer, free, obstacles, factor, goals, discs, marks,
-                                      start_cell, t0)  # fmt: skip
+        marks = _landmarks(q.layer, q.params) if q.params.inflate_m == 0 else None
+        q.t0 += time.perf_counter() - t_marks  # building landmarks is not search
+        if isinstance(q.request.goal, Pose2D) and q.params.inflate_m == 0:
+            kept = self._field_search(q, marks)
             if kept is not None:
                 return kept
-        if isinstance(request.goal, Pose2D):
-            goal_disc = discs[1] if len(discs) > 1 else None
-            key = (goals.tobytes(), goal_disc, params.corner_cutting, params.cost_weight, params.inflate_m)
-            hint = _cached_hint(layer, key)
-            fields = marks[1].fields if marks is not None else None
-            if hint is not None and hint.alt is not None and hint.alt[0] is not fields:
-                hint = None  # its bound needs the landmark fields it was made with
-            if hint is not None:  # a goal planned to before on this layer or one it was updated from
-                how = "A* with the cached cost-to-goal field"
-                alt = _alt_bounds(marks, goal_disc, goals, factor, res, True)
-                search = GridSearch(free, np.array([start_cell]), goal_disc=goal_disc, target_mask=goal_mask,
-                                    heuristic=_goal_centre(request.goal, grid, goals), hint=hint, alt=alt,
-                                    **common)  # fmt: skip
-            else:
-                how = "reverse A* (goal to start)"
-                alt = _alt_bounds(marks, discs[0], np.array([start_cell]), factor, res, False)
-                search = GridSearch(free, goals, goal_disc=goal_disc, target=start_cell, reverse=True,
-                                    heuristic=(start_xy[0], start_xy[1], 0.0), alt=alt,
-                                    **common)  # fmt: skip
-            if alt is not None:
-                how += ", landmark heuristic"
-        else:
-            need = 1
-            if request.goal.prefer == "value":
-                need = min(request.goal.min_candidates, len(goals))
-            how = "Dijkstra (goal map)"
-            search = GridSearch(free, np.array([start_cell]), target_mask=goal_mask, need=need, **common)
-        chunks = 0
+        search, how, key = self._new_search(q, marks)
         t_prepared = time.perf_counter()
         search.run(0)  # loads (or compiles, once per machine) the kernel for these argument types
-        t0 += time.perf_counter() - t_prepared  # not search either
-        while True:
-            if time.perf_counter() - t0 > request.time_budget_s:
-                n = search.expansions
-                search.release()
-                why = f"time budget {request.time_budget_s:g} s exhausted after {n} expansions"
-                return PlanStatus.TIMEOUT, np.empty(0, np.int64), {"reason": why, "expansions": n}
-            chunks += 1
-            status = search.run(SEARCH_CHUNK)
-            if status != RUNNING:
-                break
+        q.t0 += time.perf_counter() - t_prepared  # not search either
+        chunks, timeout = _run_chunks(search, q)
         expansions = search.expansions
-        if status == EXHAUSTED and (search.reverse or len(search.found_cells) == 0):
+        if timeout is not None:
+            return PlanStatus.TIMEOUT, np.empty(0, np.int64), {"reason": timeout, "expansions": expansions}
+        if search.status == EXHAUSTED and (search.reverse or len(search.found_cells) == 0):
             search.release()
             why = "no goal cell is connected to the start cell"
             return PlanStatus.NO_PATH_FOUND, np.empty(0, np.int64), {"reason": why, "expansions": expansions}
         if search.reverse:
-            cells = search.path_to(start_cell)
+            cells = search.path_to(q.start_cell)
             if key is not None:  # settle a margin beyond the path's cost for later plans to this goal
-                cost = float(search.g[start_cell])
+                cost = float(search.g[q.start_cell])
                 search.extend(cost * (1.0 + HINT_MARGIN) + HINT_MARGIN_M)
-                _store_hint(layer, key, search.hint(start_xy))
+                _store_hint(q.layer, key, search.hint(q.start_xy))
         else:
-            found = search.found_cells
-            cells = search.path_to(self._choose(request.goal, found, search.g, w))
+            w = q.layer.grid.width
+            cells = search.path_to(self._choose(q.request.goal, search.found_cells, search.g, w))
         goal = int(cells[-1])
         x0, x1, y0, y1 = search.settled_box()
         if not (search.reverse and key is not None):  # a kept cost-to-goal field holds on to its arrays
             search.release()
-        diag = {
-            "search": how,
-            "rounds": chunks,
-            "window": [x0, x1, y0, y1],
-            "goal_cell": [int(goal % w), int(goal // w)],
-            "cells": len(cells),
-            "corner_cutting": params.corner_cutting,
-            "expansions": expansions,
-        }
+        w = q.layer.grid.width
+        diag = {"search": how, "rounds": chunks, "window": [x0, x1, y0, y1],
+                "goal_cell": [goal % w, goal // w], "cells": len(cells),
+                "corner_cutting": q.params.corner_cutting, "expansions": expansions}  # fmt: skip
         return None, cells, diag
 
     @staticmethod
+    def _new_search(
+        q: _Query, marks: tuple[np.ndarray, Landmarks] | None
+    ) -> tuple[GridSearch, str, tuple | None]:
+        """(the `GridSearch` of a query that plans without a kept field, how it searches, the key of its
+        cost-to-goal hint or None): A* with the hint of an earlier plan to the goal on this lineage, a
+        reverse A* (goal to start), or a Dijkstra to a goal map's cells."""
+        grid, res, params = q.layer.grid, q.layer.grid.resolution, q.params
+        goals = q.goals
+        common: dict[str, Any] = {"res": res, "obstacles": q.obstacles, "factor": q.factor,
+                                  "start": q.start_cell, "corner_cutting": params.corner_cutting,
+                                  "start_disc": q.discs[0]}  # fmt: skip
+        if not isinstance(q.request.goal, Pose2D):
+            need = 1
+            if q.request.goal.prefer == "value":
+                need = min(q.request.goal.min_candidates, len(goals))
+            start = np.array([q.start_cell])
+            search = GridSearch(q.free, start, target_mask=q.goal_mask, need=need, **common)
+            return search, "Dijkstra (goal map)", None
+        goal_disc = q.discs[1] if len(q.discs) > 1 else None
+        key = (goals.tobytes(), goal_disc, params.corner_cutting, params.cost_weight, params.inflate_m)
+        hint = _cached_hint(q.layer, key)
+        fields = marks[1].fields if marks is not None else None
+        if hint is not None and hint.alt is not None and hint.alt[0] is not fields:
+            hint = None  # its bound needs the landmark fields it was made with
+        if hint is not None:  # a goal planned to before on this layer or one it was updated from
+            how = "A* with the cached cost-to-goal field"
+            alt = _alt_bounds(marks, goal_disc, goals, q.factor, res, True)
+            search = GridSearch(q.free, np.array([q.start_cell]), goal_disc=goal_disc,
+                                target_mask=q.goal_mask, heuristic=_goal_centre(q.request.goal, grid, goals),
+                                hint=hint, alt=alt, **common)  # fmt: skip
+        else:
+            how = "reverse A* (goal to start)"
+            alt = _alt_bounds(marks, q.discs[0], np.array([q.start_cell]), q.factor, res, False)
+            search = GridSearch(q.free, goals, goal_disc=goal_disc, target=q.start_cell, reverse=True,
+                                heuristic=(q.start_xy[0], q.start_xy[1], 0.0), alt=alt, **common)  # fmt: skip
+        return search, how + (", landmark heuristic" if alt is not None else ""), key
+
+    @staticmethod
     def _field_search(
-        request: PlanRequest,
-        params: GridParams,
-        layer: InflationLayer,
-        free: np.ndarray,
-        obstacles: np.ndarray,
-        factor: CostFactor | None,
-        goals: np.ndarray,
-        discs: list[tuple[float, float, float] | None],
-        marks: tuple[np.ndarray, Landmarks] | None,
-        start_cell: int,
-        t0: float,
+        q: _Query, marks: tuple[np.ndarray, Landmarks] | None
     ) -> tuple[PlanStatus | None, np.ndarray, dict[str, Any]] | None:
         """The search on the goal's kept cost-to-goal field (`gerona.planning.grid_repair.field_search`);
         None where it does not apply (the caller searches without it)."""
-        graph = _flat_graph(layer, params, free, obstacles, factor)
-        alt = _alt_bounds(marks, discs[0], np.array([start_cell]), factor, layer.grid.resolution, False)
-
-        def late() -> bool:
-            return time.perf_counter() - t0 > request.time_budget_s
-
-        out = grid_repair.field_search(layer, graph, goals, discs, start_cell, alt, params.corner_cutting,
-                                       params.cost_weight, late, SEARCH_CHUNK)  # fmt: skip
+        params = q.params
+        graph = _flat_graph(q.layer, params, q.free, q.obstacles, q.factor)
+        res = q.layer.grid.resolution
+        alt = _alt_bounds(marks, q.discs[0], np.array([q.start_cell]), q.factor, res, False)
+        out = grid_repair.field_search(q.layer, graph, q.goals, q.discs, q.start_cell, alt,
+                                       params.corner_cutting, params.cost_weight, q.late,
+                                       SEARCH_CHUNK)  # fmt: skip
         if out is None:
             return None
         status, cells, diag = out
         if status is PlanStatus.TIMEOUT:
-            why = f"time budget {request.time_budget_s:g} s exhausted after {diag['expansions']} expansions"
+            why = f"time budget {q.request.time_budget_s:g} s exhausted after {diag['expansions']} expansions"
             return PlanStatus.TIMEOUT, cells, {"reason": why, "expansions": diag["expansions"]}
         if status is PlanStatus.NO_PATH_FOUND:
             why = "no goal cell is connected to the start cell"
@@ -453,6 +437,71 @@ class GridPlanner(Planner):
             values = np.asarray(goal.values)[best // width, best % width]
             return int(best[int(np.argmax(values))])
         return int(found[0])
+
+
+@dataclass
+class _Query:
+    """One request's cells on its layer: the passable cells, obstacles and cost factor (`_passable`), the
+    goal cells, the pads' discs (start, goal), the start cell ((x, y) and flat), and ``t0``, when the time
+    budget started (moved on by what does not count as search)."""
+
+    request: PlanRequest
+    params: GridParams
+    layer: InflationLayer
+    free: np.ndarray
+    obstacles: np.ndarray
+    factor: CostFactor | None
+    goal_mask: np.ndarray
+    discs: list[tuple[float, float, float] | None]
+    start_xy: tuple[int, int]
+    start_cell: int
+    t0: float
+
+    @functools.cached_property
+    def goals(self) -> np.ndarray:
+        return np.flatnonzero(self.goal_mask.reshape(-1))
+
+    def late(self) -> bool:
+        """The time budget is spent."""
+        return time.perf_counter() - self.t0 > self.request.time_budget_s
+
+
+def _run_chunks(search: GridSearch, q: _Query) -> tuple[int, str | None]:
+    """Run ``search`` in chunks of `SEARCH_CHUNK` expansions until it ends or the budget is spent: (chunks,
+    None) or (chunks, why it timed out; the search released)."""
+    chunks = 0
+    while True:
+        if q.late():
+            n = search.expansions
+            search.release()
+            return chunks, f"time budget {q.request.time_budget_s:g} s exhausted after {n} expansions"
+        chunks += 1
+        if search.run(SEARCH_CHUNK) != RUNNING:
+            return chunks, None
+
+
+def _cell_centres(grid: OccupancyGrid, cells: np.ndarray) -> np.ndarray:
+    """(N, 2) world points of the centres of flat ``cells``."""
+    res, o = grid.resolution, grid.origin
+    lx, ly = (cells % grid.width + 0.5) * res, (cells // grid.width + 0.5) * res
+    c, s = math.cos(o.yaw), math.sin(o.yaw)
+    return np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
+
+
+def _polyline(xy: np.ndarray, frame: str) -> Path:
+    """The raw cell path as a polyline (chord headings, no curvature): the post-processor reads its points
+    and the metrics its length and clearance; a `Path` would fit a spline through every cell (≈ 1 ms for
+    a thousand cells). Consecutive cell centres are distinct, so its arc length rises strictly."""
+    d = np.diff(xy, axis=0)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(d[:, 0], d[:, 1]))))
+    chord = np.arctan2(d[:, 1], d[:, 0])
+    theta = np.unwrap(np.append(chord, chord[-1]))
+    return Path.from_trusted_arrays(xy, s, theta, np.zeros(len(xy)), forward=True, frame=frame)
+
+
+def _spline_path(seg: Path) -> Path:
+    """The raw polyline ``seg`` as a path that is output (the spline through its points, `Path`)."""
+    return Path(np.asarray(seg.xy), forward=seg.forward, frame=seg.frame)
 
 
 #: A reverse search may go on past the start until f exceeds its cost × (1 + this) + HINT_MARGIN_M, so that

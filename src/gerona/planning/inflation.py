@@ -19,7 +19,9 @@ object (:func:`inflation_layer`). :meth:`InflationLayer.with_points` / :meth:`In
 sensed obstacles and return a new layer (and a new grid) recomputing only the window the new obstacles can
 change: distances only shrink when obstacles are added, so new = min(old, distance to the new cells), exact
 up to the window margin ``update_margin_m`` beyond the marked cells (:attr:`InflationLayer.exact_up_to_m`).
-Every array is read-only; the layer is immutable.
+Every array is read-only; the layer is immutable. An updated layer's arrays come from a pool of the arrays
+of layers that are gone (`gerona.planning.inflation_buffers`): a copy of the parent's then costs the
+windows where the two differ, not the map.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from scipy import ndimage
 
 from gerona.errors import ConfigError
 from gerona.planning.grid import OCCUPIED, UNKNOWN, OccupancyGrid
+from gerona.planning.inflation_buffers import copy_with_window
 
 FloatArray = NDArray[np.float64]
 #: Distances within this (m) of the inscribed or inflation radius count as on it (cell multiples × res).
@@ -170,7 +173,7 @@ class InflationLayer:
         self.window = window if parent is not None else None
         if parent is not None and window is not None:  # only the window changed: copy, recompute it
             y0, x0, y1, x1 = window
-            cost, lethal = np.array(parent.cost), np.array(parent.lethal)
+            cost, lethal = copy_with_window(parent.cost, window), copy_with_window(parent.lethal, window)
             cost[y0:y1, x0:x1] = self._cost(grid.data[y0:y1, x0:x1], dist_m[y0:y1, x0:x1])
             lethal[y0:y1, x0:x1] = dist_m[y0:y1, x0:x1] <= params.inscribed_radius_m + _EPS_M
         else:
@@ -257,14 +260,14 @@ class InflationLayer:
         new = self.grid.data[iy, ix] < OCCUPIED
         if not new.any():
             return self
-        data = np.array(self.grid.data)
+        box = (int(iy.min()), int(ix.min()), int(iy.max()) + 1, int(ix.max()) + 1)
+        data = copy_with_window(self.grid.data, box)
         data[iy[new], ix[new]] = OCCUPIED
-        grid = self.grid.with_data(data)
-        obstacles = np.array(self.obstacles)
-        fresh = ~obstacles[iy, ix]
+        grid = self.grid.with_trusted_data(data)
+        fresh = ~self.obstacles[iy, ix]
+        obstacles = copy_with_window(self.obstacles, box)
         obstacles[iy, ix] = True
         if not fresh.any():  # only unknown cells that were already lethal obstacles
-            box = (int(iy.min()), int(ix.min()), int(iy.max()) + 1, int(ix.max()) + 1)
             return InflationLayer(grid, self.params, obstacles, self.dist_m, self.exact_up_to_m, parent=self,
                                   window=box)  # fmt: skip
         ys, xs = iy[fresh], ix[fresh]
@@ -276,7 +279,7 @@ class InflationLayer:
         x0, x1 = max(0, int(xs.min()) - pad), min(w, int(xs.max()) + pad + 1)
         local = np.ones((y1 - y0, x1 - x0), dtype=bool)
         local[ys - y0, xs - x0] = False
-        dist = np.array(self.dist_m)
+        dist = copy_with_window(self.dist_m, (y0, x0, y1, x1))
         near = ndimage.distance_transform_edt(local) * res
         dist[y0:y1, x0:x1] = np.minimum(dist[y0:y1, x0:x1], near)
         whole = (y0, x0, y1, x1) == (0, 0, h, w)
