@@ -1,7 +1,7 @@
 """The compiled kernels of `gerona.planning.grid_repair` (numba): the moves of the field's graph, its
 heuristic, the indexed heap's extra operations, the run (expansions of overconsistent cells), the update of
 the field to a changed graph (invalidation along the ``gcame`` tree, rhs anew), the start's pads (exits) and
-the trace of the way to the goal. The heap is `gerona.planning.grid_search`'s (ties to the larger rhs)."""
+the trace of the way to the goal. The heap is `gerona.planning.grid_heap` (ties to the larger rhs)."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from gerona.planning.grid_heap import _grow, _note_box, _pop_root, _quantum, _remove, _sift_down, _sift_up
 from gerona.planning.grid_search import (
     DX,
     DY,
@@ -20,12 +21,10 @@ from gerona.planning.grid_search import (
     RUNNING,
     SQRT2,
     _alt,
+    _corners_free,
     _kind,
     _octile,
-    _pop_root,
-    _quantum,
-    _sift_down,
-    _sift_up,
+    _pads_allow,
 )
 
 #: The move opposite to each of `gerona.planning.grid_search.DX`/``DY``.
@@ -62,19 +61,12 @@ def _move_cost(
     if ka or kb:
         if start < 0 and (ka == 2 or ka == 4 or kb == 2 or kb == 4):  # the field's graph: no start pads
             return np.inf
-        if (kb == 2 or kb == 4) and not (ka == 2 or ka == 4 or a == start):
-            return np.inf
-        if (ka == 3 or ka == 4) and not (kb == 3 or kb == 4):
+        if not _pads_allow(a, ka, kb, start):
             return np.inf
     step = res
     if k >= 4:
-        if not cc:
-            ax, ay, bx, by = a % w, a // w, b % w, b // w
-            c1, c2 = ay * w + bx, by * w + ax
-            if not free[c1] and (not pads or _kind(c1, w, free, obst, sdisc, gdisc) == 1):
-                return np.inf
-            if not free[c2] and (not pads or _kind(c2, w, free, obst, sdisc, gdisc) == 1):
-                return np.inf
+        if not cc and not _corners_free(a % w, a // w, b % w, b // w, w, free, obst, sdisc, gdisc, pads):
+            return np.inf
         step = SQRT2 * res
     if cost.shape[0] > 0:
         step *= fab[0] + fab[1] * cost[b]
@@ -106,28 +98,6 @@ def _key(r: float, hv: float) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _remove(hf: Any, hg: Any, hn: Any, pos: Any, i: Any, size: Any) -> Any:
-    """Takes entry i out of a heap of ``size`` entries; returns the new size."""
-    pos[hn[i]] = -1
-    size -= 1
-    if i < size:
-        moved = hn[size]
-        hf[i], hg[i], hn[i] = hf[size], hg[size], moved
-        pos[moved] = i
-        _sift_up(hf, hg, hn, pos, i)
-        _sift_down(hf, hg, hn, pos, pos[moved], size)
-    return size
-
-
-@njit(cache=True, nogil=True)
-def _grow(hf: Any, hg: Any, hn: Any, size: Any) -> Any:
-    n2 = 2 * hf.shape[0]
-    nf, ng, nn = np.empty(n2), np.empty(n2), np.empty(n2, dtype=np.int64)
-    nf[:size], ng[:size], nn[:size] = hf[:size], hg[:size], hn[:size]
-    return nf, ng, nn
-
-
-@njit(cache=True, nogil=True)
 def _rekey(
     w: Any, free: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, rhs: Any, gref: Any, hf: Any, hg: Any,
     hn: Any, pos: Any, size: Any,
@@ -140,6 +110,33 @@ def _rekey(
 
 
 @njit(cache=True, nogil=True)
+def _queue_rhs(
+    v: Any, vx: Any, vy: Any, kv: Any, cand: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, gref: Any,
+    pos: Any, hf: Any, hg: Any, hn: Any, size: Any,
+) -> Any:  # fmt: skip
+    """Cell v's rhs dropped to ``cand`` below its g: queued on (rhs + h, rhs) (the heap has room), or moved
+    up if queued. Returns the heap's size."""
+    i = pos[v]
+    if i < 0:
+        i = size
+        size += 1
+        ax, ay = abs(vx - hc[0]), abs(vy - hc[1])
+        hv = (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)) * hc[2]
+        if lm.shape[0] > 0 and kv == 0:
+            hv = max(hv, _alt(v, lm, lo, hi))
+        if hc[3] > -np.inf:
+            up = min(cand, g[v], gref[v]) if gref.shape[0] > 0 else min(cand, g[v])
+            if up < np.inf:
+                hv = max(hv, hc[3] - up)
+        hf[i] = _key(cand, hv)
+    elif hf[i] < np.inf:
+        hf[i] = _quantum(hf[i] + (cand - hg[i]))
+    hg[i], hn[i] = cand, v
+    _sift_up(hf, hg, hn, pos, i)
+    return size
+
+
+@njit(cache=True, nogil=True)
 def _run(
     w: Any, h: Any, free: Any, obst: Any, cost: Any, fab: Any, sdisc: Any, gdisc: Any, cc: Any, res: Any,
     hc: Any, lm: Any, lo: Any, hi: Any, g: Any, rhs: Any, gref: Any, came: Any, gcame: Any, pos: Any,
@@ -147,7 +144,9 @@ def _run(
     budget: Any,
 ) -> Any:  # fmt: skip
     """Expands up to ``budget`` cells, or until the smallest key is ≥ R (``fstate[0]``, lowered as exits
-    settle); ``state`` = [heap size, expansions, status, touched count, box x0, x1, y0, y1]."""
+    settle); ``state`` = [heap size, expansions, status, touched count, box x0, x1, y0, y1]. The moves
+    v → u (driving) into an expanded cell u are `_move_cost`'s on the field's graph, inlined (u's kind and
+    factor once per expansion; a kernel call per expansion cost a fifth of the run)."""
     size, expanded, nt = state[0], state[1], state[3]
     stop = expanded + budget
     R = fstate[0]
@@ -156,8 +155,6 @@ def _run(
     goal_pads = gdisc[2] >= 0.0
     pads = goal_pads or sdisc[2] >= 0.0
     has_cost = cost.shape[0] > 0
-    alt = lm.shape[0] > 0
-    h2 = hc[3] > -np.inf
     while True:
         if size == 0:
             status = EXHAUSTED
@@ -175,21 +172,12 @@ def _run(
         expanded += 1
         uy = u // w
         ux = u - uy * w
-        if ux < state[4]:
-            state[4] = ux
-        if ux >= state[5]:
-            state[5] = ux + 1
-        if uy < state[6]:
-            state[6] = uy
-        if uy >= state[7]:
-            state[7] = uy + 1
+        _note_box(state, ux, uy)
         if mark[u] & _EXIT:
-            for j in range(xcells.shape[0]):
-                if xcells[j] == u and xoff[j] + gu < R:
-                    R = xoff[j] + gu
-                    rq = _quantum(R)
-        # the moves v → u (driving), as `_move_cost` with the field's graph (inlined: u's kind and factor
-        # once per expansion)
+            R = _exit_bound(u, gu, xcells, xoff, R)
+            rq = _quantum(R)
+        if size + 8 > hf.shape[0]:
+            hf, hg, hn = _grow(hf, hg, hn, size)
         ku = 0 if free[u] else _kind(u, w, free, obst, sdisc, gdisc)
         fu = fab[0] + fab[1] * cost[u] if has_cost else 1.0
         for k in range(8):
@@ -202,50 +190,36 @@ def _run(
                 if not goal_pads:
                     continue
                 kv = _kind(v, w, free, obst, sdisc, gdisc)
-                if kv != 3:  # blocked, or a start pad (not a cell of the field's graph)
-                    continue
-                if ku != 3:  # a goal pad is left only into a goal pad
-                    continue
+                if kv != 3 or ku != 3:  # blocked or a start pad (not in the field's graph); a goal pad is
+                    continue  # left only into a goal pad
             step = res
             if k >= 4:
-                if not cc:
-                    c1, c2 = uy * w + vx, vy * w + ux
-                    if not free[c1] and (not pads or _kind(c1, w, free, obst, sdisc, gdisc) == 1):
-                        continue
-                    if not free[c2] and (not pads or _kind(c2, w, free, obst, sdisc, gdisc) == 1):
-                        continue
+                if not cc and not _corners_free(ux, uy, vx, vy, w, free, obst, sdisc, gdisc, pads):
+                    continue
                 step = SQRT2 * res
             cand = gu + step * fu
-            if cand < rhs[v]:
-                if not mark[v] & _TOUCHED:
-                    mark[v] |= _TOUCHED
-                    touched[nt] = v
-                    nt += 1
-                rhs[v] = cand
-                came[v] = OPP[k]
-                if cand < g[v] - REOPEN_M:
-                    i = pos[v]
-                    if i < 0:
-                        if size >= hf.shape[0]:
-                            hf, hg, hn = _grow(hf, hg, hn, size)
-                        i = size
-                        size += 1
-                        ax, ay = abs(vx - hc[0]), abs(vy - hc[1])
-                        hv = (max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)) * hc[2]
-                        if alt and kv == 0:
-                            hv = max(hv, _alt(v, lm, lo, hi))
-                        if h2:
-                            up = min(cand, g[v], gref[v]) if gref.shape[0] > 0 else min(cand, g[v])
-                            if up < np.inf:
-                                hv = max(hv, hc[3] - up)
-                        hf[i] = _key(cand, hv)
-                    elif hf[i] < np.inf:
-                        hf[i] = _quantum(hf[i] + (cand - hg[i]))
-                    hg[i], hn[i] = cand, v
-                    _sift_up(hf, hg, hn, pos, i)
+            if cand >= rhs[v]:
+                continue
+            if not mark[v] & _TOUCHED:
+                mark[v] |= _TOUCHED
+                touched[nt] = v
+                nt += 1
+            rhs[v] = cand
+            came[v] = OPP[k]
+            if cand < g[v] - REOPEN_M:
+                size = _queue_rhs(v, vx, vy, kv, cand, hc, lm, lo, hi, g, gref, pos, hf, hg, hn, size)
     state[0], state[1], state[2], state[3] = size, expanded, status, nt
     fstate[0] = R
     return hf, hg, hn
+
+
+@njit(cache=True, nogil=True)
+def _exit_bound(u: Any, gu: Any, xcells: Any, xoff: Any, R: Any) -> Any:
+    """R lowered by the exit u settled at ``gu``: min(R, its offset + gu)."""
+    for j in range(xcells.shape[0]):
+        if xcells[j] == u and xoff[j] + gu < R:
+            R = xoff[j] + gu
+    return R
 
 
 @njit(cache=True, nogil=True)
@@ -271,17 +245,9 @@ def _recompute(
 
 
 @njit(cache=True, nogil=True)
-def _update(
-    w: Any, h: Any, changed: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any,
-    cost1: Any, sdisc1: Any, fab: Any, gdisc: Any, cc: Any, res: Any, hc: Any, lm: Any, lo: Any, hi: Any,
-    g: Any, rhs: Any, gref: Any, came: Any, gcame: Any, pos: Any, hf: Any, hg: Any, hn: Any, mark: Any,
-    touched: Any, queue: Any, state: Any,
-) -> Any:  # fmt: skip
-    """Brings the field from graph 0 to graph 1, which differ at most at the ``changed`` cells (see the
-    module doc); returns the heap arrays and fills state[0] (heap size), state[3] (touched), state[8] (cells
-    invalidated)."""
-    size, nt = state[0], state[3]
-    # the cells whose moves may differ: the changed ones and their neighbours (tails of the changed moves)
+def _tails(changed: Any, w: Any, h: Any, mark: Any) -> Any:
+    """The cells whose moves may differ: the changed ones and their neighbours (the tails of the changed
+    moves), each once (marked ``_SEEN``; the caller clears it)."""
     tails = np.empty(9 * changed.shape[0], dtype=np.int64)
     nts = 0
     for j in range(changed.shape[0]):
@@ -297,9 +263,20 @@ def _update(
                     mark[a] |= _SEEN
                     tails[nts] = a
                     nts += 1
-    # invalidation: cells whose g was set through a move that got dearer, and their gcame subtrees
+    return tails[:nts]
+
+
+@njit(cache=True, nogil=True)
+def _invalidate(
+    tails: Any, w: Any, h: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any,
+    cost1: Any, sdisc1: Any, fab: Any, gdisc: Any, cc: Any, res: Any, g: Any, gref: Any, gcame: Any,
+    mark: Any, queue: Any,
+) -> Any:  # fmt: skip
+    """The cells whose g was set through a move that got dearer from graph 0 to graph 1, and their
+    ``gcame`` subtrees, into ``queue`` (marked ``_DROP``): their g goes to ``gref`` (if lower) and becomes
+    inf. Returns their count."""
     nq = 0
-    for j in range(nts):
+    for j in range(tails.shape[0]):
         a = tails[j]
         k = gcame[a]
         if g[a] == np.inf or k < 0 or mark[a] & _GOAL:
@@ -331,43 +308,75 @@ def _update(
             gref[x] = g[x]
         g[x] = np.inf
         gcame[x] = -1
-    # rhs anew at the tails and round the invalidated cells; queue those with rhs < g, drop the others
-    for phase in range(2):
-        count = nts if phase == 0 else nq
-        for j in range(count):
-            c = tails[j] if phase == 0 else queue[j]
-            cx, cy = c % w, c // w
-            for d in range(9 if phase == 1 else 1):
-                x, y = (cx + d % 3 - 1, cy + d // 3 - 1) if phase == 1 else (cx, cy)
-                if x < 0 or y < 0 or x >= w or y >= h:
-                    continue
-                a = y * w + x
-                if phase == 1:
-                    if mark[a] & _SEEN:
-                        continue
-                    mark[a] |= _SEEN  # cleared by the caller round the invalidated cells
-                if mark[a] & _GOAL:
-                    continue
-                _recompute(a, w, h, free1, obst1, cost1, fab, sdisc1, gdisc, cc, res, g, rhs, came)
-                if rhs[a] < np.inf and not mark[a] & _TOUCHED:
-                    mark[a] |= _TOUCHED
-                    touched[nt] = a
-                    nt += 1
-                i = pos[a]
-                if rhs[a] < g[a] - REOPEN_M:
-                    if i < 0:
-                        if size >= hf.shape[0]:
-                            hf, hg, hn = _grow(hf, hg, hn, size)
-                        i = size
-                        size += 1
-                    hf[i] = _key(rhs[a], _h(a, w, free1, hc, lm, lo, hi, g, rhs, gref))
-                    hg[i], hn[i] = rhs[a], a
-                    _sift_up(hf, hg, hn, pos, i)
-                    _sift_down(hf, hg, hn, pos, pos[a], size)
-                elif i >= 0:
-                    size = _remove(hf, hg, hn, pos, i, size)
+    return nq
+
+
+@njit(cache=True, nogil=True)
+def _renew(
+    a: Any, w: Any, h: Any, free1: Any, obst1: Any, cost1: Any, sdisc1: Any, fab: Any, gdisc: Any, cc: Any,
+    res: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, rhs: Any, gref: Any, came: Any, pos: Any, hf: Any,
+    hg: Any, hn: Any, mark: Any, touched: Any, nt: Any, size: Any,
+) -> Any:  # fmt: skip
+    """Cell a's rhs anew on graph 1; queued if below its g (the heap has room for one more), else out of the
+    open list. Returns the heap's size and the touched count."""
+    _recompute(a, w, h, free1, obst1, cost1, fab, sdisc1, gdisc, cc, res, g, rhs, came)
+    if rhs[a] < np.inf and not mark[a] & _TOUCHED:
+        mark[a] |= _TOUCHED
+        touched[nt] = a
+        nt += 1
+    i = pos[a]
+    if rhs[a] < g[a] - REOPEN_M:
+        if i < 0:
+            i = size
+            size += 1
+        hf[i] = _key(rhs[a], _h(a, w, free1, hc, lm, lo, hi, g, rhs, gref))
+        hg[i], hn[i] = rhs[a], a
+        _sift_up(hf, hg, hn, pos, i)
+        _sift_down(hf, hg, hn, pos, pos[a], size)
+    elif i >= 0:
+        size = _remove(hf, hg, hn, pos, i, size)
+    return size, nt
+
+
+@njit(cache=True, nogil=True)
+def _update(
+    w: Any, h: Any, changed: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any,
+    cost1: Any, sdisc1: Any, fab: Any, gdisc: Any, cc: Any, res: Any, hc: Any, lm: Any, lo: Any, hi: Any,
+    g: Any, rhs: Any, gref: Any, came: Any, gcame: Any, pos: Any, hf: Any, hg: Any, hn: Any, mark: Any,
+    touched: Any, queue: Any, state: Any,
+) -> Any:  # fmt: skip
+    """Brings the field from graph 0 to graph 1, which differ at most at the ``changed`` cells (see the
+    module doc); returns the heap arrays and the tails, and fills state[0] (heap size), state[3]
+    (touched), state[8] (cells invalidated)."""
+    size, nt = state[0], state[3]
+    tails = _tails(changed, w, h, mark)
+    nq = _invalidate(tails, w, h, free0, obst0, cost0, sdisc0, free1, obst1, cost1, sdisc1, fab, gdisc, cc,
+                     res, g, gref, gcame, mark, queue)  # fmt: skip
+    # rhs anew at the tails and round the invalidated cells (each once: ``_SEEN``, cleared by the caller)
+    for j in range(tails.shape[0]):
+        a = tails[j]
+        if not mark[a] & _GOAL:
+            if size >= hf.shape[0]:
+                hf, hg, hn = _grow(hf, hg, hn, size)
+            size, nt = _renew(a, w, h, free1, obst1, cost1, sdisc1, fab, gdisc, cc, res, hc, lm, lo, hi, g,
+                              rhs, gref, came, pos, hf, hg, hn, mark, touched, nt, size)  # fmt: skip
+    for j in range(nq):
+        cx, cy = queue[j] % w, queue[j] // w
+        for d in range(9):
+            x, y = cx + d % 3 - 1, cy + d // 3 - 1
+            if x < 0 or y < 0 or x >= w or y >= h:
+                continue
+            a = y * w + x
+            if mark[a] & _SEEN:
+                continue
+            mark[a] |= _SEEN
+            if not mark[a] & _GOAL:
+                if size >= hf.shape[0]:
+                    hf, hg, hn = _grow(hf, hg, hn, size)
+                size, nt = _renew(a, w, h, free1, obst1, cost1, sdisc1, fab, gdisc, cc, res, hc, lm, lo, hi,
+                                  g, rhs, gref, came, pos, hf, hg, hn, mark, touched, nt, size)  # fmt: skip
     state[0], state[3], state[8] = size, nt, nq
-    return hf, hg, hn, tails[:nts]
+    return hf, hg, hn, tails
 
 
 @njit(cache=True, nogil=True)

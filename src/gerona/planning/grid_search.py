@@ -33,6 +33,16 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from gerona.planning.grid_heap import (
+    _INV_QUANTUM,
+    F_QUANTUM,
+    _grow,
+    _note_box,
+    _pop_root,
+    _quantum,
+    _sift_up,
+)
+
 #: The kernels' arrays (numba compiles a kernel for the dtypes it is called with).
 Arr = np.ndarray
 SQRT2 = math.sqrt(2.0)
@@ -45,9 +55,6 @@ _EMPTY_U1 = np.zeros(0, dtype=np.uint8)
 #: An expanded cell is expanded again only if its cost drops by more than this (m): rounding of a
 #: heuristic (≈ 1e-12 m) must not set off a wave of re-expansions.
 REOPEN_M = 1e-9
-#: The heap orders f rounded to this (m; 2⁻³⁰): the cost found is optimal to within it.
-F_QUANTUM = 2.0**-30
-_INV_QUANTUM = 2.0**30
 #: Kernel states.
 RUNNING, FOUND, EXHAUSTED, LIMIT = 0, 1, 2, 3
 #: The arrays (g, came, closed, pos) of the last released search, per cell count (`GridSearch.release`).
@@ -58,58 +65,6 @@ _SPARE: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
 def _octile(ax: float, ay: float) -> float:
     ax, ay = abs(ax), abs(ay)
     return max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)
-
-
-@njit(cache=True, nogil=True)
-def _sift_up(hf: Arr, hg: Arr, hn: Arr, pos: Arr, i: int) -> None:
-    f, g, n = hf[i], hg[i], hn[i]
-    while i > 0:
-        p = (i - 1) >> 1
-        if hf[p] < f or (hf[p] == f and hg[p] >= g):
-            break
-        hf[i], hg[i], hn[i] = hf[p], hg[p], hn[p]
-        pos[hn[i]] = i
-        i = p
-    hf[i], hg[i], hn[i] = f, g, n
-    pos[n] = i
-
-
-@njit(cache=True, nogil=True)
-def _sift_down(hf: Arr, hg: Arr, hn: Arr, pos: Arr, i: int, size: int) -> None:
-    """Moves entry i of a heap of ``size`` entries down to its place."""
-    f, g, n = hf[i], hg[i], hn[i]
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        if c + 1 < size and (hf[c + 1] < hf[c] or (hf[c + 1] == hf[c] and hg[c + 1] > hg[c])):
-            c += 1
-        if f < hf[c] or (f == hf[c] and g >= hg[c]):
-            break
-        hf[i], hg[i], hn[i] = hf[c], hg[c], hn[c]
-        pos[hn[i]] = i
-        i = c
-    hf[i], hg[i], hn[i] = f, g, n
-    pos[n] = i
-
-
-@njit(cache=True, nogil=True)
-def _pop_root(hf: Arr, hg: Arr, hn: Arr, pos: Arr, size: int) -> int:
-    """Removes the root of a heap of ``size`` entries (the caller read it); returns the new size."""
-    pos[hn[0]] = -1
-    size -= 1
-    if size == 0:
-        return 0
-    hf[0], hg[0], hn[0] = hf[size], hg[size], hn[size]
-    _sift_down(hf, hg, hn, pos, 0, size)
-    return size
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _quantum(f: float) -> float:
-    """f rounded to :data:`F_QUANTUM`: costs that differ only by rounding tie, and ties go to the deeper
-    cell (a perfect heuristic then leads straight along one of many equally short ways)."""
-    return math.floor(f * _INV_QUANTUM + 0.5) * F_QUANTUM
 
 
 @njit(cache=True, nogil=True)
@@ -152,6 +107,49 @@ def _kind(c: int, w: int, free: Arr, obst: Arr, sdisc: Arr, gdisc: Arr) -> int:
 
 
 @njit(cache=True, nogil=True)
+def _corners_free(ux: int, uy: int, vx: int, vy: int, w: int, free: Arr, obst: Arr, sdisc: Arr, gdisc: Arr,
+                  pads: bool) -> bool:  # fmt: skip
+    """Both orthogonal neighbours of the diagonal move u → v are passable (free, or a pad): the corner rule
+    without corner cutting."""
+    c1, c2 = uy * w + vx, vy * w + ux
+    if not free[c1] and (not pads or _kind(c1, w, free, obst, sdisc, gdisc) == 1):
+        return False
+    return bool(free[c2] or (pads and _kind(c2, w, free, obst, sdisc, gdisc) != 1))
+
+
+@njit(cache=True, nogil=True)
+def _pads_allow(a: int, ka: int, kb: int, start: int) -> bool:
+    """The pad rules on the driving move a → b of kinds ``ka``, ``kb`` (`_kind`): a start pad is entered
+    only from the start or another start pad, a goal pad left only into another goal pad."""
+    if (kb == 2 or kb == 4) and not (ka == 2 or ka == 4 or a == start):
+        return False
+    return not ((ka == 3 or ka == 4) and not (kb == 3 or kb == 4))
+
+
+@njit(cache=True, nogil=True)
+def _first_h(
+    v: int, vx: int, vy: int, kv: int, hc: Arr, hfield: Arr, hclosed: Arr, hfc: Arr, hlo: Arr, hhi: Arr,
+    lm: Arr, lo: Arr, hi: Arr,
+) -> float:  # fmt: skip
+    """The heuristic of a cell queued for the first time: max(octile − slack, the hint, landmark bounds)
+    (the module doc); inf where the target cannot be reached from it."""
+    hv = 0.0
+    if hc[3] > 0.0:
+        ax, ay = abs(vx - hc[0]), abs(vy - hc[1])
+        hv = max(max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay) - hc[2], 0.0) * hc[3]
+    if kv != 0:
+        return hv
+    hint = hfield.shape[0] > 0
+    if hint and hclosed[v]:  # exact on a layer of no higher costs: above the landmark bound (of an older one)
+        return max(hv, hfield[v])
+    if hint:
+        hv = max(hv, _hint(v, vx, vy, hfield, hclosed, hfc, lm, hlo, hhi))
+    if lm.shape[0] > 0:
+        hv = max(hv, _alt(v, lm, lo, hi))
+    return hv
+
+
+@njit(cache=True, nogil=True)
 def _search(
     w: int, h: int, free: Arr, obst: Arr, factor: Arr, fab: Arr, sdisc: Arr, gdisc: Arr, start: int,
     corner_cutting: bool, reverse: bool, hc: Arr, hfield: Arr, hclosed: Arr, hfc: Arr, hlo: Arr, hhi: Arr,
@@ -160,46 +158,33 @@ def _search(
 ) -> tuple[Arr, Arr, Arr]:  # fmt: skip
     """Expands up to ``budget`` cells; ``state`` = [heap size, expansions, found count, status, and the
     box x0, x1, y0, y1 of the expanded cells]. An indexed binary heap (``pos``: each cell's heap slot, −1
-    when not in it): a cell whose cost drops while queued moves up instead of being queued twice."""
+    when not in it): a cell whose cost drops while queued moves up instead of being queued twice. The moves
+    out of an expanded cell are inlined here (a kernel call per expansion cost a fifth of the search)."""
     size, expanded, nfound = state[0], state[1], state[2]
     status = RUNNING
     stop = expanded + budget
     has_factor = factor.shape[0] > 0
-    fa, fb = fab[0], fab[1]
+    fa, fb, res = fab[0], fab[1], hc[4]
     pads = sdisc[2] >= 0.0 or gdisc[2] >= 0.0
-    hint = hfield.shape[0] > 0
-    alt = lm.shape[0] > 0
-    use_oct = hc[3] > 0.0
-    hx, hy, hs, hk, res = hc[0], hc[1], hc[2], hc[3], hc[4]
     single = tmask.shape[0] == 0
     while True:
-        if size == 0:
-            status = EXHAUSTED
-            break
-        if expanded >= stop:
-            break
-        if hf[0] > flimit:
-            status = LIMIT
+        if size == 0 or expanded >= stop or hf[0] > flimit:
+            status = EXHAUSTED if size == 0 else (RUNNING if expanded >= stop else LIMIT)
             break
         gu, u = hg[0], hn[0]
         size = _pop_root(hf, hg, hn, pos, size)
         closed[u] = 1
         expanded += 1
         ux, uy = u % w, u // w
-        if ux < state[4]:
-            state[4] = ux
-        if ux >= state[5]:
-            state[5] = ux + 1
-        if uy < state[6]:
-            state[6] = uy
-        if uy >= state[7]:
-            state[7] = uy + 1
+        _note_box(state, ux, uy)
         if nfound < need and ((u == target) if single else (tmask[u] != 0)):
             found[nfound] = u
             nfound += 1
             if nfound >= need:
                 status = FOUND
                 break
+        if size + 8 > hf.shape[0]:
+            hf, hg, hn = _grow(hf, hg, hn, size)
         ku = 0 if free[u] else _kind(u, w, free, obst, sdisc, gdisc)
         fu = fa + fb * factor[u] if has_factor else 1.0
         for k in range(8):
@@ -214,54 +199,34 @@ def _search(
                 kv = _kind(v, w, free, obst, sdisc, gdisc)
                 if kv == 1:
                     continue
-            if pads and (kv or ku):  # the pad rules, on the move a → b in the driving direction
+            if kv or ku:  # the pad rules, on the move a → b in the driving direction
                 a, ka, kb = (v, kv, ku) if reverse else (u, ku, kv)
-                if (kb == 2 or kb == 4) and not (ka == 2 or ka == 4 or a == start):
-                    continue
-                if (ka == 3 or ka == 4) and not (kb == 3 or kb == 4):
+                if not _pads_allow(a, ka, kb, start):
                     continue
             step = res
             if k >= 4:
-                if not corner_cutting:
-                    c1, c2 = uy * w + vx, vy * w + ux
-                    if not free[c1] and (not pads or _kind(c1, w, free, obst, sdisc, gdisc) == 1):
-                        continue
-                    if not free[c2] and (not pads or _kind(c2, w, free, obst, sdisc, gdisc) == 1):
-                        continue
+                if not (corner_cutting or _corners_free(ux, uy, vx, vy, w, free, obst, sdisc, gdisc, pads)):
+                    continue
                 step = SQRT2 * res
             if has_factor:
                 step *= fu if reverse else fa + fb * factor[v]
             g2 = gu + step
-            if g2 < g[v] and (not closed[v] or g2 < g[v] - REOPEN_M):
-                g[v] = g2
-                came[v] = k
-                i = pos[v]
-                if i < 0:
-                    hv = 0.0
-                    if use_oct:
-                        ax, ay = abs(vx - hx), abs(vy - hy)
-                        hv = max(max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay) - hs, 0.0) * hk
-                    if hint and kv == 0 and hclosed[v]:  # exact on a layer of no higher costs: above
-                        hv = max(hv, hfield[v])  # the landmark bound (a bound on an older layer)
-                    else:
-                        if hint and kv == 0:
-                            hv = max(hv, _hint(v, vx, vy, hfield, hclosed, hfc, lm, hlo, hhi))
-                        if alt and kv == 0:
-                            hv = max(hv, _alt(v, lm, lo, hi))
-                    if hv == np.inf:
-                        continue  # the target cannot be reached from v
-                    if size >= hf.shape[0]:
-                        n2 = 2 * hf.shape[0]
-                        nf, ng, nn = np.empty(n2), np.empty(n2), np.empty(n2, dtype=np.int64)
-                        nf[:size], ng[:size], nn[:size] = hf[:size], hg[:size], hn[:size]
-                        hf, hg, hn = nf, ng, nn
-                    i = size
-                    size += 1
-                    hf[i] = _quantum(g2 + hv)
-                else:
-                    hf[i] = _quantum(hf[i] + (g2 - hg[i]))  # same heuristic, lower cost
-                hg[i], hn[i] = g2, v
-                _sift_up(hf, hg, hn, pos, i)
+            if not (g2 < g[v] and (not closed[v] or g2 < g[v] - REOPEN_M)):
+                continue
+            g[v] = g2
+            came[v] = k
+            i = pos[v]
+            if i < 0:
+                hv = _first_h(v, vx, vy, kv, hc, hfield, hclosed, hfc, hlo, hhi, lm, lo, hi)
+                if hv == np.inf:
+                    continue  # the target cannot be reached from v
+                i = size
+                size += 1
+                hf[i] = _quantum(g2 + hv)
+            else:
+                hf[i] = _quantum(hf[i] + (g2 - hg[i]))  # same heuristic, lower cost
+            hg[i], hn[i] = g2, v
+            _sift_up(hf, hg, hn, pos, i)
     state[0], state[1], state[2], state[3] = size, expanded, nfound, status
     return hf, hg, hn
 
