@@ -433,6 +433,59 @@ def _with_joins(
 
 
 # ---------------------------------------------------------------------- the search
+#: A node of the route search: (lane, index of a position on it, driving forward).
+_Node = tuple[int, int, bool]
+#: A node's predecessor and the transition taken into it (None: along its lane or a cusp).
+_Link = tuple[_Node, Transition | None] | None
+
+
+@dataclass(frozen=True)
+class _LaneGraph:
+    """The positions of a route search on each lane (its ends, the transitions' ends, the start's and the
+    goal's; sorted), their indices, and the transitions out of and into each (lane, position index)."""
+
+    positions: list[list[float]]
+    index: list[dict[float, int]]
+    out_of: dict[tuple[int, int], list[Transition]]
+    into: dict[tuple[int, int], list[Transition]]
+
+    @classmethod
+    def build(cls, course: Course, ends: list[tuple[int, float]]) -> _LaneGraph:
+        trans = course.transitions()
+        pos: list[set[float]] = [{0.0, float(length)} for length in course.lengths]
+        for tr in trans:
+            pos[tr.i].add(tr.s_out)
+            pos[tr.j].add(tr.s_in)
+        for k, s in ends:
+            pos[k].add(s)
+        positions = [sorted(p) for p in pos]
+        index = [{s: n for n, s in enumerate(p)} for p in positions]
+        out_of: dict[tuple[int, int], list[Transition]] = {}
+        into: dict[tuple[int, int], list[Transition]] = {}
+        for tr in trans:
+            out_of.setdefault((tr.i, index[tr.i][tr.s_out]), []).append(tr)
+            into.setdefault((tr.j, index[tr.j][tr.s_in]), []).append(tr)
+        return cls(positions, index, out_of, into)
+
+    def successors(self, course: Course, node: _Node) -> list[tuple[_Node, float, Transition | None]]:
+        """(next node, cost, transition or None) of every move out of ``node``: a cusp (turn the driving
+        direction), along the lane to the next position (× ``penalty_backwards`` in reverse), a transition."""
+        pb, turn = course.penalty_backwards, course.penalty_turn + course.turning_straight
+        k, p, fwd = node
+        succ: list[tuple[_Node, float, Transition | None]] = [((k, p, not fwd), turn, None)]
+        ps = self.positions[k]
+        if fwd and p + 1 < len(ps):
+            succ.append(((k, p + 1, True), ps[p + 1] - ps[p], None))
+        if not fwd and p > 0:
+            succ.append(((k, p - 1, False), (ps[p] - ps[p - 1]) * pb, None))
+        for tr in self.out_of.get((k, p), []) if fwd else self.into.get((k, p), []):
+            if fwd:
+                succ.append(((tr.j, self.index[tr.j][tr.s_in], True), tr.length, tr))
+            else:
+                succ.append(((tr.i, self.index[tr.i][tr.s_out], False), tr.length * pb, tr))
+        return succ
+
+
 def _dijkstra(
     course: Course, start: tuple[int, float, bool], goal: tuple[int, float, bool]
 ) -> tuple[float, list[tuple[bool, list[np.ndarray]]], int] | None:
@@ -441,61 +494,42 @@ def _dijkstra(
     ``start``/``goal`` are (lane, s, on_lane); a joined (off-lane) end must be driven forward there.
     Returns (cost, runs of (forward, points), number of settled nodes) or None.
     """
-    trans = course.transitions()
-    pos: list[set[float]] = [{0.0, float(length)} for length in course.lengths]
-    tr: Transition | None
-    for tr in trans:
-        pos[tr.i].add(tr.s_out)
-        pos[tr.j].add(tr.s_in)
-    pos[start[0]].add(start[1])
-    pos[goal[0]].add(goal[1])
-    positions = [sorted(p) for p in pos]
-    index = [{s: n for n, s in enumerate(p)} for p in positions]
-    out_of: dict[tuple[int, int], list[Transition]] = {}
-    into: dict[tuple[int, int], list[Transition]] = {}
-    for tr in trans:
-        out_of.setdefault((tr.i, index[tr.i][tr.s_out]), []).append(tr)
-        into.setdefault((tr.j, index[tr.j][tr.s_in]), []).append(tr)
-    pb, turn = course.penalty_backwards, course.penalty_turn + course.turning_straight
-    s_node = (start[0], index[start[0]][start[1]])
-    g_node = (goal[0], index[goal[0]][goal[1]])
-    heap: list[tuple[float, int, tuple[int, int, bool]]] = []
-    best: dict[tuple[int, int, bool], float] = {}
-    parent: dict[tuple[int, int, bool], tuple[tuple[int, int, bool], Transition | None] | None] = {}
+    graph = _LaneGraph.build(course, [start[:2], goal[:2]])
+    s_node = (start[0], graph.index[start[0]][start[1]])
+    g_node = (goal[0], graph.index[goal[0]][goal[1]])
+    heap: list[tuple[float, int, _Node]] = []
+    best: dict[_Node, float] = {}
+    parent: dict[_Node, _Link] = {}
     tick = 0
     for fwd in (True, False) if start[2] else (True,):
         node = (*s_node, fwd)
         best[node], parent[node] = 0.0, None
         heapq.heappush(heap, (0.0, tick := tick + 1, node))
-    done: set[tuple[int, int, bool]] = set()
-    found: tuple[int, int, bool] | None = None
+    done: set[_Node] = set()
+    found: _Node | None = None
     while heap:
         cost, _, node = heapq.heappop(heap)
         if node in done:
             continue
         done.add(node)
-        k, p, fwd = node
-        if (k, p) == g_node and (fwd or goal[2]):
+        if node[:2] == g_node and (node[2] or goal[2]):
             found = node
             break
-        succ: list[tuple[tuple[int, int, bool], float, Transition | None]] = [((k, p, not fwd), turn, None)]
-        ps = positions[k]
-        if fwd and p + 1 < len(ps):
-            succ.append(((k, p + 1, True), ps[p + 1] - ps[p], None))
-        if not fwd and p > 0:
-            succ.append(((k, p - 1, False), (ps[p] - ps[p - 1]) * pb, None))
-        for tr in out_of.get((k, p), []) if fwd else into.get((k, p), []):
-            if fwd:
-                succ.append(((tr.j, index[tr.j][tr.s_in], True), tr.length, tr))
-            else:
-                succ.append(((tr.i, index[tr.i][tr.s_out], False), tr.length * pb, tr))
-        for nxt, c, tr in succ:
+        for nxt, c, tr in graph.successors(course, node):
             nc = cost + c
             if nxt not in done and nc < best.get(nxt, math.inf) - 1e-12:
                 best[nxt], parent[nxt] = nc, (node, tr)
                 heapq.heappush(heap, (nc, tick := tick + 1, nxt))
     if found is None:
         return None
+    return best[found], _runs(course, graph, parent, found), len(done)
+
+
+def _runs(
+    course: Course, graph: _LaneGraph, parent: dict[_Node, _Link], found: _Node
+) -> list[tuple[bool, list[np.ndarray]]]:
+    """The route's points from the start to ``found`` (along ``parent``) as runs of one driving direction
+    (forward, points), split at the cusps."""
     chain = [found]
     while (link := parent[chain[-1]]) is not None:
         chain.append(link[0])
@@ -509,11 +543,11 @@ def _dijkstra(
         if tr is not None:
             pts = list(tr.points if b[2] else tr.points[::-1])
         else:
-            s0, s1 = positions[a[0]][a[1]], positions[b[0]][b[1]]
+            s0, s1 = graph.positions[a[0]][a[1]], graph.positions[b[0]][b[1]]
             n = max(1, math.ceil(abs(s1 - s0) / course.resolution))
             pts = [course.point(a[0], s0 + (s1 - s0) * t / n) for t in range(n + 1)]
         if runs and runs[-1][0] == b[2]:
             runs[-1][1].extend(pts[1:])
         else:
             runs.append((b[2], pts))
-    return best[found], runs, len(done)
+    return runs

@@ -247,82 +247,110 @@ class RepairField:
         landmark bounds of the cost from the start (`Landmarks.bounds`) or None. ``deadline()`` (True when
         the time is up) is asked every ``budget`` expansions: then the status is RUNNING (the field stays
         valid for the next query)."""
-        w, h = self.w, self.h
-        sx, sy = start % w, start // w
+        sx, sy = start % self.w, start // self.w
         hc = np.array([float(sx), float(sy), self.res, -math.inf])
         alt_args: tuple[Any, Any, Any] = alt if alt is not None else (np.zeros((0, 1)), _EMPTY_F8, _EMPTY_F8)
-        sdisc = _NO_DISC
-        box = np.array([sx, sx + 1, sy, sy + 1], dtype=np.int64)
-        if start_disc is not None:
-            cx, cy, r = start_disc
-            sdisc = np.array([cx, cy, r * r + 1e-9])
-            x0, x1 = max(0, math.floor(cx - r) - 1), min(w, math.ceil(cx + r) + 2)
-            y0, y1 = max(0, math.floor(cy - r) - 1), min(h, math.ceil(cy + r) + 2)
-            box = np.array([x0, x1, y0, y1], dtype=np.int64)
-            box[0], box[1] = min(box[0], sx), max(box[1], sx + 1)
-            box[2], box[3] = min(box[2], sy), max(box[3], sy + 1)
+        sdisc, box = self._start_box(start, start_disc)
         xcells, xoff, xprev, prev, clash = _exits(
-            w, h, self.free, self.obst, self.cost, self.fab, sdisc, self.gdisc, start, self.cc, self.res, box
-        )
+            self.w, self.h, self.free, self.obst, self.cost, self.fab, sdisc, self.gdisc, start, self.cc,
+            self.res, box,
+        )  # fmt: skip
         if clash:
             return RepairResult(EXHAUSTED, np.zeros(0, np.int64), math.inf, 0, 0, False, clash=True)
+        rekeyed = self._prepare(start, sdisc, hc, alt_args, xcells)
+        e0 = int(self.state[1])
+        status = self._expand_until(hc, alt_args, xcells, xoff, budget, deadline)
+        expansions = int(self.state[1]) - e0
+        inv, self.invalidated = self.invalidated, 0
+        total = xoff + self.g[xcells]
+        if status == RUNNING or not len(xcells) or not np.isfinite(total).any():
+            return RepairResult(status, np.zeros(0, np.int64), math.inf, expansions, inv, rekeyed)
+        j = int(np.argmin(total))
+        cells = self._way(start, box, int(xcells[j]), int(xprev[j]), prev)
+        self.cref, self.ref_start = float(total[j]), (start, sdisc.tobytes())  # the heuristic's C next time
+        for c in self._gref_cells:
+            self.gref[c] = np.inf
+        self._gref_cells.clear()
+        return RepairResult(FOUND, cells, float(total[j]), expansions, inv, rekeyed)
+
+    def _start_box(
+        self, start: int, start_disc: tuple[float, float, float] | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(the kernels' disc of the start's pads, the box x0, x1, y0, y1 of the start and its pads)."""
+        w, h = self.w, self.h
+        sx, sy = start % w, start // w
+        if start_disc is None:
+            return _NO_DISC, np.array([sx, sx + 1, sy, sy + 1], dtype=np.int64)
+        cx, cy, r = start_disc
+        x0, x1 = max(0, math.floor(cx - r) - 1), min(w, math.ceil(cx + r) + 2)
+        y0, y1 = max(0, math.floor(cy - r) - 1), min(h, math.ceil(cy + r) + 2)
+        box = np.array([min(x0, sx), max(x1, sx + 1), min(y0, sy), max(y1, sy + 1)], dtype=np.int64)
+        return np.array([cx, cy, r * r + 1e-9]), box
+
+    def _prepare(
+        self, start: int, sdisc: np.ndarray, hc: np.ndarray, alt: tuple[Any, Any, Any], xcells: np.ndarray
+    ) -> bool:
+        """The field made ready for a query from ``start``: the moves past moved pads changed, the heuristic's
+        C set (``hc[3]``) where it bounds, the exits marked, the goals seeded or the open list re-keyed for a
+        new heuristic. Returns whether it was re-keyed."""
         if not np.array_equal(sdisc, self.sdisc):  # the pads moved with the start: diagonals past them
             moved = np.union1d(self._disc_cells(self.sdisc), self._disc_cells(sdisc))
             self.cref = None
             self._apply((self.free, self.obst, self.cost, self.fab), sdisc, moved)
-        start_key = (start, sdisc.tobytes())
-        if self.cref is not None and self.ref_start == start_key:
+        if self.cref is not None and self.ref_start == (start, sdisc.tobytes()):
             hc[3] = self.cref
         self.mark[self.xcells] &= np.uint8(~_EXIT & 0xFF)
         self.xcells = xcells
         self.mark[xcells] |= _EXIT
         rekeyed = False
         if self._pending_goals:
-            self._seed_goals(hc, alt_args)
-        elif self.need_rekey or not self._same_heuristic(hc, alt_args):
-            self._rekey(hc, alt_args)
+            self._seed_goals(hc, alt)
+        elif self.need_rekey or not self._same_heuristic(hc, alt):
+            self._rekey(hc, alt)
             rekeyed = True
         self.keys_h2 = self.keys_h2 or hc[3] > -math.inf
-        self.heuristic = (hc, alt_args)
-        e0 = int(self.state[1])
+        self.heuristic = (hc, alt)
+        return rekeyed
+
+    def _expand_until(
+        self, hc: np.ndarray, alt: tuple[Any, Any, Any], xcells: np.ndarray, xoff: np.ndarray, budget: int,
+        deadline: Any,
+    ) -> int:  # fmt: skip
+        """Runs the kernel (`gerona.planning.grid_lpa._run`) in chunks of ``budget`` expansions until the
+        way from the exits is settled, the open list is empty or ``deadline()``; the status."""
+        w, h = self.w, self.h
         fstate = np.array([float(np.min(xoff + self.g[xcells], initial=np.inf))])
         self.state[4:8] = (w, 0, h, 0)
         self.state[2] = RUNNING
         while True:
             if deadline is not None and deadline():
-                status = RUNNING
-                break
+                return RUNNING
             self.hf, self.hg, self.hn = _run(
                 w, h, self.free, self.obst, self.cost, self.fab, self.sdisc, self.gdisc, self.cc, self.res,
-                hc, *alt_args,
+                hc, *alt,
                 self.g, self.rhs, self.gref, self.came, self.gcame, self.pos, self.hf, self.hg, self.hn,
                 self.mark, xcells, xoff, self.touched, self.state, fstate, int(budget),
             )  # fmt: skip
             status = int(self.state[2])
             if status != RUNNING:
-                break
-        expansions = int(self.state[1]) - e0
-        inv, self.invalidated = self.invalidated, 0
-        total = xoff + self.g[xcells]
-        if status == RUNNING or not len(xcells) or not np.isfinite(total).any():
-            cells = np.zeros(0, np.int64)
-            return RepairResult(status, cells, math.inf, expansions, inv, rekeyed)
-        j = int(np.argmin(total))
-        tail = _trace(int(xcells[j]), w, self.rhs, self.came, w * h + 1)
+                return status
+
+    def _way(
+        self, start: int, box: np.ndarray, exit_cell: int, exit_prev: int, prev: np.ndarray
+    ) -> np.ndarray:
+        """The cells start → ``exit_cell`` over the start's pads (``prev`` of `_exits`), then along ``came``
+        to the goal."""
+        w = self.w
+        tail = _trace(exit_cell, w, self.rhs, self.came, w * self.h + 1)
         if not len(tail):
             raise RuntimeError("grid repair: the cost-to-goal field lost its way to the goal")
-        head = [int(xcells[j])]
-        a = int(xprev[j])
+        head = [exit_cell]
+        a = exit_prev
         bw = int(box[1] - box[0])
         while a >= 0:
             head.append(a)
             a = int(prev[(a // w - box[2]) * bw + (a % w - box[0])]) if a != start else -1
-        cells = np.concatenate((np.array(head[::-1][:-1], dtype=np.int64), tail))
-        self.cref, self.ref_start = float(total[j]), start_key  # the heuristic's C for the next query
-        for c in self._gref_cells:
-            self.gref[c] = np.inf
-        self._gref_cells.clear()
-        return RepairResult(FOUND, cells, float(total[j]), expansions, inv, rekeyed)
+        return np.concatenate((np.array(head[::-1][:-1], dtype=np.int64), tail))
 
     def _same_heuristic(self, hc: np.ndarray, alt: tuple) -> bool:
         if self.heuristic is None:
