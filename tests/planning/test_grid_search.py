@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -257,3 +258,65 @@ def test_the_first_plan_of_a_process_is_not_timed_out_by_loading_the_kernels() -
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip() == "success", out.stderr
+
+
+#: Run in a fresh interpreter: the kernels' signatures after the ``ready`` calls, then after plans with every
+#: option of the grid planner (corner cutting, inflation, costs or not, a robot's pads, one goal cell, a
+#: tolerance disc, a goal map, a replan on a layer with marked points): a signature the plans added was
+#: compiled (or loaded) inside a timed plan.
+_READY_PROBE = r"""
+import json, sys
+import numpy as np
+from numba.core.registry import CPUDispatcher
+from gerona.geometry import Pose2D
+from gerona.planning import GoalMap, PlanRequest, grid_astar, grid_fields, grid_heap, grid_lpa, grid_repair
+from gerona.planning import grid_search, line_checks
+from gerona.planning.grid import OccupancyGrid
+from gerona.robots import get_preset
+
+MODULES = (grid_search, grid_heap, grid_lpa, grid_fields, line_checks)
+
+def signatures():
+    return {f"{m.__name__}.{k}": len(v.signatures) for m in MODULES for k, v in vars(m).items()
+            if isinstance(v, CPUDispatcher)}
+
+grid_search.ready(); grid_repair.ready(); grid_fields.ready(); grid_astar.ready()
+before = signatures()
+occ = np.zeros((40, 40), bool); occ[0, :] = occ[:, 0] = occ[20, 5:35] = True
+grid = OccupancyGrid.from_array(occ, 0.1)
+robot = get_preset("summit_xl")
+values = np.zeros((40, 40)); values[30:35, 30:35] = 1.0
+goals = [(Pose2D(3.2, 3.1, 0.0), 0.01), (Pose2D(3.2, 3.1, 0.0), 0.5), (GoalMap(values, min_value=0.5), 0.1)]
+for options in ({}, {"corner_cutting": True}, {"inflate_m": 0.2}, {"cost_layer": False, "smooth": False},
+                {"cost_weight": 0.0}, {"inscribed_radius_m": 0.0}):
+    for goal, tol in goals:
+        for bot in (None, robot):
+            req = PlanRequest(Pose2D(0.55, 0.45, 0.0), goal, grid=grid, robot=bot, goal_tolerance_m=tol,
+                              options=options)
+            planner = grid_astar.GridPlanner()
+            res = planner.plan(req)
+            if isinstance(goal, Pose2D) and res.ok:
+                layer = planner.cost_layer(req).with_points(np.array([[1.5, 1.0], [2.5, 2.6]]))
+                planner.plan(PlanRequest(req.start, goal, grid=grid, robot=bot, goal_tolerance_m=tol,
+                                         options=options, costmap=layer))
+after = signatures()
+print(json.dumps({k: [before.get(k, 0), v] for k, v in after.items() if v != before.get(k, 0)}))
+"""
+
+
+def test_ready_loads_every_kernel_signature_a_plan_uses() -> None:
+    """After `grid_search.ready`, `grid_repair.ready`, `grid_fields.ready` and `grid_astar.ready` no plan
+    compiles or loads a kernel: in a fresh clone (numba's cache empty) a kernel compiled inside a plan took
+    its time budget (3.35 s for a property test's first plan)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(__file__).resolve().parents[2] / "src"),
+                                                         os.environ.get("PYTHONPATH", "")])}  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", _READY_PROBE], capture_output=True, text=True, env=env,
+                          check=False, timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    added = json.loads(done.stdout.strip().splitlines()[-1])
+    assert added == {}, f"kernel signatures first used inside a plan (before, after): {added}"

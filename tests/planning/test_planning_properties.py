@@ -30,21 +30,15 @@ GRID_OPTIONS: list[dict[str, Any]] = [{}, {"inflate_m": 0.2}, {"smooth": True}, 
 @pytest.fixture(autouse=True, scope="module")
 def _kernels_loaded() -> None:
     """The grid planner's compiled kernels loaded before any plan is timed: loading them (once per process,
-    seconds on a loaded machine) is outside every time budget by design (`grid_search.ready`)."""
-    from gerona.planning import grid_repair, grid_search
+    seconds on a loaded machine; in a fresh clone numba compiles them) is outside every time budget by
+    design. Each compiled module's ``ready`` loads every signature a plan uses
+    (`test_grid_search.test_ready_loads_every_kernel_signature_a_plan_uses`)."""
+    from gerona.planning import grid_astar, grid_fields, grid_repair, grid_search
 
     grid_search.ready()
     grid_repair.ready()
-    # and the kernels each option of the grid test reaches (smoothing's line checks, the cost factor, the
-    # inflation), compiled on a first plan: in a fresh clone numba's cache is empty
-    data = np.zeros((20, 20), dtype=np.int8)
-    data[0, :] = data[:, 0] = 100
-    grid = OccupancyGrid(data, 0.1, Pose2D(0.0, 0.0, 0.0))
-    for options in GRID_OPTIONS:
-        goals = ((Pose2D(1.7, 1.6, 0.0), 0.01), (Pose2D(0.0, 2.0, 0.0), 1.0), (Pose2D(1.0, 1.0, 0.0), 1.0))
-        for goal, tol in goals:
-            req = PlanRequest(Pose2D(0.75, 0.65, 0.0), goal, grid=grid, goal_tolerance_m=tol, options=options)
-            make_planner("grid").plan(req)
+    grid_fields.ready()
+    grid_astar.ready()
 
 
 @st.composite

@@ -46,7 +46,7 @@ from gerona.core import PlanStatus, make_params
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D
 from gerona.path import Path, PathSequence
-from gerona.planning import grid_repair, grid_search
+from gerona.planning import grid_fields, grid_repair, grid_search
 from gerona.planning.base import GoalMap, Planner, PlanRequest, PlanResult, register_planner
 from gerona.planning.cost_options import (
     CostOptions,
@@ -185,6 +185,7 @@ class GridPlanner(Planner):
     def plan(self, request: PlanRequest) -> PlanResult:
         grid_search.ready()
         grid_repair.ready()
+        grid_fields.ready()
         t0, c0 = time.perf_counter(), time.process_time()
         params = self._request_params(request)
         grid = request_grid(request, "grid planner")
@@ -514,6 +515,28 @@ HINT_MARGIN_M = 0.0
 SEARCH_CHUNK = 200_000
 #: Cost-to-goal fields of finished reverse searches, per layer (one goal each); entries go with the layer.
 _HINTS: weakref.WeakKeyDictionary[InflationLayer, tuple[tuple, FieldHint]] = weakref.WeakKeyDictionary()
+
+
+_READY: list[bool] = []
+
+
+def ready() -> None:
+    """Load every compiled kernel a grid plan reaches once per process: `grid_search.ready`,
+    `grid_repair.ready`, `gerona.planning.grid_fields.ready` and the post-processor's (the line checks of
+    `gerona.planning.smoother`, its clearance queries), the latter through two plans on a 12 × 12 grid (with
+    the cost layer and a robot's lethal zone, and on the plain occupancy)."""
+    grid_search.ready()
+    grid_repair.ready()
+    grid_fields.ready()
+    if _READY:
+        return
+    data = np.zeros((12, 12), dtype=np.int8)
+    data[0, :] = 100
+    grid = OccupancyGrid(data, 0.1)
+    for options in ({"inscribed_radius_m": 0.05}, {"cost_layer": False}):
+        req = PlanRequest(Pose2D(0.35, 0.45, 0.0), Pose2D(0.85, 0.95, 0.0), grid=grid, options=options)
+        GridPlanner().plan(req)
+    _READY.append(True)
 
 
 def clear_caches() -> None:

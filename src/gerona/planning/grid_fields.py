@@ -195,3 +195,21 @@ def bounded_field(
         np.asarray(sources, dtype=np.int64), int(target), float(alpha), float(beta), out,
     )  # fmt: skip
     return out, float(limit)
+
+
+_READY: list[bool] = []
+
+
+def ready() -> None:
+    """Load (or compile) the kernels of the landmark fields and the bounded field once per process (see
+    `gerona.planning.grid_search.ready`): with and without a cost factor, every corner rule."""
+    if _READY:
+        return
+    from scipy.sparse import csr_matrix
+
+    free = np.ones((3, 3), bool)
+    for factor in (None, np.ones((3, 3))):
+        Landmarks(free, factor, False, 1.0, 1)
+    graph = csr_matrix((np.ones(2), np.array([1, 0]), np.array([0, 1, 2])), shape=(2, 2))
+    bounded_field(graph, 2, 1.0, np.array([0]), 1, 1.5, 1.0)
+    _READY.append(True)

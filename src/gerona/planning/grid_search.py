@@ -499,10 +499,31 @@ class GridSearch:
 _READY: list[bool] = []
 
 
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 def ready() -> None:
-    """Load the compiled kernels once per process (numba's start-up and the cached machine code: 0.3 s on
-    an idle machine, seconds under load), so that a plan's time budget counts its search, not that."""
-    if not _READY:
-        search = GridSearch(np.ones((3, 3), bool), np.array([0]), res=1.0, target=8, heuristic=(2, 2, 0))
-        search.run()
-        _READY.append(True)
+    """Load (or compile, in a fresh clone) every signature of the kernels a plan calls, once per process
+    (numba's start-up and the cached machine code: 0.3 s on an idle machine, seconds under load), so that
+    a plan's time budget counts its search, not that. The signatures differ by the arrays' types: a
+    layer's obstacles and costs are read-only, an inflated grid's obstacles and a factor array are not;
+    with and without pads, a hint and landmark bounds, to one cell or a mask of goal cells."""
+    if _READY:
+        return
+    free = np.ones((3, 3), bool)
+    fields = np.zeros((9, 2))
+    marks = (fields, np.array([1.0, -1.0]), np.array([0.0, 0.0, 0.0]))
+    for obstacles in (_readonly(np.zeros((3, 3), bool)), np.zeros((3, 3), bool)):
+        for factor in (None, CostFactor(_readonly(np.zeros((3, 3))), 1.0), np.ones((3, 3))):
+            common: dict[str, Any] = {"res": 1.0, "obstacles": obstacles, "factor": factor,
+                                      "heuristic": (2, 2, 0)}  # fmt: skip
+            search = GridSearch(free, np.array([0]), target=8, start_disc=(0.5, 0.5, 0.7), alt=marks,
+                                **common)  # fmt: skip
+            search.run()
+            search.path_to(8)
+            hint = search.hint((0, 0))
+            GridSearch(free, np.array([8]), target_mask=free, hint=hint, alt=marks, **common).run()
+            search.release()
+    _READY.append(True)
