@@ -20,9 +20,9 @@
   same layer (no kept field), whose cost it must match; median and worst per map, and the slope of the
   median against the maps' cells.
 
-Times are process time (CPU), medians; each row first plans once untimed (the map's cost layer and
-landmark fields are built once per map, as in a running navigator: that time is ``prepare_s``). The
-slope is the least-squares fit of log(time) against log(cells). ``--plot DIR`` writes
+Times are process time (CPU) and wall time, medians; ``summary.checks`` puts each target beside the
+figures. Each row first plans once untimed (the map's cost layer and landmark fields are built once per
+map, as in a running navigator: that time is ``prepare_s``). The slope is the least-squares fit of log(time) against log(cells). ``--plot DIR`` writes
 ``planning_scale.png`` (log-log). ``--json`` prints one object.
 """
 
@@ -54,16 +54,17 @@ def _ms(times: list[float]) -> float:
     return 1e3 * statistics.median(times) if times else math.nan
 
 
-def _timed(fn: Any, fresh: bool = True) -> tuple[float, Any]:
-    """(process time, result) of ``fn()``; ``fresh``: without the grid planner's cost-to-goal fields of
-    earlier plans (each query timed as a first plan to its goal; the map's layer and landmarks stay)."""
+def _timed(fn: Any, fresh: bool = True) -> tuple[float, float, Any]:
+    """(process time, wall time, result) of ``fn()``; ``fresh``: without the grid planner's cost-to-goal
+    fields of earlier plans (each query timed as a first plan to its goal; the map's layer and landmarks
+    stay)."""
     if fresh:
         from gerona.planning import grid_astar
 
         grid_astar.clear_caches()
-    t = time.process_time()
+    t, w = time.process_time(), time.perf_counter()
     out = fn()
-    return time.process_time() - t, out
+    return time.process_time() - t, time.perf_counter() - w, out
 
 
 # ---------------------------------------------------------------------- random grids (one process each)
@@ -121,17 +122,19 @@ def size_worker(n: int, queries: int, runs: int) -> dict[str, Any]:
 
         corner = ((5, 5), (n - 6, n - 6))
         creq = req(*corner)
-        prep, _ = _timed(lambda r=creq, p=planner: p.plan(r))
-        times, res = [], None
+        prep, _, _ = _timed(lambda r=creq, p=planner: p.plan(r))
+        times, walls, res = [], [], None
         for _ in range(runs):
-            t, res = _timed(lambda r=creq, p=planner: p.plan(r))
+            t, wall, res = _timed(lambda r=creq, p=planner: p.plan(r))
             times.append(t)
+            walls.append(wall)
         ref = reference_cost(free, *corner, cc)
-        mid_times, mid_exp, mid_ok = [], [], 0
+        mid_times, mid_walls, mid_exp, mid_ok = [], [], [], 0
         for s, g in mids:
             mreq = req(s, g)
-            t, r = _timed(lambda r=mreq, p=planner: p.plan(r))
+            t, wall, r = _timed(lambda r=mreq, p=planner: p.plan(r))
             mid_times.append(t)
+            mid_walls.append(wall)
             mid_exp.append(r.expansions)
             if r.ok:
                 mid_ok += abs(r.cost - reference_cost(free, s, g, cc)) <= 1e-6 if n <= 1000 else 1
@@ -139,11 +142,13 @@ def size_worker(n: int, queries: int, runs: int) -> dict[str, Any]:
         out[key] = {
             "prepare_s": prep,
             "corner_s": statistics.median(times),
+            "corner_wall_s": statistics.median(walls),
             "corner_expansions": res.expansions,
             "corner_cost": res.cost,
             "optimal_cost": ref,
             "cost_matches": abs(res.cost - ref) <= 1e-6,
             "mid_s": statistics.median(mid_times),
+            "mid_wall_s": statistics.median(mid_walls),
             "mid_expansions": statistics.median(mid_exp),
             "mid_ok": mid_ok,
             "mid_queries": len(mids),
@@ -240,15 +245,16 @@ def real_map_rows(maps: list[str], queries: int) -> tuple[list[dict[str, Any]], 
                                    time_budget_s=5.0)  # fmt: skip
 
             creq = req(corner)
-            prep, _ = _timed(lambda p=planner, r=creq: p.plan(r))
+            prep, _, _ = _timed(lambda p=planner, r=creq: p.plan(r))
             row: dict[str, Any] = {"map": name, "cells": grid.width * grid.height, "planner": planner_name,
                                    "robot": robot_name, "prepare_s": prep}  # fmt: skip
             for label, qs in (("corner", [corner]), ("mid", mids)):
-                times, exps, ok, search = [], [], 0, []
+                times, walls, exps, ok, search = [], [], [], 0, []
                 for q in qs:
                     qreq = req(q)
-                    t, res = _timed(lambda p=planner, r=qreq: p.plan(r))
+                    t, wall, res = _timed(lambda p=planner, r=qreq: p.plan(r))
                     times.append(t)
+                    walls.append(wall)
                     if not res.ok:
                         row.setdefault("failures", []).append(f"{label}: {res.status.value}: {res.reason}")
                     exps.append(res.expansions)
@@ -258,6 +264,7 @@ def real_map_rows(maps: list[str], queries: int) -> tuple[list[dict[str, Any]], 
                     if label == "mid" and planner_name == "grid" and res.ok:
                         replans.append({"map": name, **replan(planner, req(q), res)})
                 row[label] = {"median_ms": _ms(times), "max_ms": 1e3 * max(times, default=math.nan),
+                              "median_wall_ms": _ms(walls), "max_wall_ms": 1e3 * max(walls, default=math.nan),
                               "success": ok, "queries": len(qs),
                               "median_expansions": statistics.median(exps) if exps else math.nan,
                               "median_search_ms": _ms(search)}  # fmt: skip
@@ -278,14 +285,16 @@ def replan(planner: Any, request: Any, first: Any) -> dict[str, Any]:
     ang = np.linspace(0, 2 * math.pi, 12, endpoint=False)
     pts = np.vstack([mid + r * np.column_stack((np.cos(ang), np.sin(ang))) for r in (0.0, 0.05, 0.1, 0.15)])
     layer = planner.cost_layer(request)
-    t_layer, new = _timed(lambda: layer.with_points(pts), fresh=False)
-    t_plan, res = _timed(lambda: planner.plan(dataclasses.replace(request, costmap=new)), fresh=False)
+    t_layer, w_layer, new = _timed(lambda: layer.with_points(pts), fresh=False)
+    t_plan, w_plan, res = _timed(lambda: planner.plan(dataclasses.replace(request, costmap=new)), fresh=False)
     # the reference: the same layer planned from nothing (side by side, same post-processing)
-    t_fresh, fresh = _timed(lambda: planner.plan(dataclasses.replace(request, costmap=new)))
+    t_fresh, w_fresh, fresh = _timed(lambda: planner.plan(dataclasses.replace(request, costmap=new)))
     return {
         "layer_ms": 1e3 * t_layer,
         "plan_ms": 1e3 * t_plan,
         "total_ms": 1e3 * (t_layer + t_plan),
+        "total_wall_ms": 1e3 * (w_layer + w_plan),
+        "fresh_plan_wall_ms": 1e3 * w_fresh,
         "search_ms": 1e3 * res.diagnostics["metrics"]["time_search_s"] if res.ok else None,
         "fresh_plan_ms": 1e3 * t_fresh,
         "fresh_search_ms": 1e3 * fresh.diagnostics["metrics"]["time_search_s"] if fresh.ok else None,
@@ -319,6 +328,7 @@ def summary(doc: dict[str, Any]) -> dict[str, Any]:
     if big:
         modes = ("no_corner_cutting", "corner_cutting")
         out["random2000_corner_s"] = {k: big[0][k]["corner_s"] for k in modes}
+        out["random2000_corner_wall_s"] = {k: big[0][k]["corner_wall_s"] for k in modes}
         out["random2000_mid_s"] = {k: big[0][k]["mid_s"] for k in modes}
         out["random2000_exact"] = all(big[0][k]["cost_matches"] for k in modes)
     huge = [r for r in rows if r["side"] == 4000]
@@ -328,10 +338,15 @@ def summary(doc: dict[str, Any]) -> dict[str, Any]:
     if wh:
         out["warehouse_median_ms"] = {f"{r['planner']}/{r['robot']}": {"corner": r["corner"]["median_ms"],
                                       "mid": r["mid"]["median_ms"]} for r in wh}  # fmt: skip
+        out["warehouse_median_wall_ms"] = {
+            f"{r['planner']}/{r['robot']}": {"corner": r["corner"]["median_wall_ms"],
+                                             "mid": r["mid"]["median_wall_ms"]} for r in wh
+        }  # fmt: skip
     rp = [r for r in doc["replans"] if r["map"] == "warehouse"]
     if rp:
         mid = [r for r in rp if not r.get("corner")]
         out["warehouse_replan_median_ms"] = statistics.median(r["total_ms"] for r in rp)
+        out["warehouse_replan_median_wall_ms"] = statistics.median(r["total_wall_ms"] for r in rp)
         out["warehouse_replan_worst_ms"] = max(r["total_ms"] for r in rp)
         out["warehouse_replan_mid_median_ms"] = statistics.median(r["total_ms"] for r in mid) if mid else None
         out["warehouse_replan_corner_ms"] = next((r["total_ms"] for r in rp if r.get("corner")), None)
@@ -349,6 +364,39 @@ def summary(doc: dict[str, Any]) -> dict[str, Any]:
         names = sorted(per_map)
         medians = [statistics.median(per_map[m]) for m in names]
         out[f"replan_slope_{tag}"] = slope([cells[m] for m in names], medians)
+    out["checks"] = checks(out)
+    return out
+
+
+def checks(summary: dict[str, Any]) -> dict[str, Any]:
+    """Each target of ``TARGETS`` beside what was measured (process time, wall time) and whether it holds:
+    every planner and robot on the warehouse, corner to corner and the median of the mid-distance queries;
+    the 2000² grid corner to corner in both corner modes with the exact cost; the median replan; the peak
+    memory at 4000²."""
+    out: dict[str, Any] = {}
+    if "warehouse_median_ms" in summary:
+        worst = max(max(v.values()) for v in summary["warehouse_median_ms"].values())
+        worst_wall = max(max(v.values()) for v in summary["warehouse_median_wall_ms"].values())
+        out["real_map_plan_ms"] = {"target": TARGETS["real_map_plan_ms"], "worst_median_ms": worst,
+                                   "worst_median_wall_ms": worst_wall,
+                                   "ok": worst <= TARGETS["real_map_plan_ms"]}  # fmt: skip
+    if "random2000_corner_s" in summary:
+        worst = max(summary["random2000_corner_s"].values())
+        worst_wall = max(summary["random2000_corner_wall_s"].values())
+        ok = worst <= TARGETS["random2000_s"] and summary["random2000_exact"]
+        out["random2000_s"] = {"target": TARGETS["random2000_s"], "worst_s": worst,
+                               "worst_wall_s": worst_wall, "exact": summary["random2000_exact"],
+                               "ok": ok}  # fmt: skip
+    if "warehouse_replan_median_ms" in summary:
+        med = summary["warehouse_replan_median_ms"]
+        out["replan_ms"] = {"target": TARGETS["replan_ms"], "median_ms": med,
+                            "median_wall_ms": summary["warehouse_replan_median_wall_ms"],
+                            "exact": summary["replans_exact"],
+                            "ok": med <= TARGETS["replan_ms"] and summary["replans_exact"]}  # fmt: skip
+    if "memory4000_mib" in summary:
+        mib = summary["memory4000_mib"]
+        out["memory4000_mib"] = {"target": TARGETS["memory4000_mib"], "peak_mib": mib,
+                                 "ok": mib <= TARGETS["memory4000_mib"]}  # fmt: skip
     return out
 
 
@@ -450,12 +498,14 @@ def _print(doc: dict[str, Any]) -> None:
         print(f"  {r['map']:<12}{r['planner']:<10}{r['robot']:<13} corner {c['median_ms']:7.1f} "
               f"({c['success']}/1)"
               f"  mid median {m['median_ms']:7.1f} max {m['max_ms']:7.1f} ({m['success']}/{m['queries']})"
+              f"  wall: corner {c['median_wall_ms']:7.1f} mid {m['median_wall_ms']:7.1f}"
               f"  prepare {r['prepare_s']:.2f} s")  # fmt: skip
     print("replans after one obstacle at the path's midpoint (grid, Summit XL; ms)")
     for r in doc["replans"]:
         tag = "corner" if r.get("corner") else "mid"
         print(f"  {r['map']:<12}{tag:<7} layer {r['layer_ms']:6.1f} plan {r['plan_ms']:6.1f} total "
-              f"{r['total_ms']:6.1f} (fresh plan {r['fresh_plan_ms']:6.1f})  expansions {r['expansions']} "
+              f"{r['total_ms']:6.1f} (fresh plan {r['fresh_plan_ms']:6.1f}; wall {r['total_wall_ms']:6.1f} / "
+              f"{r['fresh_plan_wall_ms']:6.1f})  expansions {r['expansions']} "
               f"(fresh {r['fresh_expansions']}, first {r['first_expansions']}, invalidated "
               f"{r['invalidated_cells']})  same cost: {r['cost_matches_fresh_plan']}")  # fmt: skip
     print("summary:", json.dumps(doc["summary"], default=float))
