@@ -131,3 +131,49 @@ def test_inscribed_radius_about_the_reference_point() -> None:
 def test_bad_settings_are_named(kw: dict, match: str) -> None:
     with pytest.raises(ConfigError, match=match):
         InflationParams(**kw)
+
+
+def test_updated_layers_reuse_the_arrays_of_layers_that_are_gone_and_stay_exact(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Updates take their arrays from the pool of layers that are gone, restoring only the windows where
+    those differed from the parent (`gerona.planning.inflation_buffers`): every updated layer equals a full
+    rebuild, a layer (or a view of its arrays) still alive never changes, and a chain of updates from one
+    parent keeps the pool at one set of arrays."""
+    import gc
+
+    from gerona.planning import inflation_buffers
+
+    monkeypatch.setattr(inflation_buffers, "POOL_MIN_CELLS", 0)
+    inflation_buffers.clear()
+    rng = np.random.default_rng(7)
+    data = (rng.random((90, 110)) < 0.02).astype(np.int8) * 100
+    grid = OccupancyGrid(data, RES)
+    p = InflationParams(inscribed_radius_m=0.15, inflation_radius_m=0.6, update_margin_m=0.8)
+    base = inflation_layer(grid, p)
+
+    def check(layer: InflationLayer) -> None:
+        full = InflationLayer.build(layer.grid, p)
+        assert (layer.obstacles == full.obstacles).all() and (layer.lethal == full.lethal).all()
+        np.testing.assert_allclose(layer.cost, full.cost)
+        exact = full.dist_m <= layer.exact_up_to_m
+        np.testing.assert_allclose(layer.dist_m[exact], full.dist_m[exact])
+
+    kept = base.with_points(np.array([[0.5, 0.5]]))
+    snapshot = [np.array(a) for a in (kept.grid.data, kept.obstacles, kept.dist_m, kept.cost, kept.lethal)]
+    view = base.with_points(np.array([[4.5, 3.5]])).cost.reshape(-1)  # the layer is gone, a view lives
+    view_copy = np.array(view)
+    for k in range(8):  # each layer dropped before the next: its arrays serve the next one
+        xy = np.array([[0.6 + 0.6 * k, 1.0 + 0.4 * k], [0.7 + 0.6 * k, 1.0 + 0.4 * k]])
+        layer = base.with_points(xy)
+        check(layer)
+        check(layer.with_points(xy + np.array([0.5, 0.0])))  # an update of an update
+        assert not np.shares_memory(layer.cost, kept.cost) and not np.shares_memory(layer.cost, view)
+        del layer
+        gc.collect()
+    alive = (kept.grid.data, kept.obstacles, kept.dist_m, kept.cost, kept.lethal)
+    for a, b in zip(alive, snapshot, strict=True):
+        assert (a == b).all()
+    assert (view == view_copy).all()
+    floats = inflation_buffers._POOL[(base.cost.shape, base.cost.dtype.str)]
+    assert len(floats) <= 8  # distances and costs of kept, the view's and the loop's chain: not 32

@@ -10,7 +10,8 @@ keeps the arrays of layers that are gone and hands them to the next update of th
   reused);
 * each array remembers which layer's array it copied (``source``, a weak reference) and the windows where it
   was changed since: the next copy of the same source restores those windows only, so an update costs its
-  window, not the map. Any other source is copied whole (into pages already in memory).
+  window, not the map. Any other source is copied whole (into pages already in memory). A pooled array that
+  is reused changes, so the arrays copied from it forget it as their source.
 
 Arrays of grids below :data:`POOL_MIN_CELLS` are allocated as before; at most :data:`POOL_MAX_IDLE_BYTES`
 of free arrays are kept.
@@ -74,6 +75,7 @@ def copy_with_window(parent: np.ndarray, window: Window) -> np.ndarray:
         entry = _Entry(np.array(parent))
         entries.append(entry)
     else:
+        _forget_copies_of(entry.array)  # it changes: arrays copied from it copy it no longer
         entry.array.setflags(write=True)
         if same is not None:
             for y0, x0, y1, x1 in entry.windows:
@@ -83,6 +85,14 @@ def copy_with_window(parent: np.ndarray, window: Window) -> np.ndarray:
     entry.source = weakref.ref(parent)
     entry.windows = [window]
     return entry.array
+
+
+def _forget_copies_of(array: np.ndarray) -> None:
+    """The pooled arrays copied from ``array`` (itself pooled, about to be reused) lose their source."""
+    for entries in _POOL.values():
+        for e in entries:
+            if e.source() is array:
+                e.source = _dead
 
 
 def _trim() -> None:
