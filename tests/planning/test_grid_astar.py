@@ -255,3 +255,27 @@ def test_windowed_rounds_stay_exact(seed: int) -> None:
         assert res.ok and res.cost == pytest.approx(ref, abs=1e-9)
         x0, x1, y0, y1 = res.diagnostics["window"]
         assert (x1 - x0) * (y1 - y0) < 300 * 300  # the search did not need the whole map
+
+
+def test_a_raw_path_that_is_output_is_the_spline_through_its_cells() -> None:
+    """The search hands the post-processor its cell path as a polyline (no spline through every cell);
+    where the raw path is the output (``smooth`` off) it is the `Path` of those points, curvature and all,
+    and the figures of the raw plan are the same as from that path."""
+    from gerona.path import Path
+    from gerona.planning.metrics import path_metrics
+
+    occ = np.zeros((30, 40), dtype=bool)
+    occ[5:25, 20] = True
+    grid = OccupancyGrid.from_array(occ, 0.1)
+    req = PlanRequest(Pose2D(0.5, 1.5, 0.0), Pose2D(3.5, 1.2, 0.0), grid=grid, goal_tolerance_m=0.05)
+    raw = GridPlanner({"smooth": False}).plan(req)
+    seg = raw.path[0]
+    ref = Path(np.asarray(seg.xy))
+    np.testing.assert_allclose(seg.kappa, ref.kappa)
+    np.testing.assert_allclose(seg.theta, ref.theta)
+    assert np.abs(np.asarray(seg.kappa)).max() > 0.1  # it turns round the wall's end
+    smooth = GridPlanner().plan(req)
+    m = smooth.diagnostics["metrics"]
+    ref_m = path_metrics(raw.path, GridPlanner().cost_layer(req))
+    assert m["raw_length_m"] == pytest.approx(ref_m["length_m"])
+    assert m["raw_min_clearance_m"] == pytest.approx(ref_m["min_clearance_m"])
