@@ -496,7 +496,10 @@ def _polyline(xy: np.ndarray, frame: str) -> Path:
     d = np.diff(xy, axis=0)
     s = np.concatenate(([0.0], np.cumsum(np.hypot(d[:, 0], d[:, 1]))))
     chord = np.arctan2(d[:, 1], d[:, 0])
-    theta = np.unwrap(np.append(chord, chord[-1]))
+    turn = np.diff(chord)
+    turn -= 2.0 * math.pi * np.round(turn / (2.0 * math.pi))  # unwrapped (a cell path never turns back)
+    theta = np.concatenate((chord[:1], chord[0] + np.cumsum(turn)))
+    theta = np.append(theta, theta[-1])
     return Path.from_trusted_arrays(xy, s, theta, np.zeros(len(xy)), forward=True, frame=frame)
 
 

@@ -447,7 +447,7 @@ def field_search(
         field = entry[1]
         old = field.layer()
         if old is not layer:
-            boxes = old.changed_boxes(layer) if old is not None else None
+            boxes = old.changed_boxes(layer, costs_only=True) if old is not None else None
             cells = changed_cells((field.free, field.obst, field.cost), graph[:3], boxes, shape)
             changed = len(cells)
             field.update(graph, cells)

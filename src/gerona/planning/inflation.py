@@ -162,6 +162,7 @@ class InflationLayer:
         *,
         parent: InflationLayer | None = None,
         window: tuple[int, int, int, int] | None = None,
+        cost_window: tuple[int, int, int, int] | None = None,
     ) -> None:
         self.grid, self.params = grid, params
         self.obstacles = _readonly(obstacles)
@@ -171,9 +172,14 @@ class InflationLayer:
         self._parent = weakref.ref(parent) if parent is not None else None
         #: (y0, x0, y1, x1): the cells where this layer may differ from its parent (None: anywhere)
         self.window = window if parent is not None else None
-        if parent is not None and window is not None:  # only the window changed: copy, recompute it
-            y0, x0, y1, x1 = window
-            cost, lethal = copy_with_window(parent.cost, window), copy_with_window(parent.lethal, window)
+        #: the part of ``window`` where the obstacles, the lethal zone and the cost may differ from the
+        #: parent's (within the inflation radius of the marked cells: beyond it the distances that shrank
+        #: stay above the radius)
+        self.cost_window = (cost_window or window) if parent is not None else None
+        if parent is not None and self.cost_window is not None:  # only the window changed: recompute it
+            y0, x0, y1, x1 = self.cost_window
+            cost = copy_with_window(parent.cost, self.cost_window)
+            lethal = copy_with_window(parent.lethal, self.cost_window)
             cost[y0:y1, x0:x1] = self._cost(grid.data[y0:y1, x0:x1], dist_m[y0:y1, x0:x1])
             lethal[y0:y1, x0:x1] = dist_m[y0:y1, x0:x1] <= params.inscribed_radius_m + _EPS_M
         else:
@@ -281,15 +287,22 @@ class InflationLayer:
         local[ys - y0, xs - x0] = False
         dist = copy_with_window(self.dist_m, (y0, x0, y1, x1))
         near = ndimage.distance_transform_edt(local) * res
+        reach = math.ceil(self.params.radius_m / res) + 1
+        by0, bx0, by1, bx1 = box
+        costs = (max(y0, by0 - reach), max(x0, bx0 - reach), min(y1, by1 + reach), min(x1, bx1 + reach))
         dist[y0:y1, x0:x1] = np.minimum(dist[y0:y1, x0:x1], near)
         whole = (y0, x0, y1, x1) == (0, 0, h, w)
         exact = self.exact_up_to_m if whole else min(self.exact_up_to_m, margin)
-        return InflationLayer(grid, self.params, obstacles, dist, exact, parent=self, window=(y0, x0, y1, x1))
+        return InflationLayer(grid, self.params, obstacles, dist, exact, parent=self, window=(y0, x0, y1, x1),
+                              cost_window=costs)  # fmt: skip
 
-    def changed_boxes(self, other: InflationLayer) -> list[tuple[int, int, int, int]] | None:
-        """The windows (y0, x0, y1, x1) outside which this layer and ``other`` are equal: those of the
-        updates between each and their nearest common ancestor (`lineage`); None if they have none alive
-        (or an update of unknown extent lies between)."""
+    def changed_boxes(
+        self, other: InflationLayer, costs_only: bool = False
+    ) -> list[tuple[int, int, int, int]] | None:
+        """The windows (y0, x0, y1, x1) outside which this layer and ``other`` are equal (``costs_only``:
+        their obstacles, lethal zones and costs): those of the updates between each and their nearest
+        common ancestor (`lineage`); None if they have none alive (or an update of unknown extent lies
+        between)."""
         mine = self.lineage()
         theirs = other.lineage()
         ids = {id(layer): i for i, layer in enumerate(mine)}
@@ -299,6 +312,8 @@ class InflationLayer:
         between = mine[: ids[id(theirs[j])]] + theirs[:j]
         if any(layer.window is None for layer in between):
             return None
+        if costs_only:
+            return [layer.cost_window for layer in between if layer.cost_window is not None]
         return [layer.window for layer in between if layer.window is not None]
 
     # ------------------------------------------------------------------ queries (world points)
