@@ -189,9 +189,10 @@ def bounded_field(
     """(distances of a symmetric CSR ``graph`` of grid cells from the ``sources`` cells, the bound F):
     exact where the search towards ``target`` settled them, a lower bound beyond (see `_csr_field`)."""
     out = np.full(graph.shape[0], np.inf)
+    # the graph's index arrays as they are (int32 below 2³¹ entries): a conversion to int64 copied the
+    # ≈ 3 M edges of a warehouse heuristic graph on every plan
     limit = _csr_field(
-        graph.indptr.astype(np.int64, copy=False), graph.indices.astype(np.int64, copy=False),
-        graph.data.astype(np.float64, copy=False), int(width), float(cell_m),
+        graph.indptr, graph.indices, graph.data.astype(np.float64, copy=False), int(width), float(cell_m),
         np.asarray(sources, dtype=np.int64), int(target), float(alpha), float(beta), out,
     )  # fmt: skip
     return out, float(limit)
@@ -210,6 +211,8 @@ def ready() -> None:
     free = np.ones((3, 3), bool)
     for factor in (None, np.ones((3, 3))):
         Landmarks(free, factor, False, 1.0, 1)
-    graph = csr_matrix((np.ones(2), np.array([1, 0]), np.array([0, 1, 2])), shape=(2, 2))
-    bounded_field(graph, 2, 1.0, np.array([0]), 1, 1.5, 1.0)
+    for itype in (np.int32, np.int64):  # scipy's index type: int32 below 2³¹ entries
+        graph = csr_matrix((np.ones(2), np.array([1, 0], itype), np.array([0, 1, 2], itype)), shape=(2, 2))
+        graph.indices, graph.indptr = graph.indices.astype(itype), graph.indptr.astype(itype)
+        bounded_field(graph, 2, 1.0, np.array([0]), 1, 1.5, 1.0)
     _READY.append(True)
