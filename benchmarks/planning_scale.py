@@ -22,8 +22,9 @@
 
 Times are process time (CPU) and wall time, medians; ``summary.checks`` puts each target beside the
 figures. Each row first plans once untimed (the map's cost layer and landmark fields are built once per
-map, as in a running navigator: that time is ``prepare_s``). The slope is the least-squares fit of log(time) against log(cells). ``--plot DIR`` writes
-``planning_scale.png`` (log-log). ``--json`` prints one object.
+map, as in a running navigator: that time is ``prepare_s``). The slope is the least-squares fit of
+log(time) against log(cells). ``--plot DIR`` writes ``planning_scale.png`` (log-log). ``--json`` prints
+one object.
 """
 
 from __future__ import annotations
