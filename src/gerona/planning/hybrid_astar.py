@@ -44,6 +44,56 @@ class _Outcome:
     diagnostics: dict[str, Any] = field(default_factory=dict)
 
 
+@dataclass
+class _SearchState:
+    """The counters and candidates of one search."""
+
+    expansions: int = 0
+    shots_tried: int = 0
+    shots_ok: int = 0
+    lazy: int = 0
+    last_shot: int = -(10**9)
+    shot_h2: float = math.inf
+    backoff: int = 1
+    best: tuple[float, int, Any] | None = None
+    map_cands: list[tuple[float, float, int]] = field(default_factory=list)
+    shot_cands: list[tuple[float, int, Any]] = field(default_factory=list)
+    status: PlanStatus = PlanStatus.NO_PATH_FOUND
+    reason: str = ""
+
+
+@dataclass
+class _Nodes:
+    """The search's nodes as parallel lists (pose, cost, parent, primitive, direction, steering index, bin
+    key, 2-D heuristic, whether the curve bound was looked at), the cheapest cost per bin and the open
+    list."""
+
+    X: list[float]
+    Y: list[float]
+    TH: list[float]
+    G: list[float]
+    PAR: list[int]
+    PRIM: list[int]
+    DIR: list[int]
+    STEER: list[int]
+    KEY: list[int]
+    H2D: list[float]
+    EVAL: list[bool]
+    best_g: dict[int, float]
+    heap: list[tuple[float, float, int]]
+
+    @classmethod
+    def at_start(cls, search: _HybridAStar) -> _Nodes:
+        """The start node alone, in the open list."""
+        sx, sy, sth = search.start
+        hinv = 1.0 / search.h_res_m
+        h2 = search.hfield[int(sy * hinv) * search.h_field.shape[1] + int(sx * hinv)]
+        steer = search.p.steer_samples // 2 if not search.unicycle else 0
+        w = search.p.heuristic_weight
+        return cls([sx], [sy], [sth], [0.0], [-1], [-1], [0], [steer], [-1], [h2], [False], {-1: 0.0},
+                   [(w * h2, w * h2, 0)])  # fmt: skip
+
+
 class _HybridAStar:
     """One search in the grid's local frame (see :mod:`gerona.planning.kinematic`): build per request,
     :meth:`run` once."""
@@ -68,6 +118,7 @@ class _HybridAStar:
         goal_values: np.ndarray | None,
         deadline: float,
         cost: tuple[Any, float, int] | None = None,
+        turns: Any = None,
     ) -> None:
         self.p, self.checker, self.start, self.goal_pose = p, checker, start, goal_pose
         self.goal_map: Any = request.goal if goal_pose is None else None
@@ -86,6 +137,14 @@ class _HybridAStar:
         self.nh_range = p.nonholonomic_range_m
         if self.nh_range is None:
             self.nh_range = max(3.5 * self.r_min, 10.0 * step_m)
+        self.nh_kw: dict[str, Any] = {
+            "allow_reverse": self.allow_reverse,
+            "penalty_backward": p.penalty_backward,
+            "switch_min_m": (p.penalty_turn - 1.0) * step_m,
+        }
+        self.hfield: list[float] = h_field.ravel().tolist()
+        #: the free turns on the spot of a pose (`TurnChecker`), or None: only the sampled checks
+        self.turns: Any = turns
 
     def _goal_heading_ok(self, x: float, y: float, th: float) -> bool:
         """A pose at the goal position meets the goal heading: within the tolerance, or (a unicycle) after a
@@ -147,164 +206,206 @@ class _HybridAStar:
                 return costs[k] + self._path_cost(xs, ys), paths[k]
         return None
 
-    def run(self) -> _Outcome:  # one hot loop, kept in one piece for speed
-        p, ch, goal = self.p, self.checker, self.goal_pose
-        clear, cinv, cw, chh = ch.clear, ch.clear_inv_res, ch.clear_w, ch.clear_h
-        hfield, hinv, hw = self.h_field.ravel().tolist(), 1.0 / self.h_res_m, self.h_field.shape[1]
-        binv, nh, two_pi = 1.0 / self.cell_m, p.heading_bins, 2.0 * math.pi
-        nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, p.heuristic_weight
-        size_x, size_y = ch.size_x, ch.size_y
-        unicycle, n_steer = self.unicycle, self.motion.n_steer
-        use_nh = p.nonholonomic_heuristic and goal is not None and not unicycle
+    def run(self) -> _Outcome:
+        """Expand the lattice until the goal is reached, the open list runs dry or a limit is met."""
+        p, goal, nodes = self.p, self.goal_pose, _Nodes.at_start(self)
+        use_nh = p.nonholonomic_heuristic and goal is not None and not self.unicycle
         shots = p.analytic_expansion and goal is not None
-        tol2, tol_rad = self.tol_m**2, self.tol_rad
-        oversearch, max_exp = p.oversearch_distance_m, p.max_expansions
-        steer_change, prims = self.steer_change, self.prims
-        costs, cost_inv, cost_w = self.cost if self.cost is not None else (None, 0.0, 0)
+        w, oversearch, max_exp = p.heuristic_weight, p.oversearch_distance_m, p.max_expansions
         heappush, heappop, perf = heapq.heappush, heapq.heappop, time.perf_counter
-        nh_kw: dict[str, Any] = {"allow_reverse": self.allow_reverse, "penalty_backward": p.penalty_backward,
-                 "switch_min_m": (p.penalty_turn - 1.0) * self.step_m}  # fmt: skip
-        # node storage (parallel lists); H2D: the 2-D field value, EVAL: the curve bound has been looked at
-        sx, sy, sth = self.start
-        X, Y, TH, G = [sx], [sy], [sth], [0.0]
-        PAR, PRIM, DIR, STEER, KEY = [-1], [-1], [0], [p.steer_samples // 2 if not unicycle else 0], [-1]
-        H2D, EVAL = [hfield[int(sy * hinv) * hw + int(sx * hinv)]], [False]
-        best_g: dict[int, float] = {-1: 0.0}
-        heap = [(w * H2D[0], w * H2D[0], 0)]
-        expansions = shots_tried = shots_ok = lazy = 0
-        last_shot, shot_h2, backoff = -(10**9), math.inf, 1
-        best: tuple[float, int, Any] | None = None
-        map_cands: list[tuple[float, float, int]] = []
-        shot_cands: list[tuple[float, int, Any]] = []
-        status, reason = PlanStatus.NO_PATH_FOUND, ""
+        st = _SearchState()
+        heap = nodes.heap
         while heap:
             f, hf, nid = heappop(heap)
             if nid < 0:  # a shot's solution, under f = cost / w: no open node promises less
-                cand = shot_cands[-nid - 1]
-                best = cand if best is None or cand[0] < best[0] else best
+                cand = st.shot_cands[-nid - 1]
+                st.best = cand if st.best is None or cand[0] < st.best[0] else st.best
                 if oversearch == 0.0:
                     break
                 continue
-            g = G[nid]
-            if g > best_g[KEY[nid]]:
+            g = nodes.G[nid]
+            if g > nodes.best_g[nodes.KEY[nid]]:
                 continue  # a cheaper node took this bin
-            if best is not None and f > best[0] + oversearch:
+            if st.best is not None and f > st.best[0] + oversearch:
                 break
-            x, y, th, pd, h2 = X[nid], Y[nid], TH[nid], DIR[nid], H2D[nid]
-            if use_nh and goal is not None and not EVAL[nid]:
-                EVAL[nid] = True  # lazy: the (costly) curve bound only for nodes that reach the top
-                if h2 < self.nh_range:
-                    lazy += 1
-                    hn = w * max(h2, nonholonomic_lower_bound((x, y, th), goal, self.r_min, pd, **nh_kw))
-                    if hn > hf + 1e-9:
-                        heappush(heap, (g + hn, hn, nid))
-                        continue
-            expansions += 1
-            if not expansions & 15 and perf() > self.deadline:
-                status, reason = PlanStatus.TIMEOUT, f"time budget exhausted after {expansions} expansions"
+            if use_nh and not nodes.EVAL[nid] and self._lazy_bound(nodes, nid, hf, st):
+                continue
+            st.expansions += 1
+            if not st.expansions & 15 and perf() > self.deadline:
+                st.status = PlanStatus.TIMEOUT
+                st.reason = f"time budget exhausted after {st.expansions} expansions"
                 break
-            if max_exp is not None and expansions > max_exp:
-                reason = f"expansion limit max_expansions={max_exp} reached"
+            if max_exp is not None and st.expansions > max_exp:
+                st.reason = f"expansion limit max_expansions={max_exp} reached"
                 break
             if goal is None:
-                assert self.goal_values is not None, "a goal map's values"
-                v = self.goal_values[int(y / ch.res), int(x / ch.res)]
-                if math.isfinite(v):
-                    map_cands.append((-v if self.goal_map.prefer == "value" else 0.0, g, nid))
-                    if len(map_cands) >= self.goal_map.min_candidates:
-                        break
-            elif (x - goal[0]) ** 2 + (y - goal[1]) ** 2 <= tol2 and self._goal_heading_ok(x, y, th):
-                shot = self._shot(x, y, th, pd) if nid == 0 else None  # at the start: go to the exact goal
-                turn = wrap_angle(goal[2] - th)
-                extra = rotation_cost(p, turn) if unicycle and abs(turn) > tol_rad else 0.0
-                cand = (shot[0], 0, shot[1]) if shot is not None else (g + extra, nid, None)
-                best = cand if best is None or cand[0] < best[0] else best
+                if self._map_goal(nodes, nid, st):
+                    break
+            elif self._pose_goal(nodes, nid, st):
                 if oversearch == 0.0:
                     break
                 continue
-            elif (
-                shots
-                and h2 <= self.shot_distance_m
-                and (h2 < shot_h2 - self.step_m or expansions - last_shot >= p.shot_interval * backoff)
-            ):
-                last_shot, shot_h2, shots_tried = expansions, min(shot_h2, h2), shots_tried + 1
-                shot = self._shot(x, y, th, pd)
-                if shot is None:
-                    backoff = min(_MAX_BACKOFF, 2 * backoff)
-                else:
-                    shots_ok += 1
-                    # the solution waits in the open list under f = cost / w: it is taken once no node's
-                    # f = g + w·h is lower, i.e. its cost is within w × (w × the optimum) — at once
-                    # unless a node close to the goal promises clearly better
-                    shot_cands.append((g + shot[0], nid, shot[1]))
-                    heappush(heap, ((g + shot[0]) / w, -1.0, -len(shot_cands)))
-            c, s = math.cos(th), math.sin(th)
-            last_steer = STEER[nid]
-            sc_row = steer_change[last_steer]
-            after_turn = last_steer >= n_steer
-            for prim in prims:
-                d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi, plen, rot, _ = prim
-                if rot and after_turn:
-                    continue  # never two turns on the spot in a row
-                nx, ny, nth = x + c * ex - s * ey, y + s * ex + c * ey, th + eth
-                if not (0.0 <= nx < size_x and 0.0 <= ny < size_y):
+            elif shots and self._shot_due(nodes.H2D[nid], st):
+                self._try_shot(nodes, nid, st, heappush, w)
+            self._expand(nodes, nid)
+        return self._outcome(nodes, st)
+
+    def _lazy_bound(self, nodes: _Nodes, nid: int, hf: float, st: _SearchState) -> bool:
+        """Look at the (costly) curve bound of a node once, when it first reaches the top of the open list;
+        True if it raised the node's f (the node went back into the open list)."""
+        nodes.EVAL[nid] = True
+        h2 = nodes.H2D[nid]
+        if h2 >= self.nh_range:
+            return False
+        assert self.goal_pose is not None, "a pose goal"
+        st.lazy += 1
+        pose = (nodes.X[nid], nodes.Y[nid], nodes.TH[nid])
+        bound = nonholonomic_lower_bound(pose, self.goal_pose, self.r_min, nodes.DIR[nid], **self.nh_kw)
+        hn = self.p.heuristic_weight * max(h2, bound)
+        if hn > hf + 1e-9:
+            heapq.heappush(nodes.heap, (nodes.G[nid] + hn, hn, nid))
+            return True
+        return False
+
+    def _map_goal(self, nodes: _Nodes, nid: int, st: _SearchState) -> bool:
+        """Record node ``nid`` as a candidate if it lies on a goal-map cell; True once there are enough."""
+        assert self.goal_values is not None, "a goal map's values"
+        v = self.goal_values[int(nodes.Y[nid] / self.checker.res), int(nodes.X[nid] / self.checker.res)]
+        if not math.isfinite(v):
+            return False
+        st.map_cands.append((-v if self.goal_map.prefer == "value" else 0.0, nodes.G[nid], nid))
+        return len(st.map_cands) >= self.goal_map.min_candidates
+
+    def _pose_goal(self, nodes: _Nodes, nid: int, st: _SearchState) -> bool:
+        """Whether node ``nid`` meets the pose goal (position and heading tolerance); if so it becomes a
+        candidate (from the start itself: a shot to the exact goal)."""
+        x, y, th, g = nodes.X[nid], nodes.Y[nid], nodes.TH[nid], nodes.G[nid]
+        goal = self.goal_pose
+        assert goal is not None, "a pose goal"
+        if (x - goal[0]) ** 2 + (y - goal[1]) ** 2 > self.tol_m**2 or not self._goal_heading_ok(x, y, th):
+            return False
+        shot = self._shot(x, y, th, nodes.DIR[nid]) if nid == 0 else None  # at the start: the exact goal
+        turn = wrap_angle(goal[2] - th)
+        extra = rotation_cost(self.p, turn) if self.unicycle and abs(turn) > self.tol_rad else 0.0
+        cand = (shot[0], 0, shot[1]) if shot is not None else (g + extra, nid, None)
+        st.best = cand if st.best is None or cand[0] < st.best[0] else st.best
+        return True
+
+    def _shot_due(self, h2: float, st: _SearchState) -> bool:
+        """A shot is tried within ``shot_distance_m`` of the goal: whenever the search is closer to it than at
+        any shot before, else every ``shot_interval`` expansions (stretched by failures)."""
+        if h2 > self.shot_distance_m:
+            return False
+        due = st.expansions - st.last_shot >= self.p.shot_interval * st.backoff
+        return h2 < st.shot_h2 - self.step_m or due
+
+    def _try_shot(self, nodes: _Nodes, nid: int, st: _SearchState, heappush: Any, w: float) -> None:
+        """Try an analytic shot from node ``nid``; a free one waits in the open list under f = cost / w."""
+        st.last_shot, st.shot_h2 = st.expansions, min(st.shot_h2, nodes.H2D[nid])
+        st.shots_tried += 1
+        shot = self._shot(nodes.X[nid], nodes.Y[nid], nodes.TH[nid], nodes.DIR[nid])
+        if shot is None:
+            st.backoff = min(_MAX_BACKOFF, 2 * st.backoff)
+            return
+        st.shots_ok += 1
+        # taken once no node's f = g + w·h is lower, i.e. its cost is within w × (w × the optimum) — at
+        # once unless a node close to the goal promises clearly better
+        g = nodes.G[nid]
+        st.shot_cands.append((g + shot[0], nid, shot[1]))
+        heappush(nodes.heap, ((g + shot[0]) / w, -1.0, -len(st.shot_cands)))
+
+    def _expand(self, nodes: _Nodes, nid: int) -> None:  # the hot loop: locals bound for speed
+        """Push the successors of node ``nid`` that are new or cheaper in their bin and collision-free."""
+        ch = self.checker
+        clear, cinv, cw, chh = ch.clear, ch.clear_inv_res, ch.clear_w, ch.clear_h
+        hfield, hinv, hw = self.hfield, 1.0 / self.h_res_m, self.h_field.shape[1]
+        binv, nh, two_pi = 1.0 / self.cell_m, self.p.heading_bins, 2.0 * math.pi
+        nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, self.p.heuristic_weight
+        size_x, size_y = ch.size_x, ch.size_y
+        costs, cost_inv, cost_w = self.cost if self.cost is not None else (None, 0.0, 0)
+        best_g, heap, push = nodes.best_g, nodes.heap, heapq.heappush
+        X, Y, TH, G, PAR, PRIM, DIR, STEER, KEY, H2D, EVAL = (
+            nodes.X, nodes.Y, nodes.TH, nodes.G, nodes.PAR, nodes.PRIM, nodes.DIR, nodes.STEER, nodes.KEY,
+            nodes.H2D, nodes.EVAL,
+        )  # fmt: skip
+        x, y, th, g, pd = X[nid], Y[nid], TH[nid], G[nid], DIR[nid]
+        c, s = math.cos(th), math.sin(th)
+        last_steer = STEER[nid]
+        sc_row = self.steer_change[last_steer]
+        after_turn = last_steer >= self.motion.n_steer
+        free_turn = None
+        for prim in self.prims:
+            d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi, plen, rot, _ = prim
+            if rot and after_turn:
+                continue  # never two turns on the spot in a row
+            nx, ny, nth = x + c * ex - s * ey, y + s * ex + c * ey, th + eth
+            if not (0.0 <= nx < size_x and 0.0 <= ny < size_y):
+                continue
+            nd = d or pd
+            cell = int(ny * binv) * nxb + int(nx * binv)
+            key = (cell * nh + int((nth % two_pi) * hb) % nh) * 2 + (nd < 0)
+            g2 = g + cost + sc_row[si] + (sw_extra if pd and d and d != pd else 0.0)
+            if costs is not None and plen:
+                g2 += plen * costs[int(ny * cost_inv) * cost_w + int(nx * cost_inv)]
+            old = best_g.get(key)
+            if old is not None and old <= g2:
+                continue
+            # one look-up proves the whole motion free in open space; else check its sample poses
+            fx, fy = (x + c * bx - s * by) * cinv + 1.0, (y + s * bx + c * by) * cinv + 1.0
+            if not (0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep):
+                if rot and self.turns is not None:
+                    if free_turn is None:
+                        free_turn = self.turns.free_range(x, y, th)
+                    if not (free_turn[1] <= eth <= free_turn[0]) and not ch.arc_free(x, y, th, probe):
+                        continue
+                elif not ch.arc_free(x, y, th, probe):
                     continue
-                nd = d or pd
-                key = ((int(ny * binv) * nxb + int(nx * binv)) * nh + int((nth % two_pi) * hb) % nh) * 2 + (
-                    nd < 0
-                )
-                g2 = g + cost + sc_row[si] + (sw_extra if pd and d and d != pd else 0.0)
-                if costs is not None and plen:
-                    g2 += plen * costs[int(ny * cost_inv) * cost_w + int(nx * cost_inv)]
-                old = best_g.get(key)
-                if old is not None and old <= g2:
-                    continue
-                # one look-up proves the whole motion free in open space; else check its sample poses
-                fx, fy = (x + c * bx - s * by) * cinv + 1.0, (y + s * bx + c * by) * cinv + 1.0
-                if not (
-                    0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep
-                ) and not ch.arc_free(x, y, th, probe):
-                    continue
-                h2n = hfield[int(ny * hinv) * hw + int(nx * hinv)]
-                if h2n == math.inf:
-                    continue
-                best_g[key] = g2
-                X.append(nx)
-                Y.append(ny)
-                TH.append(nth)
-                G.append(g2)
-                PAR.append(nid)
-                PRIM.append(pi)
-                DIR.append(nd)
-                STEER.append(si)
-                KEY.append(key)
-                H2D.append(h2n)
-                EVAL.append(False)
-                heappush(heap, (g2 + w * h2n, w * h2n, len(X) - 1))
-        diag: dict[str, Any]
-        diag = {"expansions": expansions, "nodes": len(X), "shots_tried": shots_tried, "shots_ok": shots_ok,
-                "curve_bounds": lazy}  # fmt: skip
-        if map_cands:
-            _, g, nid = min(map_cands)
+            h2n = hfield[int(ny * hinv) * hw + int(nx * hinv)]
+            if h2n == math.inf:
+                continue
+            best_g[key] = g2
+            X.append(nx)
+            Y.append(ny)
+            TH.append(nth)
+            G.append(g2)
+            PAR.append(nid)
+            PRIM.append(pi)
+            DIR.append(nd)
+            STEER.append(si)
+            KEY.append(key)
+            H2D.append(h2n)
+            EVAL.append(False)
+            push(heap, (g2 + w * h2n, w * h2n, len(X) - 1))
+
+    def _outcome(self, nodes: _Nodes, st: _SearchState) -> _Outcome:
+        """The search's result: the cheapest candidate's samples, or why there is none."""
+        diag: dict[str, Any] = {
+            "expansions": st.expansions,
+            "nodes": len(nodes.X),
+            "shots_tried": st.shots_tried,
+            "shots_ok": st.shots_ok,
+            "curve_bounds": st.lazy,
+        }
+        best = st.best
+        if st.map_cands:
+            _, g, nid = min(st.map_cands)
             best = (g, nid, None)
-            diag["goal_candidates"] = len(map_cands)
-        first = min(shot_cands, key=lambda c: c[0]) if shot_cands else None
+            diag["goal_candidates"] = len(st.map_cands)
+        first = min(st.shot_cands, key=lambda c: c[0]) if st.shot_cands else None
         if first is not None and (best is None or first[0] < best[0]):  # stopped before it was popped
             best = first
         if best is None:
-            why = (
-                reason
-                or f"open list exhausted after {expansions} expansions: no collision-free way to the goal"
+            why = st.reason or (
+                f"open list exhausted after {st.expansions} expansions: no collision-free way to the goal"
             )
-            return _Outcome(status, why, expansions, diagnostics=diag)
+            return _Outcome(st.status, why, st.expansions, diagnostics=diag)
         cost, nid, shot = best
         diag["goal_reached_by"] = "analytic shot" if shot is not None else ("lattice" if nid else "start")
         how = "an analytic curve shot" if shot is not None else "the lattice"
-        note = " (time budget exhausted; best candidate so far)" if status is PlanStatus.TIMEOUT else ""
-        why = f"goal reached via {how} after {expansions} expansions{note}"
-        return _Outcome(
-            PlanStatus.SUCCESS, why, expansions, cost, self._samples(nid, shot, X, Y, TH, PAR, PRIM), diag
-        )
+        note = " (time budget exhausted; best candidate so far)" if st.status is PlanStatus.TIMEOUT else ""
+        why = f"goal reached via {how} after {st.expansions} expansions{note}"
+        samples = self._samples(nid, shot, nodes.X, nodes.Y, nodes.TH, nodes.PAR, nodes.PRIM)
+        return _Outcome(PlanStatus.SUCCESS, why, st.expansions, cost, samples, diag)
 
     def _samples(self, nid: int, shot: Any, X: list[float], Y: list[float], TH: list[float],
                  PAR: list[int], PRIM: list[int]) -> Samples:  # fmt: skip

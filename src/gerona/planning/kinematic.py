@@ -42,7 +42,7 @@ import math
 import time
 import weakref
 from array import array
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
 import numpy as np
@@ -204,9 +204,31 @@ class KinematicPlanner(Planner):
             ConfigError: unknown or invalid options, no grid, or an unusable robot model.
         """
         t0, c0 = time.perf_counter(), time.process_time()
+        ctx = self._context(request)
+
+        def result(status: PlanStatus, reason: str, **kw: Any) -> PlanResult:
+            ctx.diag["time_total_s"] = time.perf_counter() - t0
+            return PlanResult(status, reason=reason, time_s=ctx.diag["time_total_s"], planner=self.name,
+                              diagnostics=ctx.diag, **kw)  # fmt: skip
+
+        ends = self._ends(request, ctx, t0)
+        if isinstance(ends, tuple):
+            return result(*ends)
+        out = self._search(request, ctx, ends).run()
+        ctx.diag.update(out.diagnostics)
+        if out.samples is None:
+            return result(out.status, out.reason, expansions=out.expansions)
+        raw = _to_sequence(out.samples, ctx.grid.origin, ctx.grid.frame)
+        if raw is None:
+            why = out.reason + " (the start already meets the goal: no motion, no path)"
+            return result(PlanStatus.SUCCESS, why, expansions=out.expansions, cost=out.cost)
+        seq = self._shape(request, ctx, raw, time.process_time() - c0)
+        return result(PlanStatus.SUCCESS, out.reason, path=seq, expansions=out.expansions, cost=out.cost)
+
+    def _context(self, request: PlanRequest) -> _Context:
+        """The request's settings, layer, lattice and cached checker and heuristic graph."""
         p = self._effective_params(request)
         grid = request_grid(request, "kinematic planner")
-        diag: dict[str, Any]
         robot, diag = request.robot, {}
         if robot is None:
             from gerona.robots.presets import get_preset
@@ -215,11 +237,9 @@ class KinematicPlanner(Planner):
         model = _motion_model(p, robot)
         res = grid.resolution
         layer = request_layer(request, grid, p, robot, p.unknown_is_occupied)
-        kappa_max = None
-        if model == "car":
-            kappa_max = _car_kappa_max(robot)
-            radius = (1.0 + p.turning_radius_margin) / kappa_max
-        step, cell, radius = _lattice(p, res, model, radius if model == "car" else None, robot)
+        kappa_max = _car_kappa_max(robot) if model == "car" else None
+        r_car = (1.0 + p.turning_radius_margin) / kappa_max if kappa_max is not None else None
+        step, cell, radius = _lattice(p, res, model, r_car, robot)
         checker, free_h, h_factor, h_graph, cached = self._prepared(grid, robot, p, cell, layer)
         h_res = h_factor * checker.clear_res
         shot_dist = p.shot_distance_m
@@ -235,87 +255,95 @@ class KinematicPlanner(Planner):
         )  # fmt: skip
         if kappa_max is not None:
             diag["min_turning_radius_m"] = 1.0 / kappa_max
+        return _Context(p, grid, robot, model, layer, kappa_max, step, cell, radius, checker, free_h,
+                        h_factor, h_graph, h_res, shot_dist, weight, diag)  # fmt: skip
 
-        def result(status: PlanStatus, reason: str, **kw: Any) -> PlanResult:
-            diag["time_total_s"] = time.perf_counter() - t0
-            return PlanResult(status, reason=reason, time_s=diag["time_total_s"], planner=self.name,
-                              diagnostics=diag, **kw)  # fmt: skip
-
-        o = grid.origin
+    def _ends(self, request: PlanRequest, ctx: _Context, t0: float) -> _Ends | tuple[PlanStatus, str]:
+        """Start and goal in the grid's frame and the 2-D heuristic field to the goal, or (status, reason)
+        when the start or goal is unusable or the goal provably out of reach."""
+        o, checker, grid, res = ctx.grid.origin, ctx.checker, ctx.grid, ctx.grid.resolution
         start = (*o.to_local(request.start.x, request.start.y), wrap_angle(request.start.yaw - o.yaw))
         if not checker.pose_free_exact(*start):
             why = f"start pose {request.start.as_tuple()} puts the footprint into an obstacle or off the grid"
-            return result(PlanStatus.INVALID_START, why)
+            return PlanStatus.INVALID_START, why
         goal_pose, goal_values = None, None
         if isinstance(request.goal, GoalMap):
             goal_values, why = _goal_cells(request.goal, grid, checker, start)
             if goal_values is None:
-                return result(PlanStatus.INVALID_GOAL, why)
-            fine = round(checker.clear_res / res) * h_factor
-            src = pool_any(np.isfinite(goal_values), fine, free_h.shape)
+                return PlanStatus.INVALID_GOAL, why
+            fine = round(checker.clear_res / res) * ctx.h_factor
+            src = pool_any(np.isfinite(goal_values), fine, ctx.free_h.shape)
         else:
             g = request.goal
             goal_pose = (*o.to_local(g.x, g.y), wrap_angle(g.yaw - o.yaw))
-            if not _goal_free(checker, goal_pose, model == "unicycle"):
+            if not _goal_free(checker, goal_pose, ctx.model == "unicycle"):
                 why = f"goal pose {g.as_tuple()} puts the footprint into an obstacle or off the grid"
-                return result(PlanStatus.INVALID_GOAL, why)
-            src = np.zeros(free_h.shape, dtype=bool)
-            src[_cell(src, h_res, goal_pose)] = True
+                return PlanStatus.INVALID_GOAL, why
+            src = np.zeros(ctx.free_h.shape, dtype=bool)
+            src[_cell(src, ctx.h_res, goal_pose)] = True
         t1 = time.perf_counter()
         # the field is exact in an ellipse round start and goal (FIELD_REACH: the search, weighted towards the
         # goal, seldom leaves it) and a lower bound beyond; cached per goal cell (replans to the same goal)
-        h_field = self._goal_field(grid, free_h, h_res, src, h_graph, _cell(free_h, h_res, start), goal_pose)
-        diag["time_prepare_s"], diag["time_heuristic_s"] = t1 - t0, time.perf_counter() - t1
-        if not math.isfinite(h_field[_cell(h_field, h_res, start)]):
+        start_cell = _cell(ctx.free_h, ctx.h_res, start)
+        h_field = self._goal_field(grid, ctx.free_h, ctx.h_res, src, ctx.h_graph, start_cell, goal_pose)
+        ctx.diag["time_prepare_s"], ctx.diag["time_heuristic_s"] = t1 - t0, time.perf_counter() - t1
+        if not math.isfinite(h_field[_cell(h_field, ctx.h_res, start)]):
             why = "the goal cannot be reached even by a disc of the footprint's inscribed radius (2-D field)"
-            return result(PlanStatus.NO_PATH_FOUND, why)
-        if goal_pose is not None and _disc_cannot_pass(grid, layer, checker, p, start, goal_pose, model):
+            return PlanStatus.NO_PATH_FOUND, why
+        if goal_pose is not None and _disc_cannot_pass(grid, ctx.layer, checker, ctx.p, start, goal_pose,
+                                                       ctx.model):  # fmt: skip
             why = (
                 "the goal cannot be reached: a disc inside the footprint (half its smaller side, "
                 f"{min(checker.hl, checker.hw):.3f} m with the margin) finds no way there"
             )
-            return result(PlanStatus.NO_PATH_FOUND, why)
-        coll_step = diag["collision_step_m"]
-        if model == "car":
+            return PlanStatus.NO_PATH_FOUND, why
+        return _Ends(start, goal_pose, goal_values, h_field)
+
+    def _search(self, request: PlanRequest, ctx: _Context, ends: _Ends) -> _HybridAStar:
+        """The Hybrid-A* search of the request, with the robot's motion model."""
+        p, coll_step = ctx.p, ctx.diag["collision_step_m"]
+        if ctx.model == "car":
             motion = car_primitives(
-                p, checker, 1.0 / radius, _max_steer(robot), step, coll_step, request.allow_reverse
-            )
+                p, ctx.checker, 1.0 / ctx.radius, _max_steer(ctx.robot), ctx.step, coll_step,
+                request.allow_reverse,
+            )  # fmt: skip
         else:
-            motion = unicycle_primitives(p, checker, radius, step, coll_step, request.allow_reverse)
-        search = _HybridAStar(
-            p, checker, start, goal_pose, request, motion=motion, unicycle=model == "unicycle",
-            r_search_m=radius,
-            step_m=step, cell_m=cell, coll_step_m=coll_step, shot_distance_m=shot_dist, h_field=h_field,
-            h_res_m=h_res, goal_values=goal_values, deadline=time.perf_counter() + request.time_budget_s,
-            cost=self._cost_table(grid, layer, weight),
+            motion = unicycle_primitives(
+                p, ctx.checker, ctx.radius, ctx.step, coll_step, request.allow_reverse
+            )
+        return _HybridAStar(
+            p, ctx.checker, ends.start, ends.goal_pose, request, motion=motion,
+            unicycle=ctx.model == "unicycle", r_search_m=ctx.radius, step_m=ctx.step, cell_m=ctx.cell,
+            coll_step_m=coll_step, shot_distance_m=ctx.shot_dist, h_field=ends.h_field, h_res_m=ctx.h_res,
+            goal_values=ends.goal_values,
+            deadline=time.perf_counter() + request.time_budget_s,
+            cost=self._cost_table(ctx.grid, ctx.layer, ctx.weight),
         )  # fmt: skip
-        out = search.run()
-        diag.update(out.diagnostics)
-        if out.samples is None:
-            return result(out.status, out.reason, expansions=out.expansions)
-        raw = _to_sequence(out.samples, o, grid.frame)
-        if raw is None:
-            why = out.reason + " (the start already meets the goal: no motion, no path)"
-            return result(PlanStatus.SUCCESS, why, expansions=out.expansions, cost=out.cost)
-        t_search = time.process_time() - c0
+
+    def _shape(self, request: PlanRequest, ctx: _Context, raw: PathSequence, t_search: float) -> PathSequence:
+        """The raw path post-processed into a drivable one (unless ``smooth`` is off), its metrics recorded
+        in the diagnostics."""
+        p, robot, layer, diag = ctx.p, ctx.robot, ctx.layer, ctx.diag
+        c0 = time.process_time()
         seq = raw
         if p.smooth is None or p.smooth:
+            keep = max(ctx.step, p.smoothing_length_m) if ctx.kappa_max is None else 1.0 / ctx.kappa_max
             task = SmoothingTask(
                 layer,
                 clearance_target_m(p, robot, layer),
                 centre_clearance_m=centre_clearance_m(p, robot, layer),
-                kappa_max=kappa_max,
-                fix_heading=model == "car",
+                kappa_max=ctx.kappa_max,
+                fix_heading=ctx.model == "car",
                 prune=True,
-                keep_ends_m=max(step, p.smoothing_length_m) if kappa_max is None else 1.0 / kappa_max,
+                keep_ends_m=keep,
                 max_turn_rad=math.radians(45.0),
-                cost_weight=weight,
-                pose_free=world_poses_free(checker, o),
+                cost_weight=ctx.weight,
+                pose_free=world_poses_free(ctx.checker, ctx.grid.origin),
             )
             smoother = SmootherParams(p.smoother_spacing_m, p.smoothing_length_m)
             seq, info = drivable_sequence(raw, task, smoother)
             diag.update(info)
-        t_post = time.process_time() - c0 - t_search
+        t_post = time.process_time() - c0
         optimum = None
         if p.report_optimum:
             from gerona.planning.grid_astar import optimum_length_m
@@ -329,7 +357,40 @@ class KinematicPlanner(Planner):
             time_search_s=t_search, time_postprocess_s=t_post,
         )  # fmt: skip
         diag["cusps"] = diag["metrics"]["cusps"]
-        return result(PlanStatus.SUCCESS, out.reason, path=seq, expansions=out.expansions, cost=out.cost)
+        return seq
+
+
+@dataclass
+class _Context:
+    """What one request plans with (`KinematicPlanner._context`)."""
+
+    p: KinematicParams
+    grid: OccupancyGrid
+    robot: Any
+    model: str
+    layer: InflationLayer
+    kappa_max: float | None
+    step: float
+    cell: float
+    radius: float
+    checker: FootprintChecker
+    free_h: np.ndarray
+    h_factor: int
+    h_graph: Any
+    h_res: float
+    shot_dist: float
+    weight: float
+    diag: dict[str, Any]
+
+
+@dataclass
+class _Ends:
+    """Start and goal of a search in the grid's frame and its 2-D heuristic field."""
+
+    start: tuple[float, float, float]
+    goal_pose: tuple[float, float, float] | None
+    goal_values: np.ndarray | None
+    h_field: np.ndarray
 
 
 def _motion_model(p: KinematicParams, robot: Any) -> str:

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
+from scipy.interpolate import CubicSpline
 from scipy.linalg import solveh_banded
 
 from gerona.errors import ConfigError
@@ -115,6 +116,19 @@ def resample(xy: FloatArray, spacing_m: float) -> FloatArray:
     n = max(2, math.ceil(s[-1] / spacing_m - 1e-9) + 1)
     t = np.linspace(0.0, s[-1], n)
     return np.column_stack((np.interp(t, s, xy[:, 0]), np.interp(t, s, xy[:, 1])))
+
+
+def resample_smooth(xy: FloatArray, spacing_m: float) -> FloatArray:
+    """Points every ``spacing_m`` of (chord) length along the cubic spline through the polyline's points
+    (ends kept): unlike :func:`resample`, the new points stay on the smooth curve, so its curvature is not
+    disturbed by chord corners."""
+    s = _arc(xy)
+    keep = np.concatenate(([True], np.diff(s) > 1e-9))
+    xy, s = xy[keep], s[keep]
+    if len(xy) < 4:
+        return resample(xy, spacing_m)
+    n = max(2, math.ceil(s[-1] / spacing_m - 1e-9) + 1)
+    return np.asarray(CubicSpline(s, xy, axis=0, bc_type="natural")(np.linspace(0.0, s[-1], n)))
 
 
 def menger_curvature(xy: FloatArray) -> FloatArray:
@@ -322,9 +336,27 @@ def _rounds(
         strength[bad] = np.minimum(strength[bad] * 4.0, big)
         moved = float(np.abs(new - p).max())
         p = new
-        if not bad.any() and moved < 1e-4:
+        sharp = _stiffen(p, lam_r, task.kappa_max, params.spacing_m)
+        if not bad.any() and not sharp and moved < 1e-4:
             break
     return p
+
+
+def _stiffen(p: FloatArray, lam_r: FloatArray, kappa_max: float | None, spacing_m: float) -> bool:
+    """Where the points ``p`` bend more sharply than 0.95 × ``kappa_max`` (the circle through each point and
+    its neighbours), make the bending terms within 0.3 m stiffer (× 3, in place), so that the next solve
+    spreads the turn over more length: the curvature bound of a car. True if any did."""
+    if kappa_max is None:
+        return False
+    over = np.flatnonzero(menger_curvature(p) > 0.95 * kappa_max)
+    if not len(over):
+        return False
+    w = max(1, round(0.3 / spacing_m))
+    hit = np.zeros(len(lam_r) + 2, dtype=bool)
+    for i in over:
+        hit[max(0, i - w) : i + w + 1] = True
+    lam_r[hit[1:-1]] *= 3.0
+    return True
 
 
 def heading_smoothed(
@@ -408,97 +440,162 @@ def smooth_segment(
     ``xy`` is the (pruned) plan, ``raw`` the search's (cars fall back to it); each point's floor is
     min(the plan's clearance there, the target). Robots that turn on the spot (no ``kappa_max``) get the
     least-squares smoother (module doc), with half and a quarter of the smoothing length if a check fails
-    and the plan held round colliding poses; cars get :func:`heading_smoothed` over a window of 3 turning
-    radii (1–4 m), on the pruned plan, then on the raw one with the full, half, a quarter and a twentieth
-    of the window, with the plan kept where a point would lose clearance.
+    and the plan held round colliding poses (:func:`_least_squares`). Cars get the same least-squares fit
+    of the pruned plan with the end headings held, over a length scale of one turning radius, accepted
+    when it keeps the curvature limit, every floor and the footprint free; else :func:`heading_smoothed`
+    (:func:`_heading_fits`).
     """
-    layer, ds = task.layer, params.spacing_m
-    q = resample(xy, ds)
-    n = len(q)
-    if n < 5:
+    q = resample(xy, params.spacing_m)
+    if len(q) < 5:
         return q, "applied (too short to smooth)"
-    d0 = layer.clearance_at(q)
-    floor_cap = floor_cap_m(task)
-    tol = clearance_tolerance_m(layer)
     if task.kappa_max is None:
-        fixed = np.zeros(n, dtype=bool)
-        fixed[0] = fixed[-1] = True
-        if task.fix_heading:  # the end points' neighbours on the plan's end arcs: heading and curvature kept
-            q[1], q[-2] = _on_end_arc(xy, ds, False), _on_end_arc(xy, ds, True)
-            fixed[1] = fixed[-2] = True
-        floor = np.minimum(d0, floor_cap) - tol
-        why = ""
-        for scale in (1.0, 0.5, 0.25):
-            lam = (scale * params.smoothing_length_m / ds) ** 4
-            held = fixed.copy()
-            for attempt in range(3):
-                p = _rounds(q, held, floor, task, params, lam)
-                why = (
-                    "refused: a smoothed point lost clearance"
-                    if (layer.clearance_at(p) < floor).any()
-                    else ""
-                )
-                why = why or _path_ok(Path(p), task)
-                if not why:
-                    note = "" if scale == 1.0 else f" (smoothing length ×{scale:g})"
-                    return p, "applied" + note + (
-                        f", {int((held & ~fixed).sum())} points held" if attempt else ""
-                    )
-                if "footprint" not in why:
-                    break
-                # hold the plan (which the search checked) round the poses that collide, and solve again
-                bad = _colliding(Path(p), task)
-                if not len(bad):
-                    break
-                w = max(1, round(0.3 / ds))
-                for i in bad:
-                    held[max(0, i - w) : i + w + 1] = True
-        return q, why
+        p, why = _least_squares(q, xy, task, params, (1.0, 0.5, 0.25))
+        return (p, why) if p is not None else (q, why)
+    p, why = _heading_fits(xy, q, task, params, raw)
+    wiggle = weave_count(p) if not why.startswith("refused") else math.inf
+    if wiggle <= 1:
+        return p, why
+    fit = SmootherParams(params.spacing_m, min(2.0, 1.0 / task.kappa_max), params.obstacle_weight,
+                         max(params.max_rounds, CAR_FIT_ROUNDS))  # fmt: skip
+    ls, _ = _least_squares(q, xy, task, fit, (1.0, 0.5), holds=False)
+    if ls is not None and weave_count(ls) < wiggle:
+        p, why, wiggle = ls, "applied (least squares)", weave_count(ls)
+    for scale in WIDER_WINDOWS:  # the lattice's weave left: average the heading over more length
+        if wiggle <= 1:
+            break
+        wide, how = _heading_fits(xy, q, task, params, raw, (scale,))
+        if not how.startswith("refused") and weave_count(wide) < wiggle:
+            p, why, wiggle = wide, how, weave_count(wide)
+    return p, why
+
+
+def weave_count(xy: FloatArray) -> int:
+    """The most curvature sign changes (where |κ| > 0.05 1/m, `gerona.planning.metrics`) in any 2 m of the
+    path through ``xy``, its first and last half metre (where cusps are) left out."""
+    from gerona.planning.metrics import CUSP_MARGIN_M, WINDOW_M, sign_change_positions
+
+    path = Path(xy)
+    if path.n < 3:
+        return 0
+    pos = np.asarray(sign_change_positions(path.s, path.kappa, CUSP_MARGIN_M, path.length - CUSP_MARGIN_M))
+    if not len(pos):
+        return 0
+    return int((np.searchsorted(pos, pos + WINDOW_M, side="left") - np.arange(len(pos))).max())
+
+
+def _least_squares(
+    q: FloatArray, xy: FloatArray, task: SmoothingTask, params: SmootherParams, scales: tuple[float, ...],
+    holds: bool = True,
+) -> tuple[FloatArray | None, str]:  # fmt: skip
+    """The least-squares smoother (module doc) of the resampled plan ``q`` (of the polyline ``xy``) at each
+    of ``scales`` × the smoothing length in turn until one passes the checks (None and why not if none
+    does); ``holds``: where the footprint meets an obstacle, hold the plan round those poses and solve
+    again (up to twice per scale)."""
+    layer, ds, n = task.layer, params.spacing_m, len(q)
+    d0 = layer.clearance_at(q)
+    fixed = np.zeros(n, dtype=bool)
+    fixed[0] = fixed[-1] = True
+    if task.fix_heading:  # the end points' neighbours on the plan's end arcs: heading and curvature kept
+        q, gap = q.copy(), float(np.hypot(*(q[1] - q[0])))
+        q[1], q[-2] = _on_end_arc(xy, gap, False), _on_end_arc(xy, gap, True)
+        fixed[1] = fixed[-2] = True
+    floor = np.minimum(d0, floor_cap_m(task)) - clearance_tolerance_m(layer)
     why = ""
-    window = min(4.0, max(1.0, 3.0 / task.kappa_max))
+    for scale in scales:
+        lam = (scale * params.smoothing_length_m / ds) ** 4
+        held = fixed.copy()
+        for attempt in range(3 if holds else 1):
+            p = _rounds(q, held, floor, task, params, lam)
+            lost = (layer.clearance_at(p) < floor).any()
+            if task.kappa_max is not None:  # strong bending terms let points slide along the curve
+                p = resample_smooth(p, ds)
+            why = "refused: a smoothed point lost clearance" if lost else _path_ok(Path(p), task)
+            if not why:
+                note = "" if scale == 1.0 else f" (smoothing length ×{scale:g})"
+                note += f", {int((held & ~fixed).sum())} points held" if attempt else ""
+                return p, "applied" + note
+            if "footprint" not in why:
+                break
+            # hold the plan (which the search checked) round the poses that collide, and solve again
+            bad = _colliding(Path(p), task)
+            if not len(bad):
+                break
+            w = max(1, round(0.3 / ds))
+            for i in bad:
+                held[max(0, i - w) : i + w + 1] = True
+    return None, why
+
+
+def _heading_fits(
+    xy: FloatArray, q: FloatArray, task: SmoothingTask, params: SmootherParams, raw: FloatArray | None,
+    scales: tuple[float, ...] = (1.0, 0.5, 0.25, 0.05),
+) -> tuple[FloatArray, str]:  # fmt: skip
+    """A car's plan smoothed in the heading (:func:`heading_smoothed`) over a window of 3 turning radii
+    (1–4 m) × each of ``scales`` in turn until one passes the checks: on the pruned plan ``xy`` with the
+    first two, then on the ``raw`` one with all, the plan kept (raw) or the window narrowed (pruned) where a
+    point would lose clearance; ``q`` (the resampled plan) and why if none passes."""
+    why = ""
+    window = min(4.0, max(1.0, 3.0 / task.kappa_max)) if task.kappa_max else 1.0
     # the last try, a window of a few centimetres, leaves the plan where it is but for its curvature jumps
-    plans = [(xy, scale) for scale in (1.0, 0.5, 0.25, 0.05)]
+    plans = [(xy, scale) for scale in scales]
     if raw is not None and raw is not xy:  # the pruned plan (less smoothing if need be), then the search's
-        plans = plans[:2] + [(raw, scale) for scale in (1.0, 0.5, 0.25, 0.05)]
+        plans = plans[:2] + [(raw, scale) for scale in scales]
     for plan, scale in plans:
-        # each point's floor: the smallest of the plan within 0.3 m of arc length of the point at the same
-        # fraction of the length (the two curves are not parametrised alike)
-        even = resample(plan, ds)
-        run = ndimage.minimum_filter1d(
-            np.minimum(layer.clearance_at(even), floor_cap) - tol, 2 * round(0.3 / ds) + 1
-        )
         pruned = plan is not raw or raw is None
-        hold: list[float] = []
-        narrow: list[float] = []
-        for _ in range(CAR_REPAIR_ROUNDS if pruned else 4):
-            p = heading_smoothed(
-                plan, scale * window, ds, hold_at=np.asarray(hold), narrow_at=np.asarray(narrow)
-            )
-            frac = _arc(p) / max(float(_arc(p)[-1]), 1e-9)
-            floor = run[np.clip(np.round(frac * (len(even) - 1)).astype(np.int64), 0, len(even) - 1)]
-            short = floor - layer.clearance_at(p)
-            lost = np.flatnonzero(short > 0)
-            if not len(lost):
-                break
-            if pruned:  # cut the corners there less: the window narrowed round the worst point of each run
-                runs = np.split(lost, np.flatnonzero(np.diff(lost) > 1) + 1)
-                narrow += [float(frac[r[np.argmax(short[r])]]) for r in runs]
-                continue
-            if len(lost) > 0.05 * len(p):
-                break
-            hold += frac[lost].tolist()
-        if len(lost):
+        p, lost, hold, narrow = _heading_fit(plan, scale * window, task, params, pruned)
+        if lost:
             why = "refused: a smoothed point lost clearance"
             continue
         why = _path_ok(Path(p), task)
         if not why:
             note = "" if scale == 1.0 else f" (window ×{scale:g})"
-            note += f" (the plan kept at {len(hold)} points)" if hold else ""
-            note += f" (the window narrowed at {len(narrow)} places)" if narrow else ""
+            note += f" (the plan kept at {hold} points)" if hold else ""
+            note += f" (the window narrowed at {narrow} places)" if narrow else ""
             return p, "applied" + note + (" (on the unpruned plan)" if plan is raw and raw is not xy else "")
     return q, why
 
 
+def _heading_fit(
+    plan: FloatArray, window_m: float, task: SmoothingTask, params: SmootherParams, pruned: bool
+) -> tuple[FloatArray, bool, int, int]:
+    """One :func:`heading_smoothed` fit of ``plan`` with local repairs where a point loses clearance
+    against its floor (the smallest of the plan within 0.3 m of arc length of the point at the same
+    fraction of the length: the two curves are not parametrised alike): a pruned plan's window narrowed
+    round the worst point of each run (:data:`CAR_REPAIR_ROUNDS`), a raw plan kept at those points (4
+    rounds, while they are at most 5 %). Returns (points, whether some point still lost clearance, points
+    held, places narrowed)."""
+    layer, ds = task.layer, params.spacing_m
+    even = resample(plan, ds)
+    run = ndimage.minimum_filter1d(
+        np.minimum(layer.clearance_at(even), floor_cap_m(task)) - clearance_tolerance_m(layer),
+        2 * round(0.3 / ds) + 1,
+    )
+    hold: list[float] = []
+    narrow: list[float] = []
+    lost = np.zeros(0, dtype=np.int64)
+    for _ in range(CAR_REPAIR_ROUNDS if pruned else 4):
+        p = heading_smoothed(plan, window_m, ds, hold_at=np.asarray(hold), narrow_at=np.asarray(narrow))
+        frac = _arc(p) / max(float(_arc(p)[-1]), 1e-9)
+        floor = run[np.clip(np.round(frac * (len(even) - 1)).astype(np.int64), 0, len(even) - 1)]
+        short = floor - layer.clearance_at(p)
+        lost = np.flatnonzero(short > 0)
+        if not len(lost):
+            break
+        if pruned:  # cut the corners there less: the window narrowed round the worst point of each run
+            runs = np.split(lost, np.flatnonzero(np.diff(lost) > 1) + 1)
+            narrow += [float(frac[r[np.argmax(short[r])]]) for r in runs]
+            continue
+        if len(lost) > 0.05 * len(p):
+            break
+        hold += frac[lost].tolist()
+    return p, bool(len(lost)), len(hold), len(narrow)
+
+
+#: Wider windows (× the usual) of a car's heading fit, tried where the curvature still changes sign more than
+#: once in 2 m.
+WIDER_WINDOWS = (2.0, 3.0)
+#: Solve rounds at least of a car's least-squares fit (each may stiffen the bends above the curvature limit).
+CAR_FIT_ROUNDS = 60
 #: Rounds of :func:`smooth_segment`'s local repair of a car's pruned plan (the window narrowed where the
 #: smoothed path lost clearance) before it tries less smoothing.
 CAR_REPAIR_ROUNDS = 8
