@@ -19,6 +19,12 @@ components are a sufficient test of reachability for the footprint (grown by the
 planner. It may miss a way that only exists through gaps narrower than the voxel's growth; that is the
 conservative side.
 
+Proving a goal out of reach (``outer=True``): the dual space leaves a voxel out only where every pose
+inside it collides (the box *eroded* by the same growth meets a cell that is wholly blocked); every free pose
+lies in a voxel of it, and a continuous path of free poses passes from voxel to voxel through shared faces,
+edges or corners, so voxels joined that way hold every collision-free path: poses in different components
+of it cannot be joined by one. The kinematic planner uses it to end a search that cannot succeed.
+
 Cost: one FFT correlation of the pooled blocked mask with a rotated box kernel per heading bin, one 3-D
 labelling; only the box round the cells that are not blocked is computed (measured on a loaded two-core
 machine: 1–2 s for tb3_sandbox or the depot with the Summit XL at 72 bins; larger maps are pooled to at
@@ -103,43 +109,21 @@ class FootprintSpace:
         headings: int = 72,
         unknown_is_occupied: bool = True,
         pool: int | None = None,
+        outer: bool = False,
     ) -> FootprintSpace:
         """The space of ``footprint`` grown by ``margin_m`` on ``grid`` (unknown cells blocking if
         ``unknown_is_occupied``; everything outside the grid blocks). ``pool``: voxel cells of that many map
-        cells (None: 1, or the smallest k that keeps :data:`MAX_CELLS`)."""
-        if not (isinstance(headings, int) and headings >= 4):
-            raise ConfigError(f"footprint space: headings must be an integer ≥ 4, got {headings!r}")
-        if not (math.isfinite(margin_m) and margin_m >= 0):
-            raise ConfigError(f"footprint space: margin_m must be a number ≥ 0, got {margin_m!r}")
-        blocked = grid.occupied_mask(unknown_is_occupied=unknown_is_occupied)
-        h, w = blocked.shape
-        k = pool if pool is not None else max(1, math.ceil(math.sqrt(h * w / MAX_CELLS)))
-        hc, wc = -(-h // k), -(-w // k)
-        pooled = np.ones((hc * k, wc * k), dtype=bool)
-        pooled[:h, :w] = blocked
-        pooled = np.asarray(pooled.reshape(hc, k, wc, k).any(axis=(1, 3)))
-        cell = k * grid.resolution
-        dth = 2.0 * math.pi / headings
-        x0, x1, y0, y1 = box_bounds(footprint, margin_m)
-        rho = max(math.hypot(px, py) for px in (x0, x1) for py in (y0, y1))
-        grow = cell / math.sqrt(2.0) + 0.5 * dth * rho
-        bounds = (x0 - grow, x1 + grow, y0 - grow, y1 + grow)
-        m = math.ceil((math.hypot(max(-x0, x1), max(-y0, y1)) + grow) / cell) + 1
-        # only the box round the cells that are not blocked matters (beyond it every voxel is blocked)
-        rows, cols = np.flatnonzero(~pooled.all(axis=1)), np.flatnonzero(~pooled.all(axis=0))
-        free = np.zeros((headings, hc, wc), dtype=bool)
-        if len(rows):
-            r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-            occ = np.pad(pooled[r0:r1, c0:c1], m, constant_values=True).astype(np.float64)
-            shape = [sfft.next_fast_len(n + 2 * m, real=True) for n in occ.shape]
-            occ_f = sfft.rfft2(occ, shape)
-            for j in range(headings):
-                # correlation: a pose is blocked if a blocked cell lies where the kernel is 1
-                kern = _kernel(bounds, j * dth, cell, m)[::-1, ::-1]
-                hits = sfft.irfft2(occ_f * sfft.rfft2(kern, shape), shape)
-                free[j, r0:r1, c0:c1] = hits[2 * m : 2 * m + r1 - r0, 2 * m : 2 * m + c1 - c0] < 0.5
-        labels, n = ndimage.label(free, structure=ndimage.generate_binary_structure(3, 1))
-        labels = _wrap_headings(labels, n)
+        cells (None: 1, or the smallest k that keeps :data:`MAX_CELLS`).
+
+        ``outer``: the space that holds every free pose instead (module doc, "Proving a goal out of
+        reach"): a voxel is left out only where *every* pose inside it collides — the box shrunk by the
+        voxel's growth meets a cell that is blocked (a coarse cell only if all its map cells are) — and
+        voxels that touch at all (faces, edges or corners; headings wrapping) are joined. Poses in
+        different components of it are joined by no collision-free path."""
+        free, cell = _voxels(grid, footprint, margin_m, headings, unknown_is_occupied, pool, outer)
+        connect = 3 if outer else 1
+        labels, n = ndimage.label(free, structure=ndimage.generate_binary_structure(3, connect))
+        labels = _wrap_headings(labels, n, diagonal=outer)
         return cls(grid, cell, headings, labels)
 
     def component(self, x: float, y: float, yaw: float) -> int:
@@ -160,17 +144,100 @@ class FootprintSpace:
         return ca > 0 and ca == self.component(*b)
 
 
-def _wrap_headings(labels: NDArray[np.signedinteger[Any]], n: int) -> NDArray[np.signedinteger[Any]]:
-    """Labels of a (headings, rows, cols) labelling with the first and last heading bins joined."""
+def _voxels(
+    grid: OccupancyGrid, footprint: Footprint, margin_m: float, headings: int, unknown_is_occupied: bool,
+    pool: int | None, outer: bool,
+) -> tuple[NDArray[np.bool_], float]:  # fmt: skip
+    """(the free voxels (headings, rows, cols), the voxel cell size in m) of `FootprintSpace.build`."""
+    if not (isinstance(headings, int) and headings >= 4):
+        raise ConfigError(f"footprint space: headings must be an integer ≥ 4, got {headings!r}")
+    if not (math.isfinite(margin_m) and margin_m >= 0):
+        raise ConfigError(f"footprint space: margin_m must be a number ≥ 0, got {margin_m!r}")
+    blocked = grid.occupied_mask(unknown_is_occupied=unknown_is_occupied)
+    h, w = blocked.shape
+    k = pool if pool is not None else max(1, math.ceil(math.sqrt(h * w / MAX_CELLS)))
+    hc, wc = -(-h // k), -(-w // k)
+    pooled = np.ones((hc * k, wc * k), dtype=bool)
+    pooled[:h, :w] = blocked
+    blocks = pooled.reshape(hc, k, wc, k)
+    pooled = np.asarray(blocks.all(axis=(1, 3)) if outer else blocks.any(axis=(1, 3)))
+    cell = k * grid.resolution
+    dth = 2.0 * math.pi / headings
+    x0, x1, y0, y1 = box_bounds(footprint, margin_m)
+    rho = max(math.hypot(px, py) for px in (x0, x1) for py in (y0, y1))
+    grow = cell / math.sqrt(2.0) + 0.5 * dth * rho
+    if outer:  # what every pose of a voxel covers: the box eroded by the growth
+        grow = -grow
+    bounds = (x0 - grow, x1 + grow, y0 - grow, y1 + grow)
+    m = math.ceil((math.hypot(max(-x0, x1), max(-y0, y1)) + max(grow, 0.0)) / cell) + 1
+    inside = x0 <= 0.0 <= x1 and y0 <= 0.0 <= y1  # the reference point's cell is a free pose's own
+    if outer and (bounds[0] >= bounds[1] or bounds[2] >= bounds[3] or not inside):
+        free = np.ones((headings, hc, wc), dtype=bool)  # nothing is certain: every voxel may be free
+    else:
+        free = _free_voxels(pooled, bounds, headings, cell, m)
+    return free, cell
+
+
+def fit_mask(
+    grid: OccupancyGrid, footprint: Footprint, *, margin_m: float = 0.0, headings: int = 72,
+    unknown_is_occupied: bool = True,
+) -> NDArray[np.bool_]:  # fmt: skip
+    """The map cells (height, width) where the reference point of a free pose of ``footprint`` (grown by
+    ``margin_m``) may lie at some heading: the outer space's voxels (module doc) of any heading. A path of
+    free poses keeps its reference point in these cells, which are 8-connected along it, so distances
+    through them bound the length of any such path from below (the kinematic planner's 2-D heuristic)."""
+    free, cell = _voxels(grid, footprint, margin_m, headings, unknown_is_occupied, None, True)
+    k = round(cell / grid.resolution)
+    h, w = grid.data.shape
+    return np.repeat(np.repeat(free.any(axis=0), k, axis=0), k, axis=1)[:h, :w]
+
+
+def _free_voxels(
+    pooled: NDArray[np.bool_], bounds: tuple[float, float, float, float], headings: int, cell: float, m: int
+) -> NDArray[np.bool_]:
+    """(headings, rows, cols): voxels where the box ``bounds`` posed at the cell centre and the bin's
+    heading meets no blocked cell of ``pooled`` (one FFT correlation per heading)."""
+    hc, wc = pooled.shape
+    dth = 2.0 * math.pi / headings
+    # only the box round the cells that are not blocked matters (beyond it every voxel is blocked)
+    rows, cols = np.flatnonzero(~pooled.all(axis=1)), np.flatnonzero(~pooled.all(axis=0))
+    free = np.zeros((headings, hc, wc), dtype=bool)
+    if not len(rows):
+        return free
+    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    occ = np.pad(pooled[r0:r1, c0:c1], m, constant_values=True).astype(np.float64)
+    shape = [sfft.next_fast_len(n + 2 * m, real=True) for n in occ.shape]
+    occ_f = sfft.rfft2(occ, shape)
+    for j in range(headings):
+        # correlation: a pose is blocked if a blocked cell lies where the kernel is 1
+        kern = _kernel(bounds, j * dth, cell, m)[::-1, ::-1]
+        hits = sfft.irfft2(occ_f * sfft.rfft2(kern, shape), shape)
+        free[j, r0:r1, c0:c1] = hits[2 * m : 2 * m + r1 - r0, 2 * m : 2 * m + c1 - c0] < 0.5
+    return free
+
+
+def _wrap_headings(
+    labels: NDArray[np.signedinteger[Any]], n: int, diagonal: bool = False
+) -> NDArray[np.signedinteger[Any]]:
+    """Labels of a (headings, rows, cols) labelling with the first and last heading bins joined (cells
+    side by side too if ``diagonal``)."""
     a, b = labels[0], labels[-1]
-    both = (a > 0) & (b > 0)
-    if n == 0 or not both.any():
+    if n == 0:
         return labels
-    pairs = np.unique(np.column_stack((a[both], b[both])), axis=0)
+    pairs_list = []
+    shifts = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)] if diagonal else [(0, 0)]
+    for dy, dx in shifts:
+        bb = np.roll(b, (dy, dx), axis=(0, 1))  # the grid's edge cells are blocked: no wrap-round joins
+        both = (a > 0) & (bb > 0)
+        if both.any():
+            pairs_list.append(np.column_stack((a[both], bb[both])))
+    if not pairs_list:
+        return labels
+    pairs = np.unique(np.concatenate(pairs_list), axis=0)
     g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n + 1, n + 1))
     _, comp = connected_components(g, directed=False)
     comp = comp + 1  # 0 stays "blocked" only where labels are 0
     return np.where(labels > 0, comp[labels], 0)
 
 
-__all__ = ["MAX_CELLS", "FootprintSpace", "box_bounds"]
+__all__ = ["MAX_CELLS", "FootprintSpace", "box_bounds", "fit_mask"]

@@ -68,7 +68,6 @@ from gerona.planning.heuristics import (
     distance_graph,
     goal_distance_field,
     heuristic_fine_mask,
-    heuristic_free_mask,
     pool_any,
     pool_min,
 )
@@ -135,10 +134,16 @@ class KinematicPlanner(Planner):
         joined = k == 1 and factor < min(want, 2)
         if joined:
             factor = min(want, 2)
+        if (key, "fits") not in per_grid:
+            per_grid[(key, "fits")] = _fit_cells(grid, robot, p, checker)
+        fits = per_grid[(key, "fits")]
         if (key, factor) not in per_grid:
-            per_grid[(key, factor)] = heuristic_free_mask(
-                checker.dist_m, checker.clear_res, checker.r_inscribed, factor, checker.blocked, k
+            fine = heuristic_fine_mask(
+                checker.dist_m, checker.clear_res, checker.r_inscribed, checker.blocked, k
             )
+            f = k * factor
+            shape = (-(-checker.height // f), -(-checker.width // f))
+            per_grid[(key, factor)] = pool_any(fine & fits, f, shape)
         free_h = per_grid[(key, factor)]
         weight = p.cost_weight if p.cost_layer else 0.0
         gkey = (key, factor, "graph", layer.params, weight)
@@ -150,7 +155,7 @@ class KinematicPlanner(Planner):
                 fine = heuristic_fine_mask(
                     checker.dist_m, checker.clear_res, checker.r_inscribed, checker.blocked, 1
                 )
-                per_grid[gkey] = coarse_graph(fine, factor, checker.clear_res, cost, weight)
+                per_grid[gkey] = coarse_graph(fine & fits, factor, checker.clear_res, cost, weight)
             else:
                 per_grid[gkey] = distance_graph(free_h, factor * checker.clear_res, cost, weight)
         return checker, free_h, factor, per_grid[gkey], hit
@@ -391,6 +396,20 @@ class _Ends:
     goal_pose: tuple[float, float, float] | None
     goal_values: np.ndarray | None
     h_field: np.ndarray
+
+
+def _fit_cells(grid: OccupancyGrid, robot: Any, p: KinematicParams, checker: FootprintChecker) -> np.ndarray:
+    """The map cells where the reference point of a free pose of the footprint (grown by the collision
+    margin) may lie at some heading (`gerona.planning.footprint_space.fit_mask`): the 2-D heuristic's free
+    space. The footprint's inscribed disc alone opened gaps the box cannot pass at any heading (between the
+    posts of tb3_sandbox: the search explored every one of them)."""
+    from gerona.planning.footprint_space import fit_mask
+
+    if __import__("os").environ.get("NOFIT") or checker.clear_res != checker.res:  # a coarse distance field: a map this large is not refined
+        return np.ones(checker.blocked.shape, dtype=bool)
+    return fit_mask(
+        grid, robot.footprint, margin_m=p.collision_margin_m, unknown_is_occupied=p.unknown_is_occupied
+    )
 
 
 def _motion_model(p: KinematicParams, robot: Any) -> str:
