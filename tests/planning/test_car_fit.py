@@ -36,7 +36,9 @@ def depot() -> OccupancyGrid:
 def test_car_plans_on_the_depot_weave_at_most_once_in_2m(depot: OccupancyGrid, case: str) -> None:
     name, s, g = WEAVING[case]
     robot = get_preset(name)
-    req = PlanRequest(Pose2D(*s), Pose2D(*g), grid=depot, robot=robot, goal_tolerance_m=0.1, time_budget_s=10.0)
+    req = PlanRequest(
+        Pose2D(*s), Pose2D(*g), grid=depot, robot=robot, goal_tolerance_m=0.1, time_budget_s=10.0
+    )
     res = make_planner("kinematic").plan(req)
     assert res.ok and res.path is not None, res.reason
     m = res.diagnostics["metrics"]
@@ -89,3 +91,18 @@ def test_outer_space_proves_a_gap_too_narrow_for_the_box() -> None:
         occ[40 - half : 40 + half, 59:61] = False
         space = FootprintSpace.build(OccupancyGrid.from_array(occ, 0.05), fp, outer=True)
         assert space.connected((1.5, 2.0, 0.0), (4.5, 2.0, 0.0)) is joined
+
+
+def test_a_car_plan_between_the_posts_keeps_its_curvature_limit() -> None:
+    """Where no smoothing passed, the raw lattice segment was returned, whose spline (what a controller
+    reads) overshot the turning limit where arcs of different curvature meet (1.79 1/m against 1.68 on this
+    tb3_sandbox query); its heading averaged over a few centimetres keeps the limit."""
+    grid = load_map(data("maps/tb3_sandbox.yaml"))
+    robot = get_preset("ackermann")
+    req = PlanRequest(Pose2D(-2.0134, 0.2307, -2.9634), Pose2D(0.5965, 0.7033, 2.1446), grid=grid,
+                      robot=robot, goal_tolerance_m=0.1, time_budget_s=10.0)  # fmt: skip
+    res = make_planner("kinematic").plan(req)
+    assert res.ok and res.path is not None, res.reason
+    m, limit = res.diagnostics["metrics"], 1.0 / res.diagnostics["min_turning_radius_m"]
+    assert m["max_abs_kappa"] <= limit
+    assert m["min_clearance_m"] >= m["raw_min_clearance_m"] - 0.011

@@ -405,7 +405,7 @@ def _fit_cells(grid: OccupancyGrid, robot: Any, p: KinematicParams, checker: Foo
     posts of tb3_sandbox: the search explored every one of them)."""
     from gerona.planning.footprint_space import fit_mask
 
-    if __import__("os").environ.get("NOFIT") or checker.clear_res != checker.res:  # a coarse distance field: a map this large is not refined
+    if checker.clear_res != checker.res:  # a coarse distance field: a map this large is not refined
         return np.ones(checker.blocked.shape, dtype=bool)
     return fit_mask(
         grid, robot.footprint, margin_m=p.collision_margin_m, unknown_is_occupied=p.unknown_is_occupied

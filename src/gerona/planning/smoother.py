@@ -30,7 +30,7 @@ The yaws of the result are the tangents of the smoothed geometry (``Path.theta``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -591,6 +591,8 @@ def _heading_fit(
     return p, bool(len(lost)), len(hold), len(narrow)
 
 
+#: The heading window (m) of a car's raw fallback (`_raw_fallback`).
+RAW_WINDOW_M = 0.3
 #: Wider windows (× the usual) of a car's heading fit, tried where the curvature still changes sign more than
 #: once in 2 m.
 WIDER_WINDOWS = (2.0, 3.0)
@@ -642,6 +644,25 @@ def _path_ok(path: Path, task: SmoothingTask) -> str:
     return ""
 
 
+def _raw_fallback(seg: Path, task: SmoothingTask, params: SmootherParams) -> Path:
+    """The search's own segment where nothing smoother passed; for a car whose lattice points make the
+    path's spline overshoot the curvature limit (arcs of different curvature meet there: up to 1.7 × on
+    tb3_sandbox), its heading averaged over a few centimetres instead (:data:`RAW_WINDOW_M`: the curvature
+    jumps become ramps, the points stay within millimetres), when that keeps the limit and every
+    clearance floor, and the footprint free if the raw segment's is (posed every half cell along it; the
+    search checked its own arcs)."""
+    if task.kappa_max is None or seg.n < 5 or float(np.abs(seg.kappa).max()) <= task.kappa_max:
+        return seg
+    raw = np.asarray(seg.xy)
+    p, lost, _, _ = _heading_fit(raw, RAW_WINDOW_M, task, params, pruned=False)
+    fit = Path(p, forward=seg.forward, frame=seg.frame)
+    if lost or float(np.abs(fit.kappa).max()) > task.kappa_max:
+        return seg
+    if _path_ok(seg, replace(task, kappa_max=None)):  # the raw one fails the dense footprint check too
+        return fit
+    return fit if not _path_ok(fit, task) else seg
+
+
 def drivable_sequence(
     seq: PathSequence, task: SmoothingTask, params: SmootherParams | None = None
 ) -> tuple[PathSequence, dict[str, Any]]:
@@ -675,7 +696,7 @@ def drivable_sequence(
             notes.append(f"segment {k}: {how}")
             path = Path(resample(base, params.spacing_m), forward=seg.forward, frame=seg.frame)
             if _path_ok(path, task):
-                path = seg
+                path = _raw_fallback(seg, task, params)
         out.append(path)
     info = {
         "smoothing": "applied" if not notes else "; ".join(notes),
