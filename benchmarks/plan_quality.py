@@ -128,7 +128,6 @@ def run_row(grid: Any, layer_cache: dict, robot_name: str, planner: str, queries
     from gerona.geometry import Pose2D
     from gerona.planning import PlanRequest, make_planner
     from gerona.planning.footprint_plan import with_footprint
-    from gerona.planning.grid_astar import optimum_length_m
     from gerona.robots.presets import get_preset
 
     robot = get_preset(robot_name)
@@ -144,11 +143,7 @@ def run_row(grid: Any, layer_cache: dict, robot_name: str, planner: str, queries
         return with_footprint(res, req) if footprint else res
 
     plan(reqs[0])  # warm-up: the map's layer, distance fields and heuristic graphs
-    times, search, post, ratios, plans, per_plan = [], [], [], [], [], []
-    clear_ok = wiggle_ok = replanned = 0
-    worst_short, worst_wiggle, narrow = 0.0, 0, math.inf
-    kmax, dkmax, failures = 0.0, 0.0, []
-    kappa_limit, min_clear, sc_per_m = None, math.inf, []
+    times, per_plan, failures, extra = [], [], [], []
     for i, req in enumerate(reqs):
         t = time.process_time()
         res = plan(req)
@@ -157,68 +152,79 @@ def run_row(grid: Any, layer_cache: dict, robot_name: str, planner: str, queries
             failures.append(res.status.value)
             per_plan.append({"query": i, "ok": False, "status": res.status.value})
             continue
-        m = res.diagnostics["metrics"]
-        replanned += res.diagnostics.get("footprint", {}).get("status") == "replanned"
-        search.append(m["time_search_s"])
-        post.append(m["time_postprocess_s"])
-        layer = planner_obj.cost_layer(req)
-        c = corridor_check(res.path, layer, robot)
-        clear_ok += c["ok"]
-        worst_short = max(worst_short, c["worst_shortfall_m"])
-        if c["narrow_min_clearance_m"] is not None:
-            narrow = min(narrow, c["narrow_min_clearance_m"])
-        wiggle_ok += m["kappa_sign_changes_max_2m"] <= 1
-        worst_wiggle = max(worst_wiggle, m["kappa_sign_changes_max_2m"])
-        kmax, dkmax = max(kmax, m["max_abs_kappa"]), max(dkmax, m["max_abs_dkappa_ds"])
-        if "min_turning_radius_m" in res.diagnostics:
-            kappa_limit = 1.0 / res.diagnostics["min_turning_radius_m"]
-        opt = optimum_length_m(req, layer)
-        ratio = m["length_m"] / opt if math.isfinite(opt) and opt > 0 else None
-        if ratio is not None:
-            ratios.append(ratio)
-        min_clear = min(min_clear, m["min_clearance_m"])
-        sc_per_m.append(m["kappa_sign_changes_per_m"])
-        per_plan.append(
-            {
-                "query": i,
-                "ok": True,
-                "length_m": m["length_m"],
-                "length_ratio": ratio,
-                "min_clearance_m": m["min_clearance_m"],
-                "sign_changes_per_m": m["kappa_sign_changes_per_m"],
-                "sign_changes_max_2m": m["kappa_sign_changes_max_2m"],
-                "max_abs_dkappa_ds": m["max_abs_dkappa_ds"],
-                "clearance_ok": c["ok"],
-            }
-        )
-        plans.append(res)
-    n_ok = len(plans)
+        figures, more = _plan_figures(res, req, planner_obj.cost_layer(req), robot)
+        per_plan.append({"query": i, "ok": True, **figures})
+        extra.append(more)
+    return _row_summary(robot_name, planner, len(reqs), times, failures, per_plan, extra)
+
+
+def _plan_figures(res: Any, req: Any, layer: Any, robot: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the per-plan figures of the JSON, the rest a row needs) of one successful plan."""
+    from gerona.planning.grid_astar import optimum_length_m
+
+    m = res.diagnostics["metrics"]
+    c = corridor_check(res.path, layer, robot)
+    opt = optimum_length_m(req, layer)
+    ratio = m["length_m"] / opt if math.isfinite(opt) and opt > 0 else None
+    figures = {
+        "length_m": m["length_m"],
+        "length_ratio": ratio,
+        "min_clearance_m": m["min_clearance_m"],
+        "sign_changes_per_m": m["kappa_sign_changes_per_m"],
+        "sign_changes_max_2m": m["kappa_sign_changes_max_2m"],
+        "max_abs_dkappa_ds": m["max_abs_dkappa_ds"],
+        "clearance_ok": c["ok"],
+    }
+    limit = res.diagnostics.get("min_turning_radius_m")
+    more = {
+        "search": m["time_search_s"],
+        "post": m["time_postprocess_s"],
+        "corridor": c,
+        "max_abs_kappa": m["max_abs_kappa"],
+        "kappa_limit": 1.0 / limit if limit else None,
+        "replanned": res.diagnostics.get("footprint", {}).get("status") == "replanned",
+    }
+    return figures, more
+
+
+def _row_summary(
+    robot_name: str, planner: str, plans: int, times: list[float], failures: list[str], per_plan: list[dict],
+    extra: list[dict],
+) -> dict[str, Any]:  # fmt: skip
+    """The row of one (map, robot, planner) from its plans' figures (module doc)."""
+    ok = [pp for pp in per_plan if pp["ok"]]
     ms = sorted(1e3 * t for t in times)
+    ratios = [pp["length_ratio"] for pp in ok if pp["length_ratio"] is not None]
+    narrow = [e["corridor"]["narrow_min_clearance_m"] for e in extra]
+    narrow = [v for v in narrow if v is not None]
+    limits = [e["kappa_limit"] for e in extra if e["kappa_limit"] is not None]
+    sc_per_m = [pp["sign_changes_per_m"] for pp in ok]
+    median_ms = statistics.median(ms)
     return {
         "robot": robot_name,
         "planner": planner,
-        "plans": len(reqs),
-        "success": n_ok,
+        "plans": plans,
+        "success": len(ok),
         "failures": failures,
-        "median_ms": statistics.median(ms),
+        "median_ms": median_ms,
         "p90_ms": ms[min(len(ms) - 1, math.ceil(0.9 * len(ms)) - 1)],
-        "median_search_ms": 1e3 * statistics.median(search) if search else None,
-        "median_postprocess_ms": 1e3 * statistics.median(post) if post else None,
-        "clearance_ok": clear_ok,
-        "clearance_worst_shortfall_m": worst_short,
-        "narrow_min_clearance_m": narrow if math.isfinite(narrow) else None,
-        "wiggle_ok": wiggle_ok,
-        "max_sign_changes_2m": worst_wiggle,
-        "max_abs_kappa": kmax,
-        "kappa_limit": kappa_limit,
-        "max_abs_dkappa_ds": dkmax,
+        "median_search_ms": 1e3 * statistics.median(e["search"] for e in extra) if extra else None,
+        "median_postprocess_ms": 1e3 * statistics.median(e["post"] for e in extra) if extra else None,
+        "clearance_ok": sum(pp["clearance_ok"] for pp in ok),
+        "clearance_worst_shortfall_m": max((e["corridor"]["worst_shortfall_m"] for e in extra), default=0.0),
+        "narrow_min_clearance_m": min(narrow) if narrow else None,
+        "wiggle_ok": sum(pp["sign_changes_max_2m"] <= 1 for pp in ok),
+        "max_sign_changes_2m": max((pp["sign_changes_max_2m"] for pp in ok), default=0),
+        "max_abs_kappa": max((e["max_abs_kappa"] for e in extra), default=0.0),
+        "kappa_limit": limits[-1] if limits else None,
+        "max_abs_dkappa_ds": max((pp["max_abs_dkappa_ds"] for pp in ok), default=0.0),
         "median_length_ratio": statistics.median(ratios) if ratios else None,
         "max_length_ratio": max(ratios) if ratios else None,
-        "within_target": statistics.median(ms) <= TARGET_MS,
-        "min_clearance_m": min_clear if math.isfinite(min_clear) else None,
+        "within_target": median_ms <= TARGET_MS,
+        "min_clearance_m": min((pp["min_clearance_m"] for pp in ok), default=None),
         "median_sign_changes_per_m": statistics.median(sc_per_m) if sc_per_m else None,
         "max_sign_changes_per_m": max(sc_per_m) if sc_per_m else None,
-        "footprint_replanned": replanned,
+        "footprint_replanned": sum(e["replanned"] for e in extra),
         "per_plan": per_plan,
     }
 

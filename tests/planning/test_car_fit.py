@@ -106,3 +106,29 @@ def test_a_car_plan_between_the_posts_keeps_its_curvature_limit() -> None:
     m, limit = res.diagnostics["metrics"], 1.0 / res.diagnostics["min_turning_radius_m"]
     assert m["max_abs_kappa"] <= limit
     assert m["min_clearance_m"] >= m["raw_min_clearance_m"] - 0.011
+
+
+def test_a_car_plan_keeps_the_collision_box_clear_where_the_corridor_allows() -> None:
+    """The collision box stops a car when a point lies within its half width of the path (0.25 m for the
+    Ackermann preset: the box's 0.5 m against the 0.3 m footprint); in a 1.4 m corridor the plan keeps
+    more than that from both walls, also where it starts 0.3 m from one."""
+    from gerona.geometry import Twist2D
+    from gerona.observation import Observation
+    from gerona.robots.kinematics import AckermannCommand
+    from gerona.safety.collision_box import CollisionAvoider
+
+    robot = get_preset("ackermann")
+    obs = Observation(0.0, Pose2D(0.0, 0.0, 0.0), Twist2D(1.0, 0.0, 0.0))
+    box = CollisionAvoider().box(AckermannCommand(1.0, 0.0), obs, robot)
+    half_box = float(np.abs(box[:, 1]).max())
+    occ = np.zeros((60, 240), dtype=bool)  # 12 m × 3 m, walls leaving a 1.4 m corridor at y ∈ [0.8, 2.2]
+    occ[:16, :] = occ[44:, :] = occ[:, 0] = occ[:, -1] = True
+    grid = OccupancyGrid.from_array(occ, 0.05)
+    req = PlanRequest(Pose2D(1.0, 1.1, 0.0), Pose2D(11.0, 1.5, 0.0), grid=grid, robot=robot,
+                      goal_tolerance_m=0.1, time_budget_s=10.0)  # fmt: skip
+    res = make_planner("kinematic").plan(req)
+    assert res.ok and res.path is not None, res.reason
+    xy = np.vstack([np.asarray(s.xy) for s in res.path])
+    away = xy[:, 0] > 3.0  # past the start's first metres
+    d = np.minimum(xy[away, 1] - 0.8, 2.2 - xy[away, 1])
+    assert d.min() > half_box

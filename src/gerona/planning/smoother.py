@@ -30,118 +30,53 @@ The yaws of the result are the tangents of the smoothed geometry (``Path.theta``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
-from scipy.interpolate import CubicSpline
 from scipy.linalg import solveh_banded
 
 from gerona.errors import ConfigError
 from gerona.path import Path, PathSequence
-from gerona.planning.footprint_check import dense_poses
+from gerona.planning.car_smoothing import (
+    CAR_FIT_ROUNDS,
+    WIDER_WINDOWS,
+    heading_fits,
+    heading_smoothed,
+    raw_fallback,
+    weave_count,
+)
 from gerona.planning.inflation import InflationLayer
 from gerona.planning.line_checks import line_clearance_cost
+from gerona.planning.smoothing_task import (
+    FloatArray,
+    SmootherParams,
+    SmoothingTask,
+    arc_lengths,
+    clearance_tolerance_m,
+    colliding_poses,
+    end_tangents,
+    floor_cap_m,
+    menger_curvature,
+    on_end_arc,
+    path_ok,
+    resample,
+    resample_smooth,
+)
 
-FloatArray = NDArray[np.float64]
-
-
-def _positive(name: str, v: Any) -> None:
-    if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-        raise ConfigError(f"smoother: {name} must be a positive number, got {v!r}")
-
-
-@dataclass(frozen=True)
-class SmootherParams:
-    """Settings of the post-processor (the planners' ``smoother_*`` options map here).
-
-    Attributes:
-        spacing_m: point spacing of the result (m).
-        smoothing_length_m: ℓ, the length scale of the bending term (m): λ = (ℓ/spacing)⁴; features shorter
-            than about 2πℓ are smoothed out (corners become curves of radius ≈ ℓ where there is room).
-        obstacle_weight: β, the weight of the push away from obstacles relative to the plan term.
-        max_rounds: solve rounds at most.
-    """
-
-    spacing_m: float = 0.1
-    smoothing_length_m: float = 0.6
-    obstacle_weight: float = 4.0
-    max_rounds: int = 25
-
-    def __post_init__(self) -> None:
-        for name in ("spacing_m", "smoothing_length_m", "obstacle_weight"):
-            _positive(name, getattr(self, name))
-        if not (isinstance(self.max_rounds, int) and self.max_rounds >= 1):
-            raise ConfigError(f"smoother: max_rounds must be an integer ≥ 1, got {self.max_rounds!r}")
-
-
-@dataclass(frozen=True)
-class SmoothingTask:
-    """What the post-processor needs to know about the robot and the plan.
-
-    Attributes:
-        layer: the inflation layer planned on (clearances, costs).
-        clearance_target_m: keep at least this clearance (m, from the path point) where the plan did.
-        centre_clearance_m: pull the path across to this clearance where it has less, or to the middle
-            of a narrower cross-section (None: ``clearance_target_m``).
-        kappa_max: largest |κ| (1/m) of the result, None for no limit (robots that turn on the spot).
-        fix_heading: hold the heading at every segment end (car-like robots: start, goal and cusps).
-        prune: shorten the plan by line of sight first (grid plans, unicycle lattice plans).
-        keep_ends_m: pruning keeps this much of the plan at each segment end as it is.
-        max_turn_rad: pruning never makes a corner sharper than this (None: any).
-        cost_weight: w of the planner's objective length + w·∫cost ds (used by pruning).
-        pose_free: ``pose_free(x, y, yaw, inflate_m) -> bool`` over arrays (a footprint checker's
-            ``poses_free`` in world coordinates), or None.
-    """
-
-    layer: InflationLayer
-    clearance_target_m: float
-    centre_clearance_m: float | None = None
-    kappa_max: float | None = None
-    fix_heading: bool = False
-    prune: bool = False
-    keep_ends_m: float = 0.0
-    max_turn_rad: float | None = None
-    cost_weight: float = 0.0
-    pose_free: Any = None
-
-
-# ---------------------------------------------------------------------- helpers
-def resample(xy: FloatArray, spacing_m: float) -> FloatArray:
-    """Points every ``spacing_m`` of arc length along the polyline (equal spacing, ends kept)."""
-    d = np.hypot(*np.diff(xy, axis=0).T)
-    s = np.concatenate(([0.0], np.cumsum(d)))
-    n = max(2, math.ceil(s[-1] / spacing_m - 1e-9) + 1)
-    t = np.linspace(0.0, s[-1], n)
-    return np.column_stack((np.interp(t, s, xy[:, 0]), np.interp(t, s, xy[:, 1])))
-
-
-def resample_smooth(xy: FloatArray, spacing_m: float) -> FloatArray:
-    """Points every ``spacing_m`` of (chord) length along the cubic spline through the polyline's points
-    (ends kept): unlike :func:`resample`, the new points stay on the smooth curve, so its curvature is not
-    disturbed by chord corners."""
-    s = _arc(xy)
-    keep = np.concatenate(([True], np.diff(s) > 1e-9))
-    xy, s = xy[keep], s[keep]
-    if len(xy) < 4:
-        return resample(xy, spacing_m)
-    n = max(2, math.ceil(s[-1] / spacing_m - 1e-9) + 1)
-    return np.asarray(CubicSpline(s, xy, axis=0, bc_type="natural")(np.linspace(0.0, s[-1], n)))
-
-
-def menger_curvature(xy: FloatArray) -> FloatArray:
-    """|κ| (1/m) at each point from the circle through it and its neighbours (0 at the ends)."""
-    out = np.zeros(len(xy))
-    if len(xy) < 3:
-        return out
-    a, b, c = xy[:-2], xy[1:-1], xy[2:]
-    ab, bc, ca = (np.hypot(*(q - r).T) for q, r in ((b, a), (c, b), (a, c)))
-    cross = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
-    den = ab * bc * ca
-    out[1:-1] = np.where(den > 1e-15, 2.0 * np.abs(cross) / np.maximum(den, 1e-300), 0.0)
-    return out
+__all__ = [
+    "SmootherParams",
+    "SmoothingTask",
+    "clearance_tolerance_m",
+    "drivable_sequence",
+    "end_tangents",
+    "floor_cap_m",
+    "heading_smoothed",
+    "prune",
+    "resample",
+    "smooth_segment",
+    "weave_count",
+]
 
 
 def prune(
@@ -159,7 +94,7 @@ def prune(
     turns by no more than that from the line before it (``incoming``: the direction into the first
     point). Ends are kept, and the first and last ``keep_ends_m`` of the polyline as they are."""
     if keep_ends_m > 0 and len(xy) > 2:
-        s = _arc(xy)
+        s = arc_lengths(xy)
         a = int(np.searchsorted(s, keep_ends_m))
         b = int(np.searchsorted(s, s[-1] - keep_ends_m, side="right")) - 1
         if b - a < 2:
@@ -257,43 +192,6 @@ def _solve(q: FloatArray, t: FloatArray, alpha: FloatArray, beta: FloatArray, la
     return solveh_banded(ab, rhs, check_finite=False)
 
 
-# ---------------------------------------------------------------------- one segment
-def _end_arc(a: FloatArray, b: FloatArray, c: FloatArray) -> tuple[FloatArray, float]:
-    """(unit tangent at ``a``, signed curvature) of the circle through a, b, c (a line if collinear)."""
-    u, v = b - a, c - a
-    chord = u / max(math.hypot(*u), 1e-12)
-    cross = u[0] * v[1] - u[1] * v[0]
-    den = math.hypot(*u) * math.hypot(*v) * math.hypot(*(c - b))
-    if den < 1e-15:
-        return chord, 0.0
-    kappa = 2.0 * cross / den
-    half = 0.5 * kappa * math.hypot(*u)  # the chord a→b turns by half the arc angle from a's tangent
-    cs, sn = math.cos(-half), math.sin(-half)
-    return np.array([cs * chord[0] - sn * chord[1], sn * chord[0] + cs * chord[1]]), kappa
-
-
-def end_tangents(xy: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Unit tangents (in the driving order) at the first and the last point of a polyline sampled from a
-    smooth curve: those of the circle through the three end points (exact on sampled arcs)."""
-    if len(xy) < 3:
-        t = (xy[-1] - xy[0]) / max(math.hypot(*(xy[-1] - xy[0])), 1e-12)
-        return t, t
-    return _end_arc(xy[0], xy[1], xy[2])[0], -_end_arc(xy[-1], xy[-2], xy[-3])[0]
-
-
-def _on_end_arc(xy: FloatArray, ds: float, last: bool) -> FloatArray:
-    """The point ``ds`` of arc length from the first (or the last) point along its end circle."""
-    pts = xy[::-1] if last else xy
-    if len(pts) < 3:
-        t = (pts[1] - pts[0]) / max(math.hypot(*(pts[1] - pts[0])), 1e-12)
-        return pts[0] + ds * t
-    t, k = _end_arc(pts[0], pts[1], pts[2])
-    a = k * ds
-    chord = ds if abs(a) < 1e-9 else 2.0 * math.sin(0.5 * a) / k
-    cs, sn = math.cos(0.5 * a), math.sin(0.5 * a)
-    return pts[0] + chord * np.array([cs * t[0] - sn * t[1], sn * t[0] + cs * t[1]])
-
-
 def _rounds(
     q: FloatArray, fixed: NDArray[np.bool_], floor: FloatArray, task: SmoothingTask, params: SmootherParams,
     lam: float,
@@ -359,79 +257,6 @@ def _stiffen(p: FloatArray, lam_r: FloatArray, kappa_max: float | None, spacing_
     return True
 
 
-def heading_smoothed(
-    xy: FloatArray,
-    window_m: float,
-    spacing_m: float,
-    passes: int = 3,
-    hold_at: FloatArray | None = None,
-    narrow_at: FloatArray | None = None,
-) -> FloatArray:
-    """A curvature-continuous version of a car's plan with the same end poses (clothoid-like transitions).
-
-    The heading θ(s) is averaged over ``window_m`` of arc length ``passes`` times (a box filter repeated:
-    nearly Gaussian, it removes a lattice's steering zig-zag; the window shrinks to nothing at the ends, so
-    the end headings and curvatures stay); the positions are integrated from it, and the small end offset
-    is spread with a smootherstep (zero slope and second derivative at both ends, so the end headings and
-    curvatures stay). Each pass makes the
-    curvature a window mean of the one before: continuous, and never larger in magnitude than the plan's
-    largest (up to the tiny curvature of the end correction). Points every ``spacing_m`` (the last gap
-    equal), exactly on the integrated curve. ``hold_at``: arc lengths (fractions of the total) where the
-    window shrinks to nothing as at the ends (the plan is kept there, e.g. where it passes an obstacle
-    close). ``narrow_at``: arc lengths (fractions of the total) where the window is halved (each repeated
-    entry within a quarter window halves it again) and from where it grows by half the distance: a corner
-    there is cut less, and the curvature stays continuous."""
-    d = np.diff(xy, axis=0)
-    lengths = np.hypot(d[:, 0], d[:, 1])
-    ok = lengths > 1e-9
-    d, lengths = d[ok], lengths[ok]
-    nodes = np.concatenate(([0.0], np.cumsum(lengths)))
-    total = float(nodes[-1])
-    chord = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
-    t0, t1 = end_tangents(xy)
-    th0 = chord[0] + math.remainder(math.atan2(t0[1], t0[0]) - chord[0], 2 * math.pi)
-    th1 = chord[-1] + math.remainder(math.atan2(t1[1], t1[0]) - chord[-1], 2 * math.pi)
-    knots = np.concatenate(([0.0], 0.5 * (nodes[:-1] + nodes[1:]), [total]))
-    heads = np.concatenate(([th0], chord, [th1]))
-    n_out = max(2, math.ceil(total / spacing_m - 1e-9) + 1)
-    fine = 4 * (n_out - 1) + 1
-    u = np.linspace(0.0, total, fine)
-    theta = np.interp(u, knots, heads)
-    half = np.minimum(0.5 * window_m, np.minimum(u, total - u))
-    if narrow_at is not None and len(narrow_at):
-        at = np.asarray(narrow_at) * total
-        # k entries within a quarter window of each other: the window there 2^-k as wide, growing by half
-        # the distance from it (so that no wider window nearby reaches over the place)
-        count = (np.abs(at[:, None] - at[None, :]) <= 0.25 * window_m).sum(axis=1)
-        cap = (0.5 ** count)[None, :] * 0.5 * window_m + 0.5 * np.abs(u[:, None] - at[None, :])
-        half = np.minimum(half, cap.min(axis=1))
-    if hold_at is not None and len(hold_at):
-        near = np.min(np.abs(u[:, None] - np.asarray(hold_at)[None, :] * total), axis=1)
-        half = np.minimum(half, 0.5 * near)
-    theta = _box_passes(theta, u, half, passes)
-    mid = 0.5 * (theta[1:] + theta[:-1])
-    step = np.diff(u)
-    moves = np.column_stack((step * np.cos(mid), step * np.sin(mid)))
-    p = np.vstack((xy[:1], xy[0] + np.cumsum(moves, axis=0)))
-    t = u / total
-    p += (t * t * t * (10.0 - 15.0 * t + 6.0 * t * t))[:, None] * (xy[-1] - p[-1])
-    return p[::4]
-
-
-def _box_passes(v: FloatArray, u: FloatArray, half: FloatArray, passes: int) -> FloatArray:
-    """``v`` (sampled at increasing ``u``) averaged ``passes`` times over [u − half, u + half] (the mean of
-    the linear interpolant; points with no width keep their value)."""
-    a, b = u - half, u + half
-    wide = b - a > 1e-9
-    du = np.diff(u)
-    for _ in range(passes):
-        integral = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * du)))
-        mean = v.copy()
-        mean[wide] = (np.interp(b[wide], u, integral) - np.interp(a[wide], u, integral)) / (b - a)[wide]
-        v = mean
-    return v
-
-
 def smooth_segment(
     xy: FloatArray, task: SmoothingTask, params: SmootherParams, raw: FloatArray | None = None
 ) -> tuple[FloatArray, str]:
@@ -451,7 +276,7 @@ def smooth_segment(
     if task.kappa_max is None:
         p, why = _least_squares(q, xy, task, params, (1.0, 0.5, 0.25))
         return (p, why) if p is not None else (q, why)
-    p, why = _heading_fits(xy, q, task, params, raw)
+    p, why = heading_fits(xy, q, task, params, raw)
     wiggle = weave_count(p) if not why.startswith("refused") else math.inf
     if wiggle <= 1:
         return p, why
@@ -463,24 +288,10 @@ def smooth_segment(
     for scale in WIDER_WINDOWS:  # the lattice's weave left: average the heading over more length
         if wiggle <= 1:
             break
-        wide, how = _heading_fits(xy, q, task, params, raw, (scale,))
+        wide, how = heading_fits(xy, q, task, params, raw, (scale,))
         if not how.startswith("refused") and weave_count(wide) < wiggle:
             p, why, wiggle = wide, how, weave_count(wide)
     return p, why
-
-
-def weave_count(xy: FloatArray) -> int:
-    """The most curvature sign changes (where |κ| > 0.05 1/m, `gerona.planning.metrics`) in any 2 m of the
-    path through ``xy``, its first and last half metre (where cusps are) left out."""
-    from gerona.planning.metrics import CUSP_MARGIN_M, WINDOW_M, sign_change_positions
-
-    path = Path(xy)
-    if path.n < 3:
-        return 0
-    pos = np.asarray(sign_change_positions(path.s, path.kappa, CUSP_MARGIN_M, path.length - CUSP_MARGIN_M))
-    if not len(pos):
-        return 0
-    return int((np.searchsorted(pos, pos + WINDOW_M, side="left") - np.arange(len(pos))).max())
 
 
 def _least_squares(
@@ -497,7 +308,7 @@ def _least_squares(
     fixed[0] = fixed[-1] = True
     if task.fix_heading:  # the end points' neighbours on the plan's end arcs: heading and curvature kept
         q, gap = q.copy(), float(np.hypot(*(q[1] - q[0])))
-        q[1], q[-2] = _on_end_arc(xy, gap, False), _on_end_arc(xy, gap, True)
+        q[1], q[-2] = on_end_arc(xy, gap, False), on_end_arc(xy, gap, True)
         fixed[1] = fixed[-2] = True
     floor = np.minimum(d0, floor_cap_m(task)) - clearance_tolerance_m(layer)
     why = ""
@@ -509,7 +320,7 @@ def _least_squares(
             lost = (layer.clearance_at(p) < floor).any()
             if task.kappa_max is not None:  # strong bending terms let points slide along the curve
                 p = resample_smooth(p, ds)
-            why = "refused: a smoothed point lost clearance" if lost else _path_ok(Path(p), task)
+            why = "refused: a smoothed point lost clearance" if lost else path_ok(Path(p), task)
             if not why:
                 note = "" if scale == 1.0 else f" (smoothing length ×{scale:g})"
                 note += f", {int((held & ~fixed).sum())} points held" if attempt else ""
@@ -517,150 +328,13 @@ def _least_squares(
             if "footprint" not in why:
                 break
             # hold the plan (which the search checked) round the poses that collide, and solve again
-            bad = _colliding(Path(p), task)
+            bad = colliding_poses(Path(p), task)
             if not len(bad):
                 break
             w = max(1, round(0.3 / ds))
             for i in bad:
                 held[max(0, i - w) : i + w + 1] = True
     return None, why
-
-
-def _heading_fits(
-    xy: FloatArray, q: FloatArray, task: SmoothingTask, params: SmootherParams, raw: FloatArray | None,
-    scales: tuple[float, ...] = (1.0, 0.5, 0.25, 0.05),
-) -> tuple[FloatArray, str]:  # fmt: skip
-    """A car's plan smoothed in the heading (:func:`heading_smoothed`) over a window of 3 turning radii
-    (1–4 m) × each of ``scales`` in turn until one passes the checks: on the pruned plan ``xy`` with the
-    first two, then on the ``raw`` one with all, the plan kept (raw) or the window narrowed (pruned) where a
-    point would lose clearance; ``q`` (the resampled plan) and why if none passes."""
-    why = ""
-    window = min(4.0, max(1.0, 3.0 / task.kappa_max)) if task.kappa_max else 1.0
-    # the last try, a window of a few centimetres, leaves the plan where it is but for its curvature jumps
-    plans = [(xy, scale) for scale in scales]
-    if raw is not None and raw is not xy:  # the pruned plan (less smoothing if need be), then the search's
-        plans = plans[:2] + [(raw, scale) for scale in scales]
-    for plan, scale in plans:
-        pruned = plan is not raw or raw is None
-        p, lost, hold, narrow = _heading_fit(plan, scale * window, task, params, pruned)
-        if lost:
-            why = "refused: a smoothed point lost clearance"
-            continue
-        why = _path_ok(Path(p), task)
-        if not why:
-            note = "" if scale == 1.0 else f" (window ×{scale:g})"
-            note += f" (the plan kept at {hold} points)" if hold else ""
-            note += f" (the window narrowed at {narrow} places)" if narrow else ""
-            return p, "applied" + note + (" (on the unpruned plan)" if plan is raw and raw is not xy else "")
-    return q, why
-
-
-def _heading_fit(
-    plan: FloatArray, window_m: float, task: SmoothingTask, params: SmootherParams, pruned: bool
-) -> tuple[FloatArray, bool, int, int]:
-    """One :func:`heading_smoothed` fit of ``plan`` with local repairs where a point loses clearance
-    against its floor (the smallest of the plan within 0.3 m of arc length of the point at the same
-    fraction of the length: the two curves are not parametrised alike): a pruned plan's window narrowed
-    round the worst point of each run (:data:`CAR_REPAIR_ROUNDS`), a raw plan kept at those points (4
-    rounds, while they are at most 5 %). Returns (points, whether some point still lost clearance, points
-    held, places narrowed)."""
-    layer, ds = task.layer, params.spacing_m
-    even = resample(plan, ds)
-    run = ndimage.minimum_filter1d(
-        np.minimum(layer.clearance_at(even), floor_cap_m(task)) - clearance_tolerance_m(layer),
-        2 * round(0.3 / ds) + 1,
-    )
-    hold: list[float] = []
-    narrow: list[float] = []
-    lost = np.zeros(0, dtype=np.int64)
-    for _ in range(CAR_REPAIR_ROUNDS if pruned else 4):
-        p = heading_smoothed(plan, window_m, ds, hold_at=np.asarray(hold), narrow_at=np.asarray(narrow))
-        frac = _arc(p) / max(float(_arc(p)[-1]), 1e-9)
-        floor = run[np.clip(np.round(frac * (len(even) - 1)).astype(np.int64), 0, len(even) - 1)]
-        short = floor - layer.clearance_at(p)
-        lost = np.flatnonzero(short > 0)
-        if not len(lost):
-            break
-        if pruned:  # cut the corners there less: the window narrowed round the worst point of each run
-            runs = np.split(lost, np.flatnonzero(np.diff(lost) > 1) + 1)
-            narrow += [float(frac[r[np.argmax(short[r])]]) for r in runs]
-            continue
-        if len(lost) > 0.05 * len(p):
-            break
-        hold += frac[lost].tolist()
-    return p, bool(len(lost)), len(hold), len(narrow)
-
-
-#: The heading window (m) of a car's raw fallback (`_raw_fallback`).
-RAW_WINDOW_M = 0.3
-#: Wider windows (× the usual) of a car's heading fit, tried where the curvature still changes sign more than
-#: once in 2 m.
-WIDER_WINDOWS = (2.0, 3.0)
-#: Solve rounds at least of a car's least-squares fit (each may stiffen the bends above the curvature limit).
-CAR_FIT_ROUNDS = 60
-#: Rounds of :func:`smooth_segment`'s local repair of a car's pruned plan (the window narrowed where the
-#: smoothed path lost clearance) before it tries less smoothing.
-CAR_REPAIR_ROUNDS = 8
-
-
-def _colliding(path: Path, task: SmoothingTask) -> list[int]:
-    """Indices of the poses of ``path`` whose footprint (grown by half a gap) meets an obstacle."""
-    x, y, yaw, h = dense_poses(path, 0.5 * task.layer.resolution)
-    s = np.linspace(0.0, path.length, len(x))
-    out: set[int] = set()
-    for i in range(len(x)):  # with its neighbours, so that the growth for turning between them counts
-        a, b = max(0, i - 1), min(len(x), i + 2)
-        if not task.pose_free(x[a:b], y[a:b], yaw[a:b], 0.5 * h):
-            out.add(min(path.n - 1, int(np.searchsorted(path.s, s[i]))))
-    return sorted(out)
-
-
-def floor_cap_m(task: SmoothingTask) -> float:
-    """The clearance (m) above which a point's floor does not rise: the target, but at least ¾ of a cell
-    (so that a point never moves into an obstacle cell even without a target)."""
-    return max(task.clearance_target_m, 0.75 * task.layer.resolution)
-
-
-def clearance_tolerance_m(layer: InflationLayer) -> float:
-    """How much clearance (m) a smoothed point may lose against its floor: a fifth of a cell, at most 1 cm —
-    below what the distance field itself resolves."""
-    return min(0.01, 0.2 * layer.resolution)
-
-
-def _arc(xy: FloatArray) -> FloatArray:
-    return np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
-
-
-def _path_ok(path: Path, task: SmoothingTask) -> str:
-    """'' if the path meets the curvature limit and its footprint is free, else why not."""
-    if task.kappa_max is not None and path.n >= 3:
-        k = float(np.abs(path.kappa).max())
-        if k > task.kappa_max:
-            return f"refused: curvature {k:.3f} 1/m exceeds the limit {task.kappa_max:.3f} 1/m"
-    if task.pose_free is not None:
-        x, y, yaw, h = dense_poses(path, 0.5 * task.layer.resolution)
-        if not task.pose_free(x, y, yaw, 0.5 * h):
-            return "refused: the footprint meets an obstacle"
-    return ""
-
-
-def _raw_fallback(seg: Path, task: SmoothingTask, params: SmootherParams) -> Path:
-    """The search's own segment where nothing smoother passed; for a car whose lattice points make the
-    path's spline overshoot the curvature limit (arcs of different curvature meet there: up to 1.7 × on
-    tb3_sandbox), its heading averaged over a few centimetres instead (:data:`RAW_WINDOW_M`: the curvature
-    jumps become ramps, the points stay within millimetres), when that keeps the limit and every
-    clearance floor, and the footprint free if the raw segment's is (posed every half cell along it; the
-    search checked its own arcs)."""
-    if task.kappa_max is None or seg.n < 5 or float(np.abs(seg.kappa).max()) <= task.kappa_max:
-        return seg
-    raw = np.asarray(seg.xy)
-    p, lost, _, _ = _heading_fit(raw, RAW_WINDOW_M, task, params, pruned=False)
-    fit = Path(p, forward=seg.forward, frame=seg.frame)
-    if lost or float(np.abs(fit.kappa).max()) > task.kappa_max:
-        return seg
-    if _path_ok(seg, replace(task, kappa_max=None)):  # the raw one fails the dense footprint check too
-        return fit
-    return fit if not _path_ok(fit, task) else seg
 
 
 def drivable_sequence(
@@ -695,8 +369,8 @@ def drivable_sequence(
         if path is None:  # the pruned geometry if it passes the checks, else the raw one
             notes.append(f"segment {k}: {how}")
             path = Path(resample(base, params.spacing_m), forward=seg.forward, frame=seg.frame)
-            if _path_ok(path, task):
-                path = _raw_fallback(seg, task, params)
+            if path_ok(path, task):
+                path = raw_fallback(seg, task, params)
         out.append(path)
     info = {
         "smoothing": "applied" if not notes else "; ".join(notes),

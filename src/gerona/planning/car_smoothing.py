@@ -1,0 +1,207 @@
+"""Car-like plans made curvature-continuous in the heading (:func:`heading_smoothed`: clothoid-like
+transitions, the curvature bounded by the plan's) and the choices round it: the windows tried, the local
+repairs where a point would lose clearance, the raw lattice's fallback, and :func:`weave_count`, the
+wiggle criterion the post-processor compares its fits by."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+from scipy import ndimage
+
+from gerona.path import Path
+from gerona.planning.smoothing_task import (
+    FloatArray,
+    SmootherParams,
+    SmoothingTask,
+    arc_lengths,
+    clearance_tolerance_m,
+    end_tangents,
+    floor_cap_m,
+    path_ok,
+    resample,
+)
+
+#: The heading window (m) of a car's raw fallback (`raw_fallback`).
+RAW_WINDOW_M = 0.3
+#: Wider windows (× the usual) of a car's heading fit, tried where the curvature still changes sign more than
+#: once in 2 m.
+WIDER_WINDOWS = (2.0, 3.0)
+#: Solve rounds at least of a car's least-squares fit (each may stiffen the bends above the curvature limit).
+CAR_FIT_ROUNDS = 60
+#: Rounds of :func:`smooth_segment`'s local repair of a car's pruned plan (the window narrowed where the
+#: smoothed path lost clearance) before it tries less smoothing.
+CAR_REPAIR_ROUNDS = 8
+
+
+def heading_smoothed(
+    xy: FloatArray,
+    window_m: float,
+    spacing_m: float,
+    passes: int = 3,
+    hold_at: FloatArray | None = None,
+    narrow_at: FloatArray | None = None,
+) -> FloatArray:
+    """A curvature-continuous version of a car's plan with the same end poses (clothoid-like transitions).
+
+    The heading θ(s) is averaged over ``window_m`` of arc length ``passes`` times (a box filter repeated:
+    nearly Gaussian, it removes a lattice's steering zig-zag; the window shrinks to nothing at the ends, so
+    the end headings and curvatures stay); the positions are integrated from it, and the small end offset
+    is spread with a smootherstep (zero slope and second derivative at both ends, so the end headings and
+    curvatures stay). Each pass makes the
+    curvature a window mean of the one before: continuous, and never larger in magnitude than the plan's
+    largest (up to the tiny curvature of the end correction). Points every ``spacing_m`` (the last gap
+    equal), exactly on the integrated curve. ``hold_at``: arc lengths (fractions of the total) where the
+    window shrinks to nothing as at the ends (the plan is kept there, e.g. where it passes an obstacle
+    close). ``narrow_at``: arc lengths (fractions of the total) where the window is halved (each repeated
+    entry within a quarter window halves it again) and from where it grows by half the distance: a corner
+    there is cut less, and the curvature stays continuous."""
+    d = np.diff(xy, axis=0)
+    lengths = np.hypot(d[:, 0], d[:, 1])
+    ok = lengths > 1e-9
+    d, lengths = d[ok], lengths[ok]
+    nodes = np.concatenate(([0.0], np.cumsum(lengths)))
+    total = float(nodes[-1])
+    chord = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    t0, t1 = end_tangents(xy)
+    th0 = chord[0] + math.remainder(math.atan2(t0[1], t0[0]) - chord[0], 2 * math.pi)
+    th1 = chord[-1] + math.remainder(math.atan2(t1[1], t1[0]) - chord[-1], 2 * math.pi)
+    knots = np.concatenate(([0.0], 0.5 * (nodes[:-1] + nodes[1:]), [total]))
+    heads = np.concatenate(([th0], chord, [th1]))
+    n_out = max(2, math.ceil(total / spacing_m - 1e-9) + 1)
+    fine = 4 * (n_out - 1) + 1
+    u = np.linspace(0.0, total, fine)
+    theta = np.interp(u, knots, heads)
+    half = np.minimum(0.5 * window_m, np.minimum(u, total - u))
+    if narrow_at is not None and len(narrow_at):
+        at = np.asarray(narrow_at) * total
+        # k entries within a quarter window of each other: the window there 2^-k as wide, growing by half
+        # the distance from it (so that no wider window nearby reaches over the place)
+        count = (np.abs(at[:, None] - at[None, :]) <= 0.25 * window_m).sum(axis=1)
+        cap = (0.5 ** count)[None, :] * 0.5 * window_m + 0.5 * np.abs(u[:, None] - at[None, :])
+        half = np.minimum(half, cap.min(axis=1))
+    if hold_at is not None and len(hold_at):
+        near = np.min(np.abs(u[:, None] - np.asarray(hold_at)[None, :] * total), axis=1)
+        half = np.minimum(half, 0.5 * near)
+    theta = _box_passes(theta, u, half, passes)
+    mid = 0.5 * (theta[1:] + theta[:-1])
+    step = np.diff(u)
+    moves = np.column_stack((step * np.cos(mid), step * np.sin(mid)))
+    p = np.vstack((xy[:1], xy[0] + np.cumsum(moves, axis=0)))
+    t = u / total
+    p += (t * t * t * (10.0 - 15.0 * t + 6.0 * t * t))[:, None] * (xy[-1] - p[-1])
+    return p[::4]
+
+
+def _box_passes(v: FloatArray, u: FloatArray, half: FloatArray, passes: int) -> FloatArray:
+    """``v`` (sampled at increasing ``u``) averaged ``passes`` times over [u − half, u + half] (the mean of
+    the linear interpolant; points with no width keep their value)."""
+    a, b = u - half, u + half
+    wide = b - a > 1e-9
+    du = np.diff(u)
+    for _ in range(passes):
+        integral = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * du)))
+        mean = v.copy()
+        mean[wide] = (np.interp(b[wide], u, integral) - np.interp(a[wide], u, integral)) / (b - a)[wide]
+        v = mean
+    return v
+
+
+def weave_count(xy: FloatArray) -> int:
+    """The most curvature sign changes (where |κ| > 0.05 1/m, `gerona.planning.metrics`) in any 2 m of the
+    path through ``xy``, its first and last half metre (where cusps are) left out."""
+    from gerona.planning.metrics import CUSP_MARGIN_M, WINDOW_M, sign_change_positions
+
+    path = Path(xy)
+    if path.n < 3:
+        return 0
+    pos = np.asarray(sign_change_positions(path.s, path.kappa, CUSP_MARGIN_M, path.length - CUSP_MARGIN_M))
+    if not len(pos):
+        return 0
+    return int((np.searchsorted(pos, pos + WINDOW_M, side="left") - np.arange(len(pos))).max())
+
+
+def heading_fits(
+    xy: FloatArray, q: FloatArray, task: SmoothingTask, params: SmootherParams, raw: FloatArray | None,
+    scales: tuple[float, ...] = (1.0, 0.5, 0.25, 0.05),
+) -> tuple[FloatArray, str]:  # fmt: skip
+    """A car's plan smoothed in the heading (:func:`heading_smoothed`) over a window of 3 turning radii
+    (1–4 m) × each of ``scales`` in turn until one passes the checks: on the pruned plan ``xy`` with the
+    first two, then on the ``raw`` one with all, the plan kept (raw) or the window narrowed (pruned) where a
+    point would lose clearance; ``q`` (the resampled plan) and why if none passes."""
+    why = ""
+    window = min(4.0, max(1.0, 3.0 / task.kappa_max)) if task.kappa_max else 1.0
+    # the last try, a window of a few centimetres, leaves the plan where it is but for its curvature jumps
+    plans = [(xy, scale) for scale in scales]
+    if raw is not None and raw is not xy:  # the pruned plan (less smoothing if need be), then the search's
+        plans = plans[:2] + [(raw, scale) for scale in scales]
+    for plan, scale in plans:
+        pruned = plan is not raw or raw is None
+        p, lost, hold, narrow = _heading_fit(plan, scale * window, task, params, pruned)
+        if lost:
+            why = "refused: a smoothed point lost clearance"
+            continue
+        why = path_ok(Path(p), task)
+        if not why:
+            note = "" if scale == 1.0 else f" (window ×{scale:g})"
+            note += f" (the plan kept at {hold} points)" if hold else ""
+            note += f" (the window narrowed at {narrow} places)" if narrow else ""
+            return p, "applied" + note + (" (on the unpruned plan)" if plan is raw and raw is not xy else "")
+    return q, why
+
+
+def _heading_fit(
+    plan: FloatArray, window_m: float, task: SmoothingTask, params: SmootherParams, pruned: bool
+) -> tuple[FloatArray, bool, int, int]:
+    """One :func:`heading_smoothed` fit of ``plan`` with local repairs where a point loses clearance
+    against its floor (the smallest of the plan within 0.3 m of arc length of the point at the same
+    fraction of the length: the two curves are not parametrised alike): a pruned plan's window narrowed
+    round the worst point of each run (:data:`CAR_REPAIR_ROUNDS`), a raw plan kept at those points (4
+    rounds, while they are at most 5 %). Returns (points, whether some point still lost clearance, points
+    held, places narrowed)."""
+    layer, ds = task.layer, params.spacing_m
+    even = resample(plan, ds)
+    run = ndimage.minimum_filter1d(
+        np.minimum(layer.clearance_at(even), floor_cap_m(task)) - clearance_tolerance_m(layer),
+        2 * round(0.3 / ds) + 1,
+    )
+    hold: list[float] = []
+    narrow: list[float] = []
+    lost = np.zeros(0, dtype=np.int64)
+    for _ in range(CAR_REPAIR_ROUNDS if pruned else 4):
+        p = heading_smoothed(plan, window_m, ds, hold_at=np.asarray(hold), narrow_at=np.asarray(narrow))
+        frac = arc_lengths(p) / max(float(arc_lengths(p)[-1]), 1e-9)
+        floor = run[np.clip(np.round(frac * (len(even) - 1)).astype(np.int64), 0, len(even) - 1)]
+        short = floor - layer.clearance_at(p)
+        lost = np.flatnonzero(short > 0)
+        if not len(lost):
+            break
+        if pruned:  # cut the corners there less: the window narrowed round the worst point of each run
+            runs = np.split(lost, np.flatnonzero(np.diff(lost) > 1) + 1)
+            narrow += [float(frac[r[np.argmax(short[r])]]) for r in runs]
+            continue
+        if len(lost) > 0.05 * len(p):
+            break
+        hold += frac[lost].tolist()
+    return p, bool(len(lost)), len(hold), len(narrow)
+
+
+def raw_fallback(seg: Path, task: SmoothingTask, params: SmootherParams) -> Path:
+    """The search's own segment where nothing smoother passed; for a car whose lattice points make the
+    path's spline overshoot the curvature limit (arcs of different curvature meet there: up to 1.7 × on
+    tb3_sandbox), its heading averaged over a few centimetres instead (:data:`RAW_WINDOW_M`: the curvature
+    jumps become ramps, the points stay within millimetres), when that keeps the limit and every
+    clearance floor, and the footprint free if the raw segment's is (posed every half cell along it; the
+    search checked its own arcs)."""
+    if task.kappa_max is None or seg.n < 5 or float(np.abs(seg.kappa).max()) <= task.kappa_max:
+        return seg
+    raw = np.asarray(seg.xy)
+    p, lost, _, _ = _heading_fit(raw, RAW_WINDOW_M, task, params, pruned=False)
+    fit = Path(p, forward=seg.forward, frame=seg.frame)
+    if lost or float(np.abs(fit.kappa).max()) > task.kappa_max:
+        return seg
+    if path_ok(seg, replace(task, kappa_max=None)):  # the raw one fails the dense footprint check too
+        return fit
+    return fit if not path_ok(fit, task) else seg
