@@ -118,7 +118,6 @@ class _HybridAStar:
         goal_values: np.ndarray | None,
         deadline: float,
         cost: tuple[Any, float, int] | None = None,
-        turns: Any = None,
     ) -> None:
         self.p, self.checker, self.start, self.goal_pose = p, checker, start, goal_pose
         self.goal_map: Any = request.goal if goal_pose is None else None
@@ -143,8 +142,6 @@ class _HybridAStar:
             "switch_min_m": (p.penalty_turn - 1.0) * step_m,
         }
         self.hfield: list[float] = h_field.ravel().tolist()
-        #: the free turns on the spot of a pose (`TurnChecker`), or None: only the sampled checks
-        self.turns: Any = turns
 
     def _goal_heading_ok(self, x: float, y: float, th: float) -> bool:
         """A pose at the goal position meets the goal heading: within the tolerance, or (a unicycle) after a
@@ -333,7 +330,6 @@ class _HybridAStar:
         last_steer = STEER[nid]
         sc_row = self.steer_change[last_steer]
         after_turn = last_steer >= self.motion.n_steer
-        free_turn = None
         for prim in self.prims:
             d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi, plen, rot, _ = prim
             if rot and after_turn:
@@ -352,14 +348,10 @@ class _HybridAStar:
                 continue
             # one look-up proves the whole motion free in open space; else check its sample poses
             fx, fy = (x + c * bx - s * by) * cinv + 1.0, (y + s * bx + c * by) * cinv + 1.0
-            if not (0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep):
-                if rot and self.turns is not None:
-                    if free_turn is None:
-                        free_turn = self.turns.free_range(x, y, th)
-                    if not (free_turn[1] <= eth <= free_turn[0]) and not ch.arc_free(x, y, th, probe):
-                        continue
-                elif not ch.arc_free(x, y, th, probe):
-                    continue
+            if not (
+                0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep
+            ) and not ch.arc_free(x, y, th, probe):
+                continue
             h2n = hfield[int(ny * hinv) * hw + int(nx * hinv)]
             if h2n == math.inf:
                 continue
