@@ -132,3 +132,30 @@ def test_a_car_plan_keeps_the_collision_box_clear_where_the_corridor_allows() ->
     away = xy[:, 0] > 3.0  # past the start's first metres
     d = np.minimum(xy[away, 1] - 0.8, 2.2 - xy[away, 1])
     assert d.min() > half_box
+
+
+def test_turn_table_never_frees_a_turn_that_collides() -> None:
+    """The search's turns on the spot are checked with one look at the cells round a node (`TurnTable`)
+    and poses only beyond the angle it proves free, instead of a pose every few degrees; a turn either lets
+    through has no colliding pose in a sweep every half degree (exact rectangle test), and in the post
+    field the table alone decides a good share of them."""
+    from gerona.planning.motion_models import ROTATIONS_RAD, _rotation_probe
+
+    grid, fp = posts(), get_preset("summit_xl").footprint
+    checker = FootprintChecker(grid, fp)
+    table = checker.turn_table()
+    rng = np.random.default_rng(7)
+    decided = tried = 0
+    while tried < 600:
+        x, y, yaw = rng.uniform(0, 6.0), rng.uniform(0, 4.0), rng.uniform(-math.pi, math.pi)
+        if not checker.pose_free_exact(x, y, yaw):
+            continue
+        left, right = table.free_turns(x, y, yaw)
+        for a in ROTATIONS_RAD:
+            known = left if a > 0 else right
+            tried += 1
+            decided += abs(a) <= known
+            if checker.turn_free(x, y, yaw, _rotation_probe(checker, a, 0.061), known):
+                sweep = np.linspace(0.0, a, max(2, math.ceil(abs(math.degrees(a)) * 2)))
+                assert all(checker.pose_free_exact(x, y, yaw + t) for t in sweep), (x, y, yaw, a)
+    assert decided > 0.2 * tried  # the rest: mostly turns that do collide (the poses find them)

@@ -134,6 +134,13 @@ class FootprintChecker:
         self.clear = array("d", self.clear_np.tobytes())
         self.clear_inv_res = 1.0 / self.clear_res
         self.clear_h, self.clear_w = self.dist_m.shape
+        self._turns: TurnTable | None = None
+
+    def turn_table(self) -> TurnTable:
+        """The :class:`TurnTable` of this footprint (built on first use, ≈ 2 ms)."""
+        if self._turns is None:
+            self._turns = TurnTable(self)
+        return self._turns
 
     # ------------------------------------------------------------------ level 1: discs
     def clearance(self, x: float, y: float) -> float:
@@ -264,6 +271,20 @@ class FootprintChecker:
         )
 
 
+    def turn_free(self, x: float, y: float, yaw: float, probe: tuple, known_free_rad: float) -> bool:
+        """True if the turn on the spot of ``probe`` (a rotation probe: samples (0, 0, θ) grown by its
+        inflation) from pose (x, y, yaw) sweeps no blocked cell, given that the first ``known_free_rad`` of
+        it are free (`TurnTable`): only the samples beyond that are checked."""
+        samples, inflate = probe[3], probe[4]
+        half = abs(samples[0][2]) if samples else 0.0  # a sample covers ± half the spacing: its first angle
+        c, s = math.cos(yaw), math.sin(yaw)
+        return all(
+            self.pose_free(x + c * dx - s * dy, y + s * dx + c * dy, yaw + dth, inflate)
+            for dx, dy, dth in samples
+            if abs(dth) + half > known_free_rad
+        )
+
+
 def arc_displacement(kappa: float, sigma_m: float) -> tuple[float, float, float]:
     """Body-frame displacement (dx, dy in m, dθ in rad) of the reference point after the signed arc length
     ``sigma_m`` at curvature ``kappa`` (1/m) (bicycle model about the rear axle: κ = tan δ / wheelbase)."""
@@ -328,3 +349,68 @@ def first_collision(seq: Any, checker: FootprintChecker, origin: Pose2D) -> tupl
         k = min(hi, len(x) - 1)
         return float(x[k]), float(y[k])
     return None
+
+
+class TurnTable:
+    """How far the footprint of a :class:`FootprintChecker` can turn on the spot about its reference point,
+    from one look at the blocked cells round a pose instead of a pose check every few degrees.
+
+    For a point at distance r from the reference point and body-frame bearing α, a turn by ψ > 0 (counter-
+    clockwise) moves its bearing to α − ψ; the table holds, per (r, α) bin, the smallest ψ ≥ 0 (and the
+    smallest clockwise turn) at which the point lies in the box grown by the cell's half diagonal (a blocked
+    cell square meets the box only if its centre lies there), by half a radial bin and by a bearing bin's
+    arc (the bins' own slack). :meth:`free_turns` takes the smallest over the blocked cells within reach: a
+    turn up to it (less one bearing bin) is free. Conservative: a turn it refuses may still be free (the
+    search then checks its poses)."""
+
+    def __init__(self, checker: FootprintChecker, bearing_bins: int = 720) -> None:
+        self.checker = checker
+        res = checker.res
+        self.dr = 0.25 * res
+        self.da = 2.0 * math.pi / bearing_bins
+        x0, x1 = checker.cx - checker.hl, checker.cx + checker.hl
+        y0, y1 = checker.cy - checker.hw, checker.cy + checker.hw
+        self.reach = checker.rho_max + res
+        g = res / _SQRT2 + 0.5 * self.dr + self.reach * self.da
+        self.reach += g
+        nr = math.ceil(self.reach / self.dr) + 1
+        r = (np.arange(nr) + 0.5) * self.dr
+        a = (np.arange(bearing_bins) + 0.5) * self.da
+        px, py = r[:, None] * np.cos(a)[None, :], r[:, None] * np.sin(a)[None, :]
+        inside = (px >= x0 - g) & (px <= x1 + g) & (py >= y0 - g) & (py <= y1 + g)
+        n = bearing_bins
+        idx = np.arange(2 * n)[None, :]
+        both = np.concatenate((inside, inside), axis=1)
+        last = np.maximum.accumulate(np.where(both, idx, -(10**9)), axis=1)[:, n:]
+        nxt = np.minimum.accumulate(np.where(both, idx, 10**9)[:, ::-1], axis=1)[:, ::-1][:, :n]
+        self.ccw = (np.arange(n, 2 * n)[None, :] - last) * self.da  # ψ until contact turning left
+        self.cw = (nxt - np.arange(n)[None, :]) * self.da  # and turning right
+        self.ccw[~inside.any(axis=1)] = math.inf
+        self.cw[~inside.any(axis=1)] = math.inf
+
+    def free_turns(self, x: float, y: float, yaw: float) -> tuple[float, float]:
+        """(left, right): how far (rad, ≥ 0) the footprint at pose (x, y, yaw) (the checker's frame) may
+        turn counter-clockwise and clockwise on the spot without meeting a blocked cell; (0, 0) where the
+        pose is too near the grid's edge to tell."""
+        ch = self.checker
+        res, reach = ch.res, self.reach
+        if x - reach < 0.0 or y - reach < 0.0 or x + reach > ch.size_x or y + reach > ch.size_y:
+            return 0.0, 0.0
+        i0, i1 = math.floor((x - reach) / res), math.floor((x + reach) / res) + 1
+        j0, j1 = math.floor((y - reach) / res), math.floor((y + reach) / res) + 1
+        jj, ii = np.nonzero(ch.blocked[j0:j1, i0:i1])
+        if len(ii) == 0:
+            return math.inf, math.inf
+        dx, dy = (ii + (i0 + 0.5)) * res - x, (jj + (j0 + 0.5)) * res - y
+        r = np.hypot(dx, dy)
+        near = r < reach - self.dr
+        if not near.any():
+            return math.inf, math.inf
+        ri = (r[near] / self.dr).astype(np.int64)
+        bearing = np.mod(np.arctan2(dy[near], dx[near]) - yaw, 2.0 * math.pi)
+        ai = np.minimum((bearing / self.da).astype(np.int64), self.ccw.shape[1] - 1)
+        slack = self.da
+        return (
+            max(0.0, float(self.ccw[ri, ai].min()) - slack),
+            max(0.0, float(self.cw[ri, ai].min()) - slack),
+        )

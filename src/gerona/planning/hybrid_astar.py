@@ -330,6 +330,7 @@ class _HybridAStar:
         last_steer = STEER[nid]
         sc_row = self.steer_change[last_steer]
         after_turn = last_steer >= self.motion.n_steer
+        table, turns = ch.turn_table(), None
         for prim in self.prims:
             d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi, plen, rot, _ = prim
             if rot and after_turn:
@@ -348,10 +349,15 @@ class _HybridAStar:
                 continue
             # one look-up proves the whole motion free in open space; else check its sample poses
             fx, fy = (x + c * bx - s * by) * cinv + 1.0, (y + s * bx + c * by) * cinv + 1.0
-            if not (
-                0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep
-            ) and not ch.arc_free(x, y, th, probe):
-                continue
+            if not (0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep):
+                if rot:  # how far it may turn each way, once per node; the poses beyond that checked
+                    if turns is None:
+                        turns = table.free_turns(x, y, th)
+                    known = turns[0] if eth > 0 else turns[1]
+                    if abs(eth) > known and not ch.turn_free(x, y, th, probe, known):
+                        continue
+                elif not ch.arc_free(x, y, th, probe):
+                    continue
             h2n = hfield[int(ny * hinv) * hw + int(nx * hinv)]
             if h2n == math.inf:
                 continue
