@@ -133,9 +133,8 @@ class _HybridAStar:
         self.prims = motion.prims
         self.steer_change = motion.steer_change
         self.shot_inflate = 0.5 * self.coll_step_m * (1.0 + checker.rho_max / max(self.r_min, 1e-9))
-        self.nh_range = p.nonholonomic_range_m
-        if self.nh_range is None:
-            self.nh_range = max(3.5 * self.r_min, 10.0 * step_m)
+        nh_range = p.nonholonomic_range_m
+        self.nh_range: float = nh_range if nh_range is not None else max(3.5 * self.r_min, 10.0 * step_m)
         self.nh_kw: dict[str, Any] = {
             "allow_reverse": self.allow_reverse,
             "penalty_backward": p.penalty_backward,

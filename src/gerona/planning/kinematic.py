@@ -234,7 +234,7 @@ class KinematicPlanner(Planner):
         """The request's settings, layer, lattice and cached checker and heuristic graph."""
         p = self._effective_params(request)
         grid = request_grid(request, "kinematic planner")
-        robot, diag = request.robot, {}
+        robot, diag = request.robot, dict[str, Any]()
         if robot is None:
             from gerona.robots.presets import get_preset
 
