@@ -1,10 +1,13 @@
 """Pure pursuit (thesis §6.4.2, eqs. 6.18–6.20) for Ackermann, bi-steerable, differential and skid robots.
 
-The look-ahead point lies ``l_ah`` of arc length ahead of the projection (beyond the end, on the last
-tangent); α is its bearing in the (virtual) vehicle frame and r = l_ah/(2 sin α) the pursuit arc
-(eq. 6.18), with l_ah the actual distance to the point. Ackermann: φ = atan(2 l sin α / l_ah) (6.19);
-bi-steer: φ = atan(l sin α / l_ah) on the front axle and −φ on the rear (6.20); unicycles turn the arc
-into a yaw rate ω = v · 2 sin α / l_ah.
+The look-ahead point lies ``l_ah`` of arc length ahead of the projection; nearer than that to the end of a
+segment it is the end point itself (the robot pursues the point it must reach: a point beyond it on the
+last tangent left a lateral offset there uncorrected — 0.22–0.23 m at a bi-steer goal — since the pursuit
+arc towards a point ``l_ah`` away halves an offset only over about ``l_ah``), and past the end (the
+projection at the end point) it is on the last tangent beyond it. α is its bearing in the (virtual) vehicle
+frame and r = l_ah/(2 sin α) the pursuit arc (eq. 6.18), with l_ah the actual distance to the point.
+Ackermann: φ = atan(2 l sin α / l_ah) (6.19); bi-steer: φ = atan(l sin α / l_ah) on the front axle and −φ on
+the rear (6.20); unicycles turn the arc into a yaw rate ω = v · 2 sin α / l_ah.
 
 Reverse driving treats the robot as a forward vehicle with heading θ + π: for Ackermann the steering
 angle changes sign (the original's ``wrap(π + δ)`` is not a steering angle), bi-steer swaps the axles.
@@ -21,6 +24,9 @@ from gerona.geometry import wrap_angle
 from gerona.observation import Observation
 from gerona.path import Path, Projection
 from gerona.robots import AckermannCommand, BiSteerCommand, Kinematics, VelocityCommand
+
+#: Within this arc length (m) of a segment's end the look-ahead point is on the last tangent beyond it.
+END_POINT_MARGIN_M = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,6 +55,8 @@ class _PurePursuit(Controller[PurePursuitParams]):
         s_goal = proj.s + l_target
         if s_goal <= segment.length:
             px, py, _, _ = segment.point_at(s_goal)
+        elif proj.s < segment.length - END_POINT_MARGIN_M:  # the end point itself (module docstring)
+            px, py, _, _ = segment.point_at(segment.length)
         else:
             ex, ey, th, _ = segment.point_at(segment.length)
             over = s_goal - segment.length

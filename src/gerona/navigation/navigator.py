@@ -15,8 +15,14 @@ States::
 
 * ROTATING_START: a robot that can turn on the spot (differential, skid-steer, omni) and faces more than
   ``options.start_rotation_threshold_rad`` away from the path's heading turns on the spot first (after
-  every new plan, and at the start of a ``follow_path``); with no room to turn it follows at once. A
-  car-like robot relies on its plan: the kinematic planner plans from its start pose with reverse allowed.
+  every new plan, and at the start of a ``follow_path``). A robot that turns about a pivot off its
+  reference point (a skid-steered robot's ICR, `rotation_pivot_x`) does so beyond
+  ``recovery.rotate_to_path_rad`` already: converging onto the path from a heading error swings its body
+  about that pivot just as a turn does, and only the turn is checked. With no room to turn, a navigate
+  task plans a manoeuvre from its pose (the kinematic planner, `MANOEUVRE_OPTION`: its motions and turns
+  on the spot checked with the footprint about the pivot) and follows that; a ``follow_path`` task, or one
+  whose manoeuvre plan failed, follows at once. A car-like robot relies on its plan: the kinematic planner
+  plans from its start pose with reverse allowed.
 * blocked (while FOLLOWING): the collision box held the robot for ``options.obstacle_stop_s``, the path
   advanced less than ``progress_min_m`` in ``no_progress_timeout_s``, or a supervisor / the avoider's abort
   ended the attempt with OBSTACLE or TIMEOUT. A ``Feedback.BLOCKED`` event says why. With
@@ -52,9 +58,16 @@ from gerona.navigation.follower import Follower
 from gerona.navigation.goal import GoalApproach
 from gerona.navigation.motion import can_turn_in_place, rotation_pivot_x
 from gerona.navigation.options import NavigatorOptions
-from gerona.navigation.plan import PlanFn, planner_function
-from gerona.navigation.progress import ObstacleMemory, ProgressMonitor
+from gerona.navigation.plan import MANOEUVRE_OPTION, PlanFn, planner_function
+from gerona.navigation.progress import (
+    BLOCKER_CLEAR_M,
+    ObstacleMemory,
+    ProgressMonitor,
+    blocker_points,
+    same_way,
+)
 from gerona.navigation.recovery import (
+    NO_ROOM_REASON,
     Behaviour,
     BehaviourStep,
     Outcome,
@@ -62,7 +75,7 @@ from gerona.navigation.recovery import (
     Rotate,
     make_behaviour,
 )
-from gerona.navigation.start import path_heading
+from gerona.navigation.start import end_heading, path_heading, split_legs
 from gerona.navigation.status import Attempt, NavEvent, NavResult, Recovery
 from gerona.navigation.tail import shifted_tail
 from gerona.observation import Observation
@@ -76,6 +89,11 @@ AVOIDER_STOP_REASON = "obstacle in the collision box"
 #: A start rotation that leaves the robot farther than this (m) from its path (a skid-steered robot turns
 #: about its ICR) is followed by a new plan from where it stands (no second start rotation).
 START_REPLAN_M = 0.15
+#: Manoeuvre plans (`MANOEUVRE_OPTION`) a task may ask for at its start or after a recovery.
+MAX_MANOEUVRES = 2
+#: Start rotations a robot with an off-centre pivot makes in a row, each followed by a new plan from where
+#: it turned, before it follows the last plan as it is.
+MAX_START_TURNS = 3
 #: Goal approaches (`gerona.navigation.goal.GoalApproach`) a task may make before it ends.
 MAX_GOAL_APPROACHES = 3
 
@@ -178,6 +196,7 @@ class Navigator:
         self._last_obs_t: float | None = None
         self._last_good_t: float | None = None
         self._last_pose: Pose2D | None = None
+        self._last_obs: Observation | None = None
         self._task_start: float | None = None
         self._last_plan_t = -math.inf
         self._last_cmd: Command = self._stop
@@ -198,6 +217,13 @@ class Navigator:
         self._start_pending = False  # follow_path: decide on the start rotation at the first step
         self._approaches = 0  # goal approaches made
         self._turned_for_plan = False  # the start rotation moved the robot off its path: planned again
+        self._manoeuvre = 0  # manoeuvre plans asked for (no room to turn at the start): at most one a plan
+        self._plan_extra: dict[str, Any] = {}  # options of the next plan only (the manoeuvre request)
+        self._legs: list[PathSequence] = []  # the legs of the plan still to follow after the current one
+        self._manoeuvre_plan = False  # the current plan is a manoeuvre
+        self._start_turns = 0  # start rotations followed by a new plan from where the robot turned
+        self._blockers = np.zeros((0, 2))  # world points that stopped the robot in this blocked episode
+        self._blocked_path: PathSequence | None = None  # the path the robot was blocked on
 
     # -- tasks -------------------------------------------------------------------------------------
     @property
@@ -320,7 +346,7 @@ class Navigator:
             return self._end(NavStatus.OTHER_ERROR, reason, t, events)
         if obs is None:
             return NavOutput(self._stop, events)
-        self._last_pose = obs.pose
+        self._last_pose, self._last_obs = obs.pose, obs
         self._memory.add(obs, t)
         if t - self._task_start > self.task_timeout_s:
             return self._end(NavStatus.TIMEOUT, f"task took longer than {self.task_timeout_s:g} s", t, events)
@@ -342,11 +368,15 @@ class Navigator:
         (those under the robot's footprint circle left out: a passing obstacle may have been there)."""
         if self._episode_t0 is None:
             return obs
-        mem = self._memory.points(t)
-        if not len(mem):
+        r = self.robot.footprint.radius
+        mem, ring = self._memory.points(t), self._blockers
+        if not len(mem) and not len(ring):
             return obs
-        local = inverse_transform_points(mem, obs.pose)
-        local = local[np.hypot(local[:, 0], local[:, 1]) > self.robot.footprint.radius]
+        local, ring = inverse_transform_points(mem, obs.pose), inverse_transform_points(ring, obs.pose)
+        local = local[np.hypot(local[:, 0], local[:, 1]) > r]
+        # the rings of the blockers never enclose the robot itself (the planner's margin round it included)
+        ring = ring[np.hypot(ring[:, 0], ring[:, 1]) > r + BLOCKER_CLEAR_M]
+        local = np.concatenate((local, ring))
         cloud = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
         return obs._replace(obstacles=np.concatenate((cloud, local)))
 
@@ -356,7 +386,15 @@ class Navigator:
             return NavOutput(hold, events)
         self._last_plan_t = t
         assert self._plan is not None and self._goal is not None
-        res = self._plan(obs.pose, self._goal, self._planner_options, self._planning_obs(obs, t))
+        extra, self._plan_extra = self._plan_extra, {}
+        self._manoeuvre_plan = bool(extra)
+        opts = {**self._planner_options, **extra}
+        res = self._plan(obs.pose, self._goal, opts, self._planning_obs(obs, t))
+        if extra and not (getattr(res, "ok", False) and res.path is not None) and self._path is not None:
+            # no manoeuvre found: follow the path the robot had (the old behaviour)
+            events.append(NavEvent(t, Feedback.ROTATING, f"no manoeuvre: {getattr(res, 'reason', '')}"))
+            self._follow(self._path, t, restart=True)
+            return NavOutput(hold, events)
         index = len(self._attempts)
         if getattr(res, "ok", False) and res.path is None:  # the planner's goal test holds at the start
             reason = getattr(res, "reason", "") or "already at the goal"
@@ -370,19 +408,31 @@ class Navigator:
                 return self._blocked(t, f"no path around the obstacle: {reason}", events, after_plan=True)
             return self._failed(t, NavStatus.NO_PATH_FOUND, f"no path found: {reason}", events)
         path: PathSequence = self._icr_compensated(res.path, obs, t)
-        self._path = path
         self._attempts.append(Attempt(index, "success", None, "planned", path.total_length))
+        last = self._recoveries[-1].behaviour if self._recoveries and self._episode_t0 is not None else ""
+        if last == "replan" and self._blocked_path is not None and same_way(path, self._blocked_path):
+            # the replan changed nothing: the next recovery step instead of the same way again
+            return self._blocked(t, "the new plan takes the way that was blocked", events, after_plan=True)
+        self._legs = [path]
+        if can_turn_in_place(self.robot):  # a turn on the spot between two segments: a leg each
+            self._legs = split_legs(path, self.options.recovery.rotate_to_path_rad)
+        self._next_leg(obs, t, events)
+        return NavOutput(hold, events)
+
+    def _next_leg(self, obs: Observation, t: float, events: list[NavEvent]) -> None:
+        """Start the next leg of the plan (its turn on the spot first, `_start_path`)."""
+        path = self._legs.pop(0)
+        self._path = path
         events.append(
             NavEvent(
                 t,
                 Feedback.PATH_READY,
                 f"path of {path.total_length:.1f} m",
-                {"length_m": path.total_length, "segments": len(path)},
+                {"length_m": path.total_length, "segments": len(path), "legs_left": len(self._legs)},
             )
         )
         self._start_follower(path)
         self._start_path(path, obs, t, events)
-        return NavOutput(hold, events)
 
     def _icr_compensated(self, path: PathSequence, obs: Observation, t: float) -> PathSequence:
         """A skid-steered robot's path with its end moved for the turn at the goal
@@ -407,11 +457,20 @@ class Navigator:
         """Turn on the spot to the path's heading first, if the robot can and is far off it; else follow."""
         o = self.options
         turned, self._turned_for_plan = self._turned_for_plan, False
+        # a manoeuvre's first turn is part of its plan; a robot that turns about a pivot off its reference
+        # point turns again to the new plan (converging from the heading error would swing its body)
+        again = rotation_pivot_x(self.robot) != 0.0 and self._start_turns < MAX_START_TURNS
+        turned = turned and not (self._manoeuvre_plan or again)
         if o.start_rotation and can_turn_in_place(self.robot) and not turned:
-            heading = path_heading(path, obs.pose, o.heading_lookahead_m)
+            if self._manoeuvre_plan:  # planned for the pivot: turn to the heading the plan starts with
+                heading = end_heading(path[0], True)
+            else:
+                heading = path_heading(path, obs.pose, o.heading_lookahead_m)
             err = wrap_angle(heading - obs.pose.yaw)
             recovering = self._episode_t0 is not None  # next to an obstacle: do not turn while driving
-            if abs(err) > (o.recovery.rotate_to_path_rad if recovering else o.start_rotation_threshold_rad):
+            swings = rotation_pivot_x(self.robot) != 0.0  # converging swings the body about the pivot
+            thr = o.recovery.rotate_to_path_rad if recovering or swings else o.start_rotation_threshold_rad
+            if abs(err) > min(thr, o.start_rotation_threshold_rad):
                 self._run(
                     _State.ROTATING_START,
                     Rotate(self._context(), target_yaw=heading, tolerance_rad=o.start_rotation_tolerance_rad,
@@ -464,6 +523,7 @@ class Navigator:
             )  # progress towards the goal, not a detour round it (move_base's oscillation reset)
             if self._episode_t0 is not None and moving_again:  # a later block gets the whole sequence
                 self._episode_t0, self._episode_used, self._next_recovery = None, 0, 0
+                self._blockers, self._blocked_path = np.zeros((0, 2)), None
                 self._episode_goal_m = math.inf
             return NavOutput(st.command, events)
         status = st.status or NavStatus.OTHER_ERROR
@@ -511,6 +571,11 @@ class Navigator:
         events.append(NavEvent(t, Feedback.BLOCKED, reason))
         if status is None and not after_plan:
             self._set_follow_status(NavStatus.BLOCKED, reason)
+        if not after_plan and self._last_obs is not None and self._path is not None:
+            ctx = self._context()  # what stopped it is marked into the next plans (`blocker_points`)
+            found = blocker_points(self._last_obs, self.robot.footprint, forward=ctx.forward)
+            self._blockers = np.concatenate((self._blockers, found))
+            self._blocked_path = self._path
         rec = self.options.recovery
         if not (rec.enabled and self._failure_mode == "replan" and self._goal is not None):
             return self._end(status or NavStatus.BLOCKED, reason, t, events)
@@ -524,6 +589,7 @@ class Navigator:
             return self._end(NavStatus.BLOCKED, f"stuck after recovery ({used} used): {reason}", t, events)
         behaviour = make_behaviour(name, self._context())
         self._run(_State.RECOVERING, behaviour, t)
+        self._manoeuvre = 0  # the plan after it may ask for a manoeuvre again
         n, total = self._episode_used, rec.max_recoveries
         events.append(
             NavEvent(t, Feedback.RECOVERY, f"recovering: {name} ({n}/{total}): {reason}",
@@ -580,10 +646,16 @@ class Navigator:
             details = {"outcome": out.status.value}
             events.append(NavEvent(t, Feedback.ROTATING, f"start rotation {what}: {out.reason}", details))
             assert self._path is not None
+            if out.reason == NO_ROOM_REASON and self._goal is not None and self._manoeuvre < MAX_MANOEUVRES:
+                self._manoeuvre += 1  # plan a manoeuvre from this pose
+                self._plan_extra = {MANOEUVRE_OPTION: True}
+                self._state, self._last_plan_t = _State.PLANNING, -math.inf
+                return NavOutput(self._stop, events)
             off = self._path[0].distance_to(obs.pose.x, obs.pose.y)
             if self._goal is not None and off > START_REPLAN_M and not self._turned_for_plan:
                 # a skid-steered robot turned about its ICR and left the path's start: plan from here
                 self._turned_for_plan = True
+                self._start_turns += 1
                 self._state, self._last_plan_t = _State.PLANNING, -math.inf
                 return NavOutput(self._stop, events)
             self._follow(self._path, t, restart=True)
@@ -620,6 +692,9 @@ class Navigator:
         if self._goal is None:
             return self._end(NavStatus.SUCCESS, reason, t, events)
         self.follower.stop()
+        if self._legs:  # the end of a leg: turn and follow the next one
+            self._next_leg(obs, t, events)
+            return NavOutput(self._stop, events)
         if self._at_goal(obs.pose):
             return self._end(NavStatus.SUCCESS, self._success_reason(obs.pose, reason), t, events)
         d, e = self._goal_errors(obs.pose)
@@ -659,6 +734,11 @@ class Navigator:
         if self._at_goal(obs.pose):
             return self._end(NavStatus.SUCCESS, self._success_reason(obs.pose, "reached the goal"), t, events)
         d, e = self._goal_errors(obs.pose)
+        if out.status is Outcome.FAILED and self._manoeuvre < MAX_MANOEUVRES:
+            self._manoeuvre += 1  # no room for the turns or the drive at the goal: a manoeuvre onto its pose
+            self._plan_extra = {MANOEUVRE_OPTION: True}
+            self._state, self._last_plan_t = _State.PLANNING, -math.inf
+            return NavOutput(self._stop, events)
         if out.status is Outcome.FAILED:
             return self._blocked(t, f"the last move onto the goal failed: {out.reason}", events)
         return self._arrived(obs, t, events, f"{d:.2f} m and {e:.2f} rad from the goal after the last move")

@@ -23,10 +23,12 @@ import numpy as np
 from gerona.geometry import Pose2D
 from gerona.observation import Observation
 from gerona.planning.base import PlanRequest, PlanStatus
-from gerona.planning.footprint_plan import FALLBACK_MARGINS_M, with_footprint
+from gerona.planning.footprint_plan import FALLBACK_MARGINS_M, plan_at_pivot, with_footprint
 from gerona.robots import RobotModel
 
 PlanFn = Callable[[Pose2D, Pose2D, dict[str, Any], Observation], Any]
+#: The option of a `navigation_planner` call that asks for a manoeuvre (the kinematic planner's plan).
+MANOEUVRE_OPTION = "manoeuvre"
 #: Sensed points nearer than this (m, beyond half a cell) to an occupied map cell are the map's walls.
 MAPPED_POINT_M = 0.1
 #: Clearance (m) the kinematic planner's footprint check keeps on top of the footprint; where no plan keeps
@@ -72,26 +74,32 @@ def planner_function(
     mark_obstacles: bool = True,
     request_defaults: dict[str, Any] | None = None,
     footprint_check: bool = True,
+    pivot_x_m: float = 0.0,
 ) -> PlanFn:
     """The usual ``plan`` callable of a Navigator: ``planner`` (a `gerona.planning.Planner`) on ``grid``, with
     the sensed obstacles the map does not explain marked into its cost layer first (``mark_obstacles``;
     module docstring); a point planner's path checked with the robot's footprint posed along it and planned
     again for the footprint where it meets the map (``footprint_check``;
-    `gerona.planning.footprint_plan.with_footprint`)."""
+    `gerona.planning.footprint_plan.with_footprint`). ``pivot_x_m``: where on its body x axis the robot
+    turns on the spot (`gerona.navigation.motion.rotation_pivot_x`); a point planner's path is checked at
+    the heading such a robot holds on it, and the kinematic planner plans for the pivot
+    (`gerona.planning.footprint_plan.plan_at_pivot`)."""
 
     defaults = dict(request_defaults or {})
 
     def plan(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> Any:
         req = _request(start, goal, options, obs)
-        res = planner.plan(req)
-        if footprint_check and planner.name in POINT_PLANNERS:
+        point = planner.name in POINT_PLANNERS
+        res = planner.plan(req) if point else plan_at_pivot(planner, req, pivot_x_m)
+        if footprint_check and point:
             own_unknown = getattr(planner.params, "unknown_is_occupied", False)
             unknown = bool(req.options.get("unknown_is_occupied", own_unknown))
-            res = with_footprint(res, req, unknown_is_occupied=unknown)
+            res = with_footprint(res, req, unknown_is_occupied=unknown, pivot_x_m=pivot_x_m)
         return res
 
     def _request(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> PlanRequest:
         kw = {**defaults, **options}
+        kw.pop(MANOEUVRE_OPTION, None)  # the planner this callable has is the one that plans
         req_opts = kw.pop("options", {})
         req = PlanRequest(start=start, goal=goal, grid=grid, robot=robot, options=req_opts, **kw)
         if grid is None or not mark_obstacles or not len(obs.obstacles):
@@ -134,7 +142,45 @@ def navigation_planner(
     ``unknown_is_occupied``, the kinematic planner's footprint check with a
     `KINEMATIC_COLLISION_MARGIN_M` margin (half the time budget; then the smaller margins of
     `FALLBACK_MARGINS_M` with the rest, where no plan keeps it), a grid plan's footprint checked along it
-    (`planner_function`) and the navigator's goal heading tolerance."""
+    (`planner_function`) and the navigator's goal heading tolerance. A robot that turns about a pivot
+    off its reference point (`gerona.navigation.motion.rotation_pivot_x`) has its grid plans checked at
+    the heading it holds on them and its kinematic plans made for the pivot.
+
+    The options of a call may hold ``MANOEUVRE_OPTION`` (True): that plan is the kinematic planner's from
+    the start *pose* whatever ``name`` is (a manoeuvre out of a place where the robot cannot turn on the
+    spot; the Navigator asks for it)."""
+    from gerona.navigation.motion import rotation_pivot_x
+
+    pivot = rotation_pivot_x(robot)
+    own_pivot = pivot if name in POINT_PLANNERS else 0.0  # the kinematic planner's own plans as before
+    own = _margin_chain(name, robot, grid, unknown_is_occupied, time_budget_s, goal_tolerance_m,
+                        goal_heading_tolerance_rad, own_pivot)  # fmt: skip
+    manoeuvre = None if name == "kinematic" else _margin_chain(
+        "kinematic", robot, grid, unknown_is_occupied, time_budget_s, goal_tolerance_m,
+        goal_heading_tolerance_rad, pivot,
+    )  # fmt: skip
+
+    def plan(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> Any:
+        opts = dict(options)
+        if opts.pop(MANOEUVRE_OPTION, False) and manoeuvre is not None:
+            return manoeuvre(start, goal, opts, obs)
+        return own(start, goal, opts, obs)
+
+    return plan
+
+
+def _margin_chain(
+    name: str,
+    robot: RobotModel,
+    grid: Any,
+    unknown_is_occupied: bool,
+    time_budget_s: float,
+    goal_tolerance_m: float,
+    goal_heading_tolerance_rad: float,
+    pivot_x_m: float,
+) -> PlanFn:
+    """`navigation_planner`'s plan callable of planner ``name`` (the kinematic planner with its margins in
+    turn)."""
     from gerona.planning import make_planner
 
     opts: dict[str, Any] = {"unknown_is_occupied": unknown_is_occupied}
@@ -155,6 +201,7 @@ def navigation_planner(
                     "goal_tolerance_rad": goal_heading_tolerance_rad,  # the kinematic planner's
                     "options": o,
                 },
+                pivot_x_m=pivot_x_m,
             )
         )
     if len(fns) == 1:
@@ -182,4 +229,4 @@ def navigation_planner(
     return plan
 
 
-__all__ = ["PlanFn", "navigation_planner", "planner_function", "unmapped_points"]
+__all__ = ["MANOEUVRE_OPTION", "PlanFn", "navigation_planner", "planner_function", "unmapped_points"]

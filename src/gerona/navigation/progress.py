@@ -6,11 +6,20 @@
 ``progress_min_m`` in ``no_progress_timeout_s``.
 `ObstacleMemory` keeps the world-frame obstacle points of the last ``memory_s`` (one point per 5 cm cell),
 so that a replan after a rotation sees what the lidar saw all round, not only its last scan.
+
+A recovery must change something. Points of a mapped obstacle are not marked into a plan (the map has
+them), so a robot whose collision box stopped it beside a mapped pillar would get the same plan again and
+again. :func:`blocker_points` therefore takes the points that stopped it — the sensed points in the
+corridor ahead of the footprint (behind, when reversing) — with a ring of `BLOCKER_HALO_M` round each,
+which lies off the mapped cells and is marked: the next plan keeps that much farther from what blocked
+it. :func:`same_way` tells whether a new plan still takes the way that was blocked (the Navigator then
+goes on with the next recovery step instead of following it).
 """
 
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
 
@@ -24,6 +33,54 @@ from gerona.path.sequence_projector import SequenceProjector
 MEMORY_CELL_M = 0.05
 #: The memory holds at most this many points (the oldest scans go first).
 MEMORY_MAX_POINTS = 50_000
+#: Radius (m) of the ring of points marked round each point that stopped the robot.
+BLOCKER_HALO_M = 0.25
+#: Marked blocker points keep this much (m) beyond the footprint's radius from the robot when it plans (the
+#: planner's footprint margin and a cell).
+BLOCKER_CLEAR_M = 0.25
+#: How far (m) beyond the footprint's front, and aside of its sides, a sensed point counts as a blocker.
+BLOCKER_AHEAD_M = 1.0
+BLOCKER_ASIDE_M = 0.3
+#: A new plan whose points (from `SAME_WAY_FROM_M` to `SAME_WAY_TO_M` along it) all lie within
+#: `SAME_WAY_TOL_M` of the blocked path takes the same way.
+SAME_WAY_FROM_M, SAME_WAY_TO_M, SAME_WAY_TOL_M = 0.5, 4.0, 0.15
+_HALO = BLOCKER_HALO_M * np.column_stack(
+    (np.cos(np.arange(8) * np.pi / 4.0), np.sin(np.arange(8) * np.pi / 4.0))
+)
+
+
+def blocker_points(obs: Observation, footprint: Any, *, forward: bool = True) -> np.ndarray:
+    """The world points (N×2) that stopped the robot (module docstring): the sensed points (robot frame)
+    within `BLOCKER_AHEAD_M` ahead of the footprint's front (behind its back when not ``forward``) and
+    `BLOCKER_ASIDE_M` aside of its sides, each with its ring of `BLOCKER_HALO_M`."""
+    pts = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
+    if not len(pts):
+        return pts
+    v = np.asarray(footprint.vertices, dtype=float)
+    x = pts[:, 0] if forward else -pts[:, 0]
+    front = float(v[:, 0].max()) if forward else -float(v[:, 0].min())
+    aside = 0.5 * (float(v[:, 1].max()) - float(v[:, 1].min())) + BLOCKER_ASIDE_M
+    near = pts[(x >= 0.0) & (x <= front + BLOCKER_AHEAD_M) & (np.abs(pts[:, 1]) <= aside)]
+    if not len(near):
+        return np.zeros((0, 2))
+    ring = (near[:, None, :] + _HALO[None, :, :]).reshape(-1, 2)
+    return _one_per_cell(transform_points(np.concatenate((near, ring)), obs.pose))
+
+
+def same_way(new: PathSequence, old: PathSequence) -> bool:
+    """Whether plan ``new`` takes the way of ``old`` (module docstring)."""
+    pts = []
+    for seg in new:
+        s = np.arange(0.0, seg.length, 0.1)
+        pts.append(np.column_stack((np.interp(s, seg.s, seg.x), np.interp(s, seg.s, seg.y))))
+    xy = np.concatenate(pts)
+    along = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    xy = xy[(along >= SAME_WAY_FROM_M) & (along <= SAME_WAY_TO_M)]
+    if not len(xy):
+        return False
+    ref = np.concatenate([seg.resample(0.05).xy if seg.length > 0.05 else seg.xy for seg in old])
+    d2 = ((xy[:, None, :] - ref[None, :, :]) ** 2).sum(axis=2).min(axis=1)
+    return bool(np.sqrt(d2.max()) <= SAME_WAY_TOL_M)
 
 
 class ProgressMonitor:
@@ -120,4 +177,11 @@ def _one_per_cell(pts: np.ndarray) -> np.ndarray:
     return pts[np.sort(first)]
 
 
-__all__ = ["MEMORY_CELL_M", "ObstacleMemory", "ProgressMonitor"]
+__all__ = [
+    "BLOCKER_CLEAR_M",
+    "MEMORY_CELL_M",
+    "ObstacleMemory",
+    "ProgressMonitor",
+    "blocker_points",
+    "same_way",
+]

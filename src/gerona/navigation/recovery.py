@@ -42,6 +42,8 @@ from gerona.robots import Command, RobotModel, stop_command
 
 #: Angle (rad) of rotation checked ahead against each new cloud while turning.
 ROTATION_CHECK_AHEAD_RAD = 0.5
+#: The reason of a `Rotate` that found no room to turn (the Navigator then plans a manoeuvre).
+NO_ROOM_REASON = "no room to turn on the spot"
 #: How long (s) `Replan` waits for the robot to stand still before it plans anyway.
 STOP_TIMEOUT_S = 3.0
 
@@ -230,7 +232,7 @@ class Rotate(Behaviour):
             return self._end(Outcome.SUCCEEDED, f"heading within {self.tolerance_rad:g} rad")
         plan = self._plan(obs)
         if plan is None:
-            return self._end(Outcome.FAILED, "no room to turn on the spot")
+            return self._end(Outcome.FAILED, NO_ROOM_REASON)
         shift, self._total = plan
         if shift != 0.0:
             speed = self.ctx.options.recovery.backup_speed_mps
@@ -338,6 +340,7 @@ def make_behaviour(name: str, ctx: RecoveryContext) -> Behaviour:
 
 
 __all__ = [
+    "NO_ROOM_REASON",
     "BackUp",
     "Behaviour",
     "BehaviourStep",

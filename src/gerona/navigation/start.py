@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 
 from gerona.errors import ConfigError
-from gerona.geometry import Pose2D
-from gerona.path import PathSequence
+from gerona.geometry import Pose2D, wrap_angle
+from gerona.path import Path, PathSequence
 from gerona.robots import RobotModel
 
 #: Planners that plan for a point (no heading, no turning radius).
@@ -55,4 +55,41 @@ def path_heading(path: PathSequence, pose: Pose2D, lookahead_m: float) -> float:
     return heading if seg.forward else heading + math.pi
 
 
-__all__ = ["POINT_PLANNERS", "check_planner", "default_planner", "path_heading", "resolve_planner"]
+#: Length (m) of the chord whose bearing is a segment's heading at its ends (a planner's first and last
+#: samples of a segment have a noisy tangent).
+END_CHORD_M = 0.5
+
+
+def end_heading(seg: Path, at_start: bool) -> float:
+    """The robot's heading at the start (or end) of ``seg``: the bearing of its first (last) `END_CHORD_M`
+    chord, plus π on a segment driven in reverse."""
+    a = 0.0 if at_start else max(0.0, seg.length - END_CHORD_M)
+    b = min(seg.length, END_CHORD_M) if at_start else seg.length
+    x0, y0, th, _ = seg.point_at(a)
+    x1, y1, _, _ = seg.point_at(b)
+    h = math.atan2(y1 - y0, x1 - x0) if math.hypot(x1 - x0, y1 - y0) > 1e-6 else th
+    return h if seg.forward else h + math.pi
+
+
+def split_legs(path: PathSequence, turn_rad: float) -> list[PathSequence]:
+    """``path`` cut into legs where the robot must turn on the spot between two segments: where the heading
+    at a segment's start differs from the one at the previous segment's end by more than ``turn_rad`` (a
+    kinematic plan's turns on the spot; a cusp keeps the heading). The Navigator turns between legs."""
+    legs: list[list[Path]] = [[path[0]]]
+    for k in range(1, len(path)):
+        jump = wrap_angle(end_heading(path[k], True) - end_heading(path[k - 1], False))
+        if abs(jump) > turn_rad:
+            legs.append([])
+        legs[-1].append(path[k])
+    return [PathSequence(leg) for leg in legs]
+
+
+__all__ = [
+    "POINT_PLANNERS",
+    "check_planner",
+    "default_planner",
+    "end_heading",
+    "path_heading",
+    "resolve_planner",
+    "split_legs",
+]

@@ -15,10 +15,21 @@ footprint met the map: there is no silent fallback to a path the robot cannot dr
 
 ``diagnostics["footprint"]`` tells what happened: ``free`` (the plan as it was), or ``replanned`` with the
 point where the first plan's footprint met the map and the margin of the plan returned.
+
+A robot whose instantaneous centre of rotation lies ``pivot_x_m`` ahead of its reference point (a
+skid-steered robot, x_ICR of thesis eq. 4.3) cannot hold its body along the tangent of a curve: its centre
+slides sideways at −x_ICR·ω (eq. 4.8), and to follow the curve it holds the body at θ_e = asin(x_ICR·κ) off
+the tangent (the steady state of eq. 4.12 with ẏ_e = x_e = 0; HBZ's side-slip feed-forward holds exactly
+this). The footprint is checked at that heading (:func:`held_heading_offsets`). Its pivot point
+P = q + R(θ)(x_ICR, 0) moves like a unicycle (Ṗ = R(θ)(v_x, 0) by eq. 4.8) and stays put in a turn on the
+spot, so the kinematic planner plans for P with the footprint seen from P (:func:`plan_at_pivot`): its
+motions and turns are then the robot's own; the path handed back is the reference point's,
+q(s) = P(s) − R(θ(s))(x_ICR, 0), along which the body holds P's tangent.
 """
 
 from __future__ import annotations
 
+import math
 import time
 import weakref
 from dataclasses import fields, replace
@@ -26,10 +37,13 @@ from typing import Any
 
 import numpy as np
 
+from gerona.geometry import Pose2D
+from gerona.path import Path, PathSequence
 from gerona.planning.base import PlanRequest, PlanResult, PlanStatus
 from gerona.planning.cost_options import CostOptions
-from gerona.planning.footprint_check import FootprintChecker, first_collision
+from gerona.planning.footprint_check import FootprintChecker, dense_poses, world_poses_free
 from gerona.planning.grid import OccupancyGrid
+from gerona.robots.footprint import Footprint
 
 #: Clearance margins (m) round the footprint the kinematic planner tries in turn where a plan's footprint
 #: meets the map: the navigation planner's own margin first, then smaller ones for narrow places (the last:
@@ -37,6 +51,10 @@ from gerona.planning.grid import OccupancyGrid
 FALLBACK_MARGINS_M = (0.15, 0.05, 0.0)
 #: Options a grid planner request may carry that mean the same to the kinematic planner.
 _SHARED = {f.name for f in fields(CostOptions)} | {"unknown_is_occupied"}
+#: Half chord (m) of the heading with which a pivot path is moved to the reference point.
+PIVOT_CHORD_M = 0.2
+#: Clamp on |x_ICR·κ| in the held heading asin(x_ICR·κ) (HBZ's side-slip feed-forward clamps at 0.9).
+HELD_SIN_MAX = 0.9
 _CHECKERS: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, FootprintChecker]] = (
     weakref.WeakKeyDictionary()
 )
@@ -58,23 +76,120 @@ def plan_grid(request: PlanRequest) -> OccupancyGrid | None:
     return grid if isinstance(grid, OccupancyGrid) else request.grid
 
 
+def held_heading_offsets(segment: Path, s_m: np.ndarray, pivot_x_m: float) -> np.ndarray:
+    """The body's heading off the tangent (rad) at arc lengths ``s_m`` of ``segment`` for a robot whose
+    pivot is ``pivot_x_m`` ahead of its reference point: asin(x·κ) (module docstring), with x = −pivot on
+    a reversed segment (the body turned by π); |x·κ| clamped at `HELD_SIN_MAX`."""
+    if pivot_x_m == 0.0:
+        return np.zeros(len(s_m))
+    x = pivot_x_m if segment.forward else -pivot_x_m
+    q = np.clip(x * np.interp(s_m, segment.s, segment.kappa), -HELD_SIN_MAX, HELD_SIN_MAX)
+    return np.arcsin(q)
+
+
+def first_collision_held(
+    seq: PathSequence, checker: FootprintChecker, origin: Pose2D, pivot_x_m: float = 0.0
+) -> tuple[float, float] | None:
+    """Where the footprint, posed along ``seq`` at the heading the robot holds there (the tangent plus
+    :func:`held_heading_offsets`; every half map cell, each pose grown to cover the way to the next),
+    first meets an obstacle: its (x, y) in m, or None. With ``pivot_x_m`` 0 the tangent's heading, as
+    `gerona.planning.footprint_check.first_collision`."""
+    free = world_poses_free(checker, origin)
+    for seg in seq:
+        if seg.n < 2:
+            continue
+        x, y, yaw, h = dense_poses(seg, 0.5 * checker.res)
+        yaw = yaw + held_heading_offsets(seg, np.linspace(0.0, seg.length, len(x)), pivot_x_m)
+        if free(x, y, yaw, 0.5 * h):
+            continue
+        lo, hi = 0, len(x)  # bisect for the first pose (with its neighbours) that collides
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if free(x[: mid + 1], y[: mid + 1], yaw[: mid + 1], 0.5 * h):
+                lo = mid
+            else:
+                hi = mid
+        k = min(hi, len(x) - 1)
+        return float(x[k]), float(y[k])
+    return None
+
+
+def to_pivot(pose: Pose2D, pivot_x_m: float) -> Pose2D:
+    """The pose of the pivot point of a robot at ``pose`` (the same heading)."""
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    return Pose2D(pose.x + pivot_x_m * c, pose.y + pivot_x_m * s, pose.yaw, pose.frame)
+
+
+def pivot_robot(robot: Any, pivot_x_m: float) -> Any:
+    """``robot`` with its reference point moved to the pivot (the footprint seen from P)."""
+    v = np.asarray(robot.footprint.vertices, dtype=float) - np.array([pivot_x_m, 0.0])
+    return replace(robot, footprint=Footprint(v, kind=robot.footprint.kind))
+
+
+def from_pivot_path(seq: PathSequence, pivot_x_m: float) -> PathSequence:
+    """The reference point's path q(s) = P(s) − R(θ(s))(x_ICR, 0) of a pivot path ``seq`` (module doc);
+    θ(s) the bearing of the chord P(s − d) → P(s + d), d = `PIVOT_CHORD_M` (a sample's own tangent carries
+    the planner's sample noise, which the offset would scale into the path's curvature)."""
+    out = []
+    for seg in seq:
+        s = seg.s
+        a, b = np.clip(s - PIVOT_CHORD_M, 0.0, seg.length), np.clip(s + PIVOT_CHORD_M, 0.0, seg.length)
+        dx = np.interp(b, s, seg.x) - np.interp(a, s, seg.x)
+        dy = np.interp(b, s, seg.y) - np.interp(a, s, seg.y)
+        yaw = np.arctan2(dy, dx) + (0.0 if seg.forward else math.pi)
+        xy = _smoothed(seg.xy - pivot_x_m * np.column_stack((np.cos(yaw), np.sin(yaw))), s)
+        out.append(Path(xy, forward=seg.forward, frame=seg.frame))
+    return PathSequence(out)
+
+
+def _smoothed(xy: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``xy`` averaged over ±`PIVOT_CHORD_M` of arc length (the window shrunk near the ends, which stay)."""
+    if len(xy) < 3:
+        return xy
+    cum = np.concatenate(([[0.0, 0.0]], np.cumsum(xy, axis=0)))
+    half = np.minimum(PIVOT_CHORD_M, np.minimum(s, s[-1] - s))
+    lo = np.searchsorted(s, s - half - 1e-9, side="left")
+    hi = np.searchsorted(s, s + half + 1e-9, side="right")
+    return (cum[hi] - cum[lo]) / (hi - lo)[:, None]
+
+
+def plan_at_pivot(planner: Any, request: PlanRequest, pivot_x_m: float) -> PlanResult:
+    """``planner``'s plan for the pivot point of ``request.robot`` (module docstring): from the start's
+    pivot to the goal's, the footprint seen from the pivot; the path returned is the reference point's."""
+    if pivot_x_m == 0.0 or request.robot is None:
+        return planner.plan(request)
+    req = replace(
+        request,
+        start=to_pivot(request.start, pivot_x_m),
+        goal=to_pivot(request.goal, pivot_x_m),
+        robot=pivot_robot(request.robot, pivot_x_m),
+    )
+    res = planner.plan(req)
+    if not res.ok or res.path is None:
+        return res
+    res.diagnostics["pivot_x_m"] = pivot_x_m
+    return replace(res, path=from_pivot_path(res.path, pivot_x_m))
+
+
 def with_footprint(
     result: PlanResult,
     request: PlanRequest,
     *,
     unknown_is_occupied: bool = True,
     margins_m: tuple[float, ...] = FALLBACK_MARGINS_M,
+    pivot_x_m: float = 0.0,
 ) -> PlanResult:
-    """``result`` if its path is free for ``request.robot``'s footprint posed along it, else the kinematic
-    planner's plan for the footprint (module doc). Results without a path, and requests without a robot or
-    a grid, pass through unchanged."""
+    """``result`` if its path is free for ``request.robot``'s footprint posed along it (at the heading a
+    robot with its pivot ``pivot_x_m`` ahead holds), else the kinematic planner's plan for the footprint
+    (module doc). Results without a path, and requests without a robot or a grid, pass through
+    unchanged."""
     robot, grid = request.robot, plan_grid(request)
     fp = getattr(robot, "footprint", None)
     if not result.ok or result.path is None or fp is None or grid is None:
         return result
     t0 = time.perf_counter()
     checker = footprint_checker(grid, fp, unknown_is_occupied)
-    hit = first_collision(result.path, checker, grid.origin)
+    hit = first_collision_held(result.path, checker, grid.origin, pivot_x_m)
     if hit is None:
         result.diagnostics["footprint"] = {"status": "free", "time_s": time.perf_counter() - t0}
         return result
@@ -83,7 +198,7 @@ def with_footprint(
     if result.planner == "grid":  # a disc round the whole footprint: free at any heading, turns included
         wide = _grid_circumscribed(request, checker.rho_max)
         if wide is not None and wide.ok and wide.path is not None:
-            again = first_collision(wide.path, checker, grid.origin)
+            again = first_collision_held(wide.path, checker, grid.origin, pivot_x_m)
             if again is None:
                 wide.diagnostics["footprint"] = {
                     "status": "replanned",
@@ -151,4 +266,15 @@ def _grid_circumscribed(request: PlanRequest, radius_m: float) -> PlanResult | N
     return planner.plan(replace(request, costmap=layer.with_params(wide)))
 
 
-__all__ = ["FALLBACK_MARGINS_M", "footprint_checker", "plan_grid", "with_footprint"]
+__all__ = [
+    "FALLBACK_MARGINS_M",
+    "first_collision_held",
+    "footprint_checker",
+    "from_pivot_path",
+    "held_heading_offsets",
+    "pivot_robot",
+    "plan_at_pivot",
+    "plan_grid",
+    "to_pivot",
+    "with_footprint",
+]
