@@ -16,7 +16,7 @@ from gerona.sim.navigate import navigate
 from gerona.sim.scenario import Scenario
 
 CONTROLLER = {"differential": "pure_pursuit", "summit_xl": "pure_pursuit", "omni": "orthexp",
-              "ackermann": "pure_pursuit", "bi_steer": "pure_pursuit"}  # fmt: skip
+              "ackermann": "pure_pursuit", "bi_steer": "pure_pursuit", "rmp440": "hbz"}  # fmt: skip
 ROOMS = Path(__file__).resolve().parents[2] / "src/gerona/scenarios/summit_rooms_navigate.yaml"
 
 
@@ -72,6 +72,20 @@ def test_a_robot_facing_furniture_turns_on_the_spot_before_it_follows(preset: st
     assert abs(math.remainder(tr["yaw"][k] - math.pi, 2 * math.pi)) < 0.25  # facing the path
     assert math.hypot(tr["x"][k] - 4.2, tr["y"][k] - 2.5) < 0.7  # turned where it stood
     assert s["final_heading_error_rad"] <= 0.1 + 1e-3 and s["recoveries"] == 0
+
+
+def test_a_robot_turning_about_an_icr_ahead_starts_facing_away_beside_a_wall(tmp_path: Path) -> None:
+    """The RMP 440 (ICRs 0.6 m ahead of its centre: a turn on the spot sweeps a 1.26 m circle) 0.5 m from
+    a wall, facing away from its goal: neither turn fits, so it plans a manoeuvre for its pivot and
+    follows it; no collision, goal reached (before: the start turn was given up and HBZ swung its rear
+    into the wall at t = 0.56 s)."""
+    m = room_map(tmp_path, "wallroom")
+    run = navigate(scenario("rmp440", (4.0, 1.0, math.pi), m), Pose2D(6.0, 3.0, 0.0), time_budget_s=20.0)
+    s = run.summary
+    assert s["status"] == "success" and s["collisions"] == 0, s["reason"]
+    rot = events(run, "rotating")
+    assert "no room" in rot[1]["reason"] and len(run.paths) >= 2  # the manoeuvre's plan
+    assert s["final_heading_error_rad"] <= 0.1 + 1e-3
 
 
 @pytest.mark.parametrize("preset", ["ackermann", "bi_steer"])
