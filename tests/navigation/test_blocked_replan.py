@@ -33,7 +33,8 @@ def hall_with_pillar() -> tuple[OccupancyGrid, np.ndarray]:
 
 
 def seen(points_world: np.ndarray, pose: Pose2D) -> Observation:
-    return Observation(0.0, pose, Twist2D(0.0, 0.0, 0.0), obstacles=inverse_transform_points(points_world, pose))
+    local = inverse_transform_points(points_world, pose)
+    return Observation(0.0, pose, Twist2D(0.0, 0.0, 0.0), obstacles=local)
 
 
 def test_the_points_that_stopped_the_robot_are_those_ahead_with_a_ring() -> None:

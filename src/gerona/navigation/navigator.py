@@ -91,9 +91,6 @@ AVOIDER_STOP_REASON = "obstacle in the collision box"
 START_REPLAN_M = 0.15
 #: Manoeuvre plans (`MANOEUVRE_OPTION`) a task may ask for at its start or after a recovery.
 MAX_MANOEUVRES = 2
-#: Start rotations a robot with an off-centre pivot makes in a row, each followed by a new plan from where
-#: it turned, before it follows the last plan as it is.
-MAX_START_TURNS = 3
 #: Goal approaches (`gerona.navigation.goal.GoalApproach`) a task may make before it ends.
 MAX_GOAL_APPROACHES = 3
 
@@ -221,7 +218,6 @@ class Navigator:
         self._plan_extra: dict[str, Any] = {}  # options of the next plan only (the manoeuvre request)
         self._legs: list[PathSequence] = []  # the legs of the plan still to follow after the current one
         self._manoeuvre_plan = False  # the current plan is a manoeuvre
-        self._start_turns = 0  # start rotations followed by a new plan from where the robot turned
         self._blockers = np.zeros((0, 2))  # world points that stopped the robot in this blocked episode
         self._blocked_path: PathSequence | None = None  # the path the robot was blocked on
 
@@ -457,10 +453,7 @@ class Navigator:
         """Turn on the spot to the path's heading first, if the robot can and is far off it; else follow."""
         o = self.options
         turned, self._turned_for_plan = self._turned_for_plan, False
-        # a manoeuvre's first turn is part of its plan; a robot that turns about a pivot off its reference
-        # point turns again to the new plan (converging from the heading error would swing its body)
-        again = rotation_pivot_x(self.robot) != 0.0 and self._start_turns < MAX_START_TURNS
-        turned = turned and not (self._manoeuvre_plan or again)
+        turned = turned and not self._manoeuvre_plan  # a manoeuvre's first turn is part of its plan
         if o.start_rotation and can_turn_in_place(self.robot) and not turned:
             if self._manoeuvre_plan:  # planned for the pivot: turn to the heading the plan starts with
                 heading = end_heading(path[0], True)
@@ -655,7 +648,6 @@ class Navigator:
             if self._goal is not None and off > START_REPLAN_M and not self._turned_for_plan:
                 # a skid-steered robot turned about its ICR and left the path's start: plan from here
                 self._turned_for_plan = True
-                self._start_turns += 1
                 self._state, self._last_plan_t = _State.PLANNING, -math.inf
                 return NavOutput(self._stop, events)
             self._follow(self._path, t, restart=True)
