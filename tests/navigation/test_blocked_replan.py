@@ -67,15 +67,16 @@ def test_a_replan_beside_a_mapped_pillar_keeps_away_from_what_stopped_the_robot(
     assert near > np.hypot(*(np.vstack([s.xy for s in first]) - [4.0, 1.75]).T).min() + 0.1
 
 
-def test_a_replan_that_takes_the_blocked_way_is_not_followed() -> None:
-    """A planner that always returns the straight line (through a wall the collision box stops at): after
-    a replan recovery the same line is not followed again; the next recovery step runs at once."""
+def test_a_replan_that_takes_the_blocked_way_is_not_followed_twice() -> None:
+    """A planner that always returns the straight line (through a wall the collision box stops at): the
+    first replan of the same way is followed (what blocked it may have gone), after that the same line is
+    never followed again; the next recovery step runs at once."""
     bot = SyntheticRobot(ROBOT, Pose2D(0.0, 0.0, 0.0), wall(2.0, -3.0, 2.0, 3.0))
     res, ev, _ = drive(navigator(), bot, Pose2D(5.0, 0.0, 0.0))
     assert res.status is NavStatus.BLOCKED
     after = [i for i, e in enumerate(ev) if e.kind is Feedback.RECOVERY and e.reason.startswith("replan ")]
-    assert after
-    for i in after:  # the next thing after a replan recovery: blocked at once, no path followed
+    assert len(after) >= 2
+    for i in after[1:]:  # the next thing after a later replan recovery: blocked at once, no path followed
         nxt = next(e for e in ev[i + 1 :] if e.kind in (Feedback.PATH_READY, Feedback.BLOCKED))
         assert nxt.kind is Feedback.BLOCKED and "way that was blocked" in nxt.reason
     rec = NavigatorOptions().recovery

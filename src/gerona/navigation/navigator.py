@@ -220,6 +220,7 @@ class Navigator:
         self._manoeuvre_plan = False  # the current plan is a manoeuvre
         self._blockers = np.zeros((0, 2))  # world points that stopped the robot in this blocked episode
         self._blocked_path: PathSequence | None = None  # the path the robot was blocked on
+        self._same_way_followed = False  # a replan of the blocked way was followed in this episode
 
     # -- tasks -------------------------------------------------------------------------------------
     @property
@@ -407,8 +408,9 @@ class Navigator:
         self._attempts.append(Attempt(index, "success", None, "planned", path.total_length))
         last = self._recoveries[-1].behaviour if self._recoveries and self._episode_t0 is not None else ""
         if last == "replan" and self._blocked_path is not None and same_way(path, self._blocked_path):
-            # the replan changed nothing: the next recovery step instead of the same way again
-            return self._blocked(t, "the new plan takes the way that was blocked", events, after_plan=True)
+            if self._same_way_followed:  # the replan changed nothing again: the next recovery step instead
+                return self._blocked(t, "the new plan takes the way that was blocked", events, after_plan=True)
+            self._same_way_followed = True  # once: what blocked it may have gone
         self._legs = [path]
         if can_turn_in_place(self.robot):  # a turn on the spot between two segments: a leg each
             self._legs = split_legs(path, self.options.recovery.rotate_to_path_rad)
@@ -516,7 +518,7 @@ class Navigator:
             )  # progress towards the goal, not a detour round it (move_base's oscillation reset)
             if self._episode_t0 is not None and moving_again:  # a later block gets the whole sequence
                 self._episode_t0, self._episode_used, self._next_recovery = None, 0, 0
-                self._blockers, self._blocked_path = np.zeros((0, 2)), None
+                self._blockers, self._blocked_path, self._same_way_followed = np.zeros((0, 2)), None, False
                 self._episode_goal_m = math.inf
             return NavOutput(st.command, events)
         status = st.status or NavStatus.OTHER_ERROR
