@@ -409,7 +409,8 @@ class Navigator:
         last = self._recoveries[-1].behaviour if self._recoveries and self._episode_t0 is not None else ""
         if last == "replan" and self._blocked_path is not None and same_way(path, self._blocked_path):
             if self._same_way_followed:  # the replan changed nothing again: the next recovery step
-                return self._blocked(t, "the new plan takes the way that was blocked", events, after_plan=True)
+                why = "the new plan takes the way that was blocked"
+                return self._blocked(t, why, events, after_plan=True)
             self._same_way_followed = True  # once: what blocked it may have gone
         self._legs = [path]
         if can_turn_in_place(self.robot):  # a turn on the spot between two segments: a leg each
