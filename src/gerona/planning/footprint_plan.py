@@ -156,12 +156,13 @@ def _smoothed(xy: np.ndarray, s: np.ndarray) -> np.ndarray:
 def plan_at_pivot(planner: Any, request: PlanRequest, pivot_x_m: float) -> PlanResult:
     """``planner``'s plan for the pivot point of ``request.robot`` (module docstring): from the start's
     pivot to the goal's, the footprint seen from the pivot; the path returned is the reference point's."""
-    if pivot_x_m == 0.0 or request.robot is None:
+    goal = request.goal
+    if pivot_x_m == 0.0 or request.robot is None or not isinstance(goal, Pose2D):  # (a goal map: as it is)
         return planner.plan(request)
     req = replace(
         request,
         start=to_pivot(request.start, pivot_x_m),
-        goal=to_pivot(request.goal, pivot_x_m),
+        goal=to_pivot(goal, pivot_x_m),
         robot=pivot_robot(request.robot, pivot_x_m),
     )
     res = planner.plan(req)
