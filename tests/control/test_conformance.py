@@ -95,3 +95,25 @@ def test_the_check_names_what_failed() -> None:
     assert "on a reversed path" in fails[3]
     empty = dataclasses.replace(r, trajectory={k: v[:0] for k, v in r.trajectory.items()})
     assert conformance_failures_of(empty)[-1] == "the run recorded no trajectory"  # no IndexError
+
+
+TT_NAMES = sorted(n for n, c in registered().items() if c.target_tracking)
+
+
+@pytest.mark.parametrize("name", TT_NAMES)
+def test_a_target_tracker_declares_its_gap_and_whether_it_follows_local_paths(name: str) -> None:
+    """Person following sets the gap parameter the controller names (no guessing among field names) and
+    keeps the local planner by the controller's ``uses_local_planner``: each target tracker declares both
+    in its own class, and the named gap is a float field of its parameters."""
+    cls = registered()[name]
+    assert "gap_param" in vars(cls) and "uses_local_planner" in vars(cls), name
+    assert isinstance(cls.uses_local_planner, bool)
+    assert cls.gap_param is not None
+    gap = {f.name: f for f in dataclasses.fields(cls.Params)}.get(cls.gap_param)
+    assert gap is not None, f"{name}: {cls.gap_param!r} is no field of {cls.Params.__name__}"
+    assert gap.type in (float, "float"), (name, gap.type)
+
+
+def test_only_hbz_tt_follows_the_local_planners_paths() -> None:
+    assert [n for n in TT_NAMES if registered()[n].uses_local_planner] == ["kinematic_hbz_tt"]
+    assert not any(c.gap_param or c.uses_local_planner for c in registered().values() if not c.target_tracking)

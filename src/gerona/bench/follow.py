@@ -18,16 +18,18 @@ from gerona.bench.jobs import Job, job_scenario, run_jobs
 from gerona.bench.tables import aggregate
 from gerona.core import RunStatus
 
-#: method → (controller, its parameters, local planner kept). As in `gerona bench avoidance`, the
-#: reactive methods command the Summit XL through its ICR model (``velocity_from_icr``: its base otherwise
-#: turns at ≈ 0.48 of the commanded rate), and OFC and the DWA get the robot's turn and braking abilities
-#: (ω ≤ 1.5 rad/s, DWA braking 3 m/s²). With the original settings (0.5 rad/s, 0.5 m/s², plain (v, ω))
-#: all three lose the jogger at the first corners of the park loop (measured: time lost 44–118 s of 160).
-METHODS: dict[str, tuple[str, dict[str, Any], bool]] = {
-    "HBZ-TT": ("kinematic_hbz_tt", {}, True),
-    "OFC": ("ofc", {"max_angular_velocity": 1.5, "velocity_from_icr": True}, False),
-    "PFM-TT": ("potential_field_tt", {"velocity_from_icr": True}, False),
-    "DWA-TT": ("dynamic_window_tt", {"max_ang_vel": 1.5, "lin_dec": 3.0, "velocity_from_icr": True}, False),
+#: method → (controller, its parameters); each controller declares whether it follows the local planner's
+#: paths (`Controller.uses_local_planner`: HBZ-TT does, the reactive methods follow the global path). As in
+#: `gerona bench avoidance`, the reactive methods command the Summit XL through its ICR model
+#: (``velocity_from_icr``: its base otherwise turns at ≈ 0.48 of the commanded rate), and OFC and the DWA get
+#: the robot's turn and braking abilities (ω ≤ 1.5 rad/s, DWA braking 3 m/s²). With the original settings
+#: (0.5 rad/s, 0.5 m/s², plain (v, ω)) all three lose the jogger at the first corners of the park loop
+#: (measured: time lost 44–118 s of 160).
+METHODS: dict[str, tuple[str, dict[str, Any]]] = {
+    "HBZ-TT": ("kinematic_hbz_tt", {}),
+    "OFC": ("ofc", {"max_angular_velocity": 1.5, "velocity_from_icr": True}),
+    "PFM-TT": ("potential_field_tt", {"velocity_from_icr": True}),
+    "DWA-TT": ("dynamic_window_tt", {"max_ang_vel": 1.5, "lin_dec": 3.0, "velocity_from_icr": True}),
 }
 SCENARIOS = ("jogger_park_loop", "jogger_park_pedestrians", "jogger_long_run")
 METRICS = (
@@ -61,9 +63,9 @@ def run_follow_job(job: Job) -> dict[str, Any]:
     from gerona.sim.follow import follow
 
     method = job.labels["method"]
-    ctrl, params, local = METHODS[method]
+    ctrl, params = METHODS[method]
     scn = job_scenario(job).with_overrides(controller=ctrl, controller_params=params)
-    run = follow(scn, local_planner=local)
+    run = follow(scn)
     row = dict(job.labels)
     row.update({k: v for k, v in run.summary.items() if not isinstance(v, dict)})
     row["completed"] = run.summary["status"] == RunStatus.COMPLETED

@@ -79,6 +79,12 @@ class Controller(ABC, Generic[P]):
     supports: ClassVar[frozenset[Kinematics]]
     supports_reverse: ClassVar[bool] = True
     target_tracking: ClassVar[bool] = False
+    #: A target-tracking controller's desired-gap parameter: the field of ``Params`` person following sets
+    #: to ``following.desired_distance_m`` (None: the law has none).
+    gap_param: ClassVar[str | None] = None
+    #: A target-tracking controller that follows the local planner's paths in person following by default
+    #: (a path-based law, HBZ-TT); the reactive laws follow the global path to the person.
+    uses_local_planner: ClassVar[bool] = False
     #: True if the law uses the robot's skid-steer ICR model (HBZ, PBR); False for unicycle laws.
     uses_icr: ClassVar[bool] = False
     #: A unicycle law (``uses_icr`` False) that, on a skid-steered robot, steers the point on its ICR axis

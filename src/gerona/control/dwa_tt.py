@@ -96,6 +96,8 @@ class DynamicWindowTT(DynamicWindow):
     family = "dwa_tt"
     supports_reverse = False
     target_tracking = True
+    gap_param = "des_dist_m"
+    uses_local_planner = False
     Params = DynamicWindowTTParams
     params: DynamicWindowTTParams
 

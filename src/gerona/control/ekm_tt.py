@@ -98,6 +98,8 @@ class EKMTT(Controller[EKMTTParams]):
     supports = frozenset({Kinematics.DIFFERENTIAL})
     supports_reverse = False
     target_tracking = True
+    gap_param = "dest_distance"
+    uses_local_planner = False
     Params = EKMTTParams
 
     def compute(self, obs: Observation, proj: Projection, segment: Path, dt: float) -> ControlOutput:

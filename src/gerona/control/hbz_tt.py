@@ -148,6 +148,8 @@ class KinematicHBZTT(_HBZBase):
     name = "kinematic_hbz_tt"
     family = "hbz_tt"
     target_tracking = True
+    gap_param = "des_dist"
+    uses_local_planner = True
     Params = HBZTTParams
     params: HBZTTParams
 

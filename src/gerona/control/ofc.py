@@ -157,6 +157,8 @@ class OFC(Controller[OFCParams]):
     supports = frozenset({Kinematics.DIFFERENTIAL, Kinematics.SKID_STEER, Kinematics.OMNI})
     supports_reverse = False
     target_tracking = True
+    gap_param = "goal_x"
+    uses_local_planner = False
     Params = OFCParams
 
     def __init__(self, robot: RobotModel, params: Any | None = None, *, speed_law: Any | None = None) -> None:

@@ -223,6 +223,8 @@ class PotentialFieldTT(PotentialField):
     family = "potential_field_tt"
     supports_reverse = False
     target_tracking = True
+    gap_param = "des_dist_m"
+    uses_local_planner = False
     Params = PotentialFieldTTParams
     params: PotentialFieldTTParams
 

@@ -138,6 +138,8 @@ class VelocityTT(Controller[VelocityTTParams]):
     supports = frozenset({Kinematics.OMNI})
     supports_reverse = False
     target_tracking = True
+    gap_param = "dest_distance"
+    uses_local_planner = False
     Params = VelocityTTParams
 
     def __init__(self, robot: RobotModel, params: Any | None = None, *, speed_law: Any | None = None) -> None:

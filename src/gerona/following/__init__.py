@@ -2,7 +2,7 @@
 target-tracking controller — `PersonFollowingSystem`; `gerona.sim.follow` closes it in the simulator."""
 
 from gerona.following.global_path import GlobalPlan, RollingGridPlanner, straight_path, truncate_path
-from gerona.following.system import FollowingParams, FollowingStep, PersonFollowingSystem, gap_parameter
+from gerona.following.system import FollowingParams, FollowingStep, PersonFollowingSystem
 
 __all__ = [
     "FollowingParams",
@@ -10,7 +10,6 @@ __all__ = [
     "GlobalPlan",
     "PersonFollowingSystem",
     "RollingGridPlanner",
-    "gap_parameter",
     "straight_path",
     "truncate_path",
 ]

@@ -38,18 +38,17 @@ Nothing here ends a task: person following runs until the caller stops it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from gerona.control import Controller
-from gerona.control.speed import nearest_obstacle, obstacle_factor
-from gerona.core import ControlStatus, Feedback, LocalPlanStatus
+from gerona.core import ControlStatus, Feedback
 from gerona.errors import ConfigError, GeronaError
 from gerona.following.global_path import RollingGridPlanner, straight_path, towards, truncate_path
 from gerona.geometry import inverse_transform_points, transform_points
-from gerona.navigation.follower import scale_command
+from gerona.navigation.follower import OBSTACLE_REASON, Follower
 from gerona.navigation.status import NavEvent
 from gerona.observation import Observation
 from gerona.path import Path, PathSequence
@@ -58,18 +57,10 @@ from gerona.robots import Command, RobotModel, stop_command
 from gerona.safety.moving_obstacles import MovingObstacleTracker
 from gerona.tracking import Detection, KalmanTracker, TargetEstimate, TrackerParams
 
-__all__ = ["FollowingParams", "FollowingStep", "PersonFollowingSystem", "gap_parameter"]
+__all__ = ["FollowingParams", "FollowingStep", "PersonFollowingSystem"]
 
 #: what the system does while the tracker has lost the person (`FollowingParams.lost_behaviour`)
 LOST_BEHAVIOURS = ("last_seen", "stop")
-#: names under which target-tracking controllers take the desired distance to the person
-GAP_FIELDS = ("des_dist", "des_dist_m", "dest_distance", "goal_x")
-
-
-def gap_parameter(controller_cls: type[Controller[Any]]) -> str | None:
-    """The name of the controller's desired-distance parameter (None when it has none)."""
-    names = {f.name for f in fields(controller_cls.Params)}
-    return next((n for n in GAP_FIELDS if n in names), None)
 
 
 @dataclass(frozen=True)
@@ -168,16 +159,19 @@ class PersonFollowingSystem:
             raise ConfigError(
                 f"person following needs a target-tracking controller, {controller.name!r} is a path follower"
             )
+        self.params = p = params if params is not None else FollowingParams()
         self.robot = robot
-        self.controller = controller
         self.tracker = tracker if tracker is not None else KalmanTracker(TrackerParams())
+        #: the follower's cycle (local plan → path → controller → eq. (5.2) → avoider), driven without a
+        #: path task: the end of the controller's path means "hold" here, not the task's end
+        self.follower = Follower(
+            robot, controller, local_planner=local_planner, avoider=avoider, obstacle_k_o=p.obstacle_k_o
+        )
+        self.controller = controller
         self.local_planner = local_planner
         self.avoider = avoider
-        set_velocity = getattr(local_planner, "set_velocity", None)
-        if set_velocity is not None:  # the planner sizes its steps for the following speed
-            # (original-framework §8.4)
-            set_velocity(controller.desired_speed_mps)
-        self.params = p = params if params is not None else FollowingParams()
+        if local_planner is not None:
+            self.follower.tell_planner_speed()  # sized for the following speed (original-framework §8.4)
         #: moving-obstacle prediction (`gerona.safety.moving_obstacles`), None = every point is static
         self.movers = (
             movers if movers is not None else (MovingObstacleTracker() if p.predict_movers else None)
@@ -196,6 +190,7 @@ class PersonFollowingSystem:
     def reset(self) -> None:
         self.tracker.reset()
         self.controller.reset()
+        self.follower.reset()
         self.global_path: PathSequence | None = None
         self.local_path: PathSequence | None = None
         self._followed: PathSequence | None = None
@@ -208,7 +203,6 @@ class PersonFollowingSystem:
             self.movers.reset()
         self._had_target = False
         self._last_estimate: TargetEstimate | None = None
-        self._obstacle_reported = False
         self.plans = 0
         self.failed_plans = 0
 
@@ -237,12 +231,9 @@ class PersonFollowingSystem:
         return np.vstack((cloud, inverse_transform_points(pred, obs.pose)))
 
     def _follow(self, path: PathSequence) -> None:
-        if path is self._followed:
-            return
-        speed = self.controller.desired_speed_mps
-        self.controller.set_path(path)
-        self.controller.set_desired_speed(speed)
-        self._followed = path
+        if path is not self._followed:
+            self.follower.use_path(path)
+            self._followed = path
 
     def _replan(
         self, obs: Observation, est: TargetEstimate, cloud: np.ndarray, events: list[NavEvent]
@@ -340,40 +331,35 @@ class PersonFollowingSystem:
             self._replan(obs, est, cloud, events)
         if self.global_path is None:
             return FollowingStep(self._stop, est, "no path to the target yet", events)
-        reason = ""
         if self.local_planner is not None and self._local_active:
-            res = self.local_planner.plan(obs, obs.t)
-            local = getattr(res, "path", None)
-            if local is not None and local is not self.local_path:
-                self.local_path = local
-                self._stitched = self._stitch(local)
-            if local is not None:
+            local = self.follower.plan_local(obs, events)
+            if local.path is not None and local.path is not self.local_path:
+                self.local_path = local.path
+                self._stitched = self._stitch(local.path)
+            if local.path is not None:
                 self._follow(self._stitched if self._stitched is not None else self.global_path)
-            elif getattr(res, "status", None) is LocalPlanStatus.GOAL_REACHED:
+            else:  # at the end of the cut path, or no local path: the global path
                 self._follow(self.global_path)
-            else:
-                reason = getattr(res, "reason", "") or "no collision-free local path"
-                events.append(NavEvent(obs.t, Feedback.NO_LOCAL_PLAN, reason))
-                self._follow(self.global_path)
-                return FollowingStep(self._stop, est, reason, events, self.global_path, self.local_path)
+                if not local.goal_reached:
+                    return FollowingStep(
+                        self._stop, est, local.reason, events, self.global_path, self.local_path
+                    )
         else:
             self._follow(self.global_path)
-        out = self.controller.step(obs, dt)
-        if out.status is ControlStatus.ERROR:
-            return FollowingStep(
-                self._stop, est, out.reason or "controller error", events, self.global_path, self.local_path
-            )
-        cmd = out.command if out.status is not ControlStatus.END_OF_PATH else self._stop
-        if self.params.obstacle_k_o > 0.0 and len(cloud):
-            d, bearing = nearest_obstacle(cloud)
-            cmd = scale_command(cmd, obstacle_factor(self.params.obstacle_k_o, d, bearing))
-        if self.avoider is not None:
-            cmd, status = self.avoider.filter(cmd, obs, self.robot)
-            if status is ControlStatus.OBSTACLE:
-                reason = "obstacle in the collision box"
-                if not self._obstacle_reported:
-                    events.append(NavEvent(obs.t, Feedback.OBSTACLE, reason))
-                    self._obstacle_reported = True
-            else:
-                self._obstacle_reported = False
-        return FollowingStep(cmd, est, reason or out.reason, events, self.global_path, self.local_path)
+        return self._drive(obs, est, dt, events)
+
+    def _drive(
+        self, obs: Observation, est: TargetEstimate, dt: float, events: list[NavEvent]
+    ) -> FollowingStep:
+        """The follower's drive on the path in use (step 5 of the module doc). At the end of that path the
+        robot holds (a stop, still through the avoider): the person moves on, the next plan reaches on.
+        The speed limits on the command are the follower's (eq. (5.2)), and any of person following's
+        own go to it as ``speed_limit``."""
+        fol = self.follower
+        out = fol.drive(obs, dt, events)
+        if out.status is ControlStatus.END_OF_PATH:  # hold
+            out = fol.guard(self._stop, obs, events, status=out.status, reason=out.reason)
+        elif out.status is ControlStatus.ERROR:
+            return FollowingStep(self._stop, est, out.reason, events, self.global_path, self.local_path)
+        reason = OBSTACLE_REASON if out.blocked else out.reason
+        return FollowingStep(out.command, est, reason, events, self.global_path, self.local_path)

@@ -32,6 +32,7 @@ point").
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -65,6 +66,29 @@ class FollowStep:
     reason: str = ""
     events: list[NavEvent] = field(default_factory=list)
 
+
+class Drive(NamedTuple):
+    """One drive of the shared cycle (`Follower.drive`): the command, the controller's status and reason,
+    and whether the collision avoider stopped the robot (``blocked``)."""
+
+    command: Command
+    status: ControlStatus
+    reason: str = ""
+    blocked: bool = False
+
+
+class LocalStep(NamedTuple):
+    """One call of the local planner (`Follower.plan_local`): its path (None: none this cycle), whether it
+    is at the end of its global path, and why it has no path ("" otherwise)."""
+
+    path: PathSequence | None
+    goal_reached: bool = False
+    reason: str = ""
+
+
+#: a speed limit of the caller's on the command (after eq. (5.2)'s obstacle factor, before the avoider)
+SpeedLimit = Callable[[Command, Observation], Command]
+OBSTACLE_REASON = "obstacle in the collision box"
 
 #: The smallest default goal tolerance (m): the original's ``goal_tolerance`` (original-framework §9.1).
 MIN_GOAL_TOLERANCE_M = 0.15
@@ -186,20 +210,22 @@ class Follower:
             and not self.supervisors
             and type(self.controller).step is Controller.step
         )
-        self.state = None
-        self.projection = None
-        self._obstacle_reported = False
-        self.local_path = None
+        self.reset()
         for sup in self.supervisors:
             sup.reset(path)
         if self.local_planner is not None:
             self.local_planner.set_global_path(path)
-            set_velocity = getattr(self.local_planner, "set_velocity", None)
-            # the original: planner velocity := goal velocity (original-framework §8.4)
-            if set_velocity is not None:
-                set_velocity(self.controller.desired_speed_mps)
+            self.tell_planner_speed()
         else:
             self.controller.set_path(path)
+
+    def reset(self) -> None:
+        """Forget the cycle's state (progress, local path, the obstacle report); the path task, the
+        controller and the planners are left as they are."""
+        self.state = None
+        self.projection = None
+        self._obstacle_reported = False
+        self.local_path = None
 
     def stop(self) -> None:
         self.running = False
@@ -266,7 +292,8 @@ class Follower:
         return FollowStep(self._stop, True, NavStatus.ABORTED, reason, events)
 
     def step(self, obs: Observation, dt: float) -> FollowStep:
-        """One control cycle (module docstring)."""
+        """One control cycle of the task (module docstring): supervisors, the local planner, then `drive`;
+        the controller's end of path ends the task."""
         if not self.running or self.path is None:
             return FollowStep(self._stop, True, NavStatus.OTHER_ERROR, "no path to follow")
         events: list[NavEvent] = []
@@ -287,24 +314,18 @@ class Follower:
                 self.at_goal(state) or state.distance_to_goal_m <= SEGMENT_END_TOLERANCE_M
             ):
                 return self._end_of_path(state, events)
-            res = self.local_planner.plan(obs, obs.t)
-            if getattr(res, "status", None) is LocalPlanStatus.GOAL_REACHED:
+            local = self.plan_local(obs, events)
+            if local.goal_reached:
                 return self._end_of_path(state, events)
-            found: Any = getattr(res, "path", res)  # a LocalPlanResult, or a path from a plain local planner
-            local: PathSequence | None = found
-            if local is None:
-                reason = getattr(res, "reason", "") or "no collision-free local path"
-                events.append(NavEvent(obs.t, Feedback.NO_LOCAL_PLAN, reason))
-                return FollowStep(self._stop, False, None, reason, events)
-            if local is not self.local_path:
-                self.local_path = local
-                speed = self.controller.desired_speed_mps
-                self.controller.set_path(local)
-                self.controller.set_desired_speed(speed)
-                self._goal_beyond(local, state)
-        ctrl = self.controller
-        out = ctrl.step(obs, dt)
+            if local.path is None:
+                return FollowStep(self._stop, False, None, local.reason, events)
+            if local.path is not self.local_path:
+                self.local_path = local.path
+                self.use_path(local.path)
+                self._goal_beyond(local.path, state)
+        out = self.drive(obs, dt, events)
         if state is None:
+            ctrl = self.controller
             proj = ctrl.last_projection
             state = self._progress(obs) if proj is None else self._record(obs, proj, ctrl.segment_index)
         if out.status is ControlStatus.END_OF_PATH:
@@ -313,25 +334,88 @@ class Follower:
             return FollowStep(self._stop, False, None, "end of the local path", events)
         if out.status is ControlStatus.ERROR:
             self.running = False
-            return FollowStep(
-                self._stop, True, NavStatus.OTHER_ERROR, out.reason or "controller error", events
-            )
-        cmd = out.command
+            return FollowStep(self._stop, True, NavStatus.OTHER_ERROR, out.reason, events)
+        if out.blocked:
+            if self.abort_if_obstacle_ahead:
+                self.running = False
+                return FollowStep(self._stop, True, NavStatus.OBSTACLE, "obstacle ahead", events)
+            return FollowStep(out.command, False, None, OBSTACLE_REASON, events)
+        return FollowStep(out.command, False, None, "", events)
+
+    # -- the shared cycle: local plan → path → controller → obstacle factor → avoider -------------------
+    # (`step` and person following, `gerona.following.system`, both drive with these; what the end of
+    # the controller's path means is the caller's decision)
+    def use_path(self, path: PathSequence) -> None:
+        """Give the controller ``path`` to follow, keeping its desired speed."""
+        speed = self.controller.desired_speed_mps
+        self.controller.set_path(path)
+        self.controller.set_desired_speed(speed)
+
+    def tell_planner_speed(self) -> None:
+        """The local planner sizes its steps for the controller's desired speed (the original: "planner
+        velocity := goal velocity", original-framework §8.4; without it the planner sized its steps for its
+        default 1 m/s)."""
+        set_velocity = getattr(self.local_planner, "set_velocity", None)
+        if set_velocity is not None:
+            set_velocity(self.controller.desired_speed_mps)
+
+    def plan_local(self, obs: Observation, events: list[NavEvent]) -> LocalStep:
+        """One call of the local planner: its path, whether it is at the end of its global path, or why it
+        has no path (then a ``no_local_plan`` event is added to ``events``)."""
+        assert self.local_planner is not None, "called only with a local planner"
+        res = self.local_planner.plan(obs, obs.t)
+        if getattr(res, "status", None) is LocalPlanStatus.GOAL_REACHED:
+            return LocalStep(None, True)
+        found: Any = getattr(res, "path", res)  # a LocalPlanResult, or a path from a plain local planner
+        if found is None:
+            reason = getattr(res, "reason", "") or "no collision-free local path"
+            events.append(NavEvent(obs.t, Feedback.NO_LOCAL_PLAN, reason))
+            return LocalStep(None, False, reason)
+        return LocalStep(found)
+
+    def drive(
+        self, obs: Observation, dt: float, events: list[NavEvent], *, speed_limit: SpeedLimit | None = None
+    ) -> Drive:
+        """The controller's step on its current path, then `guard`. At the controller's end of path and on
+        its error the stop is returned at once (status ``END_OF_PATH`` / ``ERROR``): the caller decides what
+        that means (the task's end for `step`, "hold" for person following)."""
+        out = self.controller.step(obs, dt)
+        if out.status is ControlStatus.ERROR:
+            return Drive(self._stop, out.status, out.reason or "controller error")
+        if out.status is ControlStatus.END_OF_PATH:
+            return Drive(self._stop, out.status, out.reason)
+        return self.guard(out.command, obs, events, status=out.status, reason=out.reason,
+                          speed_limit=speed_limit)  # fmt: skip
+
+    def guard(
+        self,
+        command: Command,
+        obs: Observation,
+        events: list[NavEvent],
+        *,
+        status: ControlStatus = ControlStatus.OKAY,
+        reason: str = "",
+        speed_limit: SpeedLimit | None = None,
+    ) -> Drive:
+        """``command`` through the speed limits — the obstacle factor of eq. (5.2) (``obstacle_k_o``), then
+        ``speed_limit`` (the caller's own) — and the collision avoider as the last line; an ``obstacle``
+        event when the avoider starts holding the robot. ``status`` and ``reason``: the controller's."""
+        cmd = command
         if self.obstacle_k_o > 0.0 and len(obs.obstacles):
             d, bearing = nearest_obstacle(obs.obstacles)
             seg = self.controller.active_segment
             reverse = seg is not None and not seg.forward  # an obstacle "ahead" is behind the robot
             f = obstacle_factor(self.obstacle_k_o, d, bearing - math.pi if reverse else bearing)
             cmd = scale_command(cmd, f)
-        if self.avoider is not None:
-            cmd, avoided = self.avoider.filter(cmd, obs, self.robot)
-            if avoided is ControlStatus.OBSTACLE:
-                if not self._obstacle_reported:
-                    events.append(NavEvent(obs.t, Feedback.OBSTACLE, "obstacle in the collision box"))
-                    self._obstacle_reported = True
-                if self.abort_if_obstacle_ahead:
-                    self.running = False
-                    return FollowStep(self._stop, True, NavStatus.OBSTACLE, "obstacle ahead", events)
-                return FollowStep(cmd, False, None, "obstacle in the collision box", events)
+        if speed_limit is not None:
+            cmd = speed_limit(cmd, obs)
+        if self.avoider is None:
+            return Drive(cmd, status, reason)
+        cmd, avoided = self.avoider.filter(cmd, obs, self.robot)
+        if avoided is not ControlStatus.OBSTACLE:
             self._obstacle_reported = False
-        return FollowStep(cmd, False, None, "", events)
+            return Drive(cmd, status, reason)
+        if not self._obstacle_reported:
+            events.append(NavEvent(obs.t, Feedback.OBSTACLE, OBSTACLE_REASON))
+            self._obstacle_reported = True
+        return Drive(cmd, status, reason, blocked=True)

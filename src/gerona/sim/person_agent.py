@@ -29,12 +29,14 @@ from typing import Any
 
 import numpy as np
 
+from gerona.control.registry import resolve
 from gerona.core import Feedback
 from gerona.errors import ConfigError, GeronaError
-from gerona.following import FollowingParams, PersonFollowingSystem, gap_parameter
+from gerona.following import FollowingParams, PersonFollowingSystem
 from gerona.geometry import Pose2D
 from gerona.observation import Observation
 from gerona.path import PathSequence
+from gerona.robots import RobotModel
 from gerona.sim.agents import map_of
 from gerona.sim.build import build_controller, build_follower, build_path, build_robot, build_world
 from gerona.sim.detector import DetectorParams, PersonDetector
@@ -244,10 +246,70 @@ class PersonFollowingAgent:
         )  # fmt: skip
 
 
+def _following_params(scn: Scenario) -> FollowingParams:
+    """The scenario's ``following:`` section (k_o of eq. (5.2) defaults to the local planner's)."""
+    fparams = dict(scn.following)
+    fparams.setdefault("obstacle_k_o", scn.local_planner.k_o if scn.local_planner is not None else 0.3)
+    try:
+        return FollowingParams(**fparams)
+    except TypeError as exc:
+        raise ConfigError(f"{scn.source}: following: {exc}") from None
+
+
+def _with_follower_settings(
+    scn: Scenario, robot: RobotModel, fp: FollowingParams, local_planner: bool | None
+) -> Scenario:
+    """``scn`` with what the target-tracking controller declares: its gap parameter set to the desired
+    distance (unless the scenario gives it) and the local planner kept or dropped (``local_planner``; None:
+    as the controller's ``uses_local_planner`` says)."""
+    try:
+        cls = resolve(scn.controller.name, robot)
+    except GeronaError as exc:
+        raise ConfigError(f"{scn.source}: controller.name: {exc}") from None
+    if not cls.target_tracking:
+        raise ConfigError(
+            f"{scn.source}: controller: {scn.controller.name!r} is a path follower; person following needs a "
+            "target-tracking controller (see `gerona controllers`, column target)"
+        )
+    if cls.gap_param is not None and cls.gap_param not in scn.controller.params:
+        scn = scn.with_overrides(controller_params={cls.gap_param: fp.desired_distance_m})
+    use_local = local_planner if local_planner is not None else cls.uses_local_planner
+    if not use_local and scn.local_planner is not None:
+        scn = scn.model_copy(update={"local_planner": None})
+    return scn
+
+
+def _tracker(scn: Scenario) -> KalmanTracker:
+    """The person's tracker: the scenario's ``target.tracker`` over the jogger's acceleration density."""
+    tgt = scn.target
+    assert tgt is not None
+    # a jogger changes pace at ~1.5 m/s²: a livelier acceleration density than the tracker's default, so the
+    # estimate does not run ahead of a person who stops (measured: closest approach 1.36 m → 1.63 m, l = 2 m)
+    try:
+        return KalmanTracker(TrackerParams(**{"accel_psd": JOGGER_ACCEL_PSD, **tgt.tracker}))
+    except (TypeError, GeronaError, ValueError) as exc:
+        raise ConfigError(f"{scn.source}: target.tracker: {exc}") from None
+
+
+def _detector(scn: Scenario, world: World) -> PersonDetector:
+    tgt = scn.target
+    assert tgt is not None
+    d = tgt.detector
+    params = DetectorParams(
+        noise_std_m=d.noise_std_m,
+        range_m=d.range_m,
+        min_range_m=d.min_range_m,
+        fov_rad=math.radians(d.fov_deg),
+        miss_probability=d.miss_probability,
+        occlusion=d.occlusion,
+    )
+    return PersonDetector(params, world, seed=scn.seed + 104729)
+
+
 def follow_pipeline(scn: Scenario, *, local_planner: bool | None = None) -> Pipeline:
     """`gerona follow`'s pipeline of ``scn`` (with a ``target:``). ``local_planner=False`` drops the
     scenario's local planner (reactive methods follow the global path), True keeps it; None: kept for
-    path-based controllers (HBZ-TT), dropped for the others."""
+    the controllers that declare ``uses_local_planner`` (HBZ-TT), dropped for the others."""
     motion, route_xy, route = _person(scn)
     tgt = scn.target
     assert tgt is not None
@@ -257,58 +319,21 @@ def follow_pipeline(scn: Scenario, *, local_planner: bool | None = None) -> Pipe
             "there is no path task to supervise; remove the section (the collision_avoider and "
             "local_planner are honoured)"
         )
-    fparams = dict(scn.following)
-    fparams.setdefault("obstacle_k_o", scn.local_planner.k_o if scn.local_planner is not None else 0.3)
-    try:
-        fp = FollowingParams(**fparams)
-    except TypeError as exc:
-        raise ConfigError(f"{scn.source}: following: {exc}") from None
+    fp = _following_params(scn)
     robot = build_robot(scn.robot)
     check_terrains(scn, robot)
-    from gerona.control.registry import registered
-
-    cls = registered().get(scn.controller.name)
-    if cls is not None and not cls.target_tracking:
-        raise ConfigError(
-            f"{scn.source}: controller: {scn.controller.name!r} is a path follower; person following needs a "
-            "target-tracking controller (see `gerona controllers`, column target)"
-        )
-    gap_name = gap_parameter(cls) if cls is not None else None
-    if gap_name is not None and gap_name not in scn.controller.params:
-        scn = scn.with_overrides(controller_params={gap_name: fp.desired_distance_m})
-    use_local = (
-        local_planner if local_planner is not None else scn.controller.name.startswith("kinematic_hbz")
-    )
-    if not use_local and scn.local_planner is not None:
-        scn = scn.model_copy(update={"local_planner": None})
+    scn = _with_follower_settings(scn, robot, fp, local_planner)
     ctrl = build_controller(scn, robot)
     base = build_follower(scn, robot, ctrl)
     others = build_world(scn, route)  # everything but the person: the clearance figure
     world = World(others.obstacles, movers=(*others.movers, person(motion, radius_m=tgt.radius_m)),
                   grid=others.grid_layer)  # fmt: skip
-    # a jogger changes pace at ~1.5 m/s²: a livelier acceleration density than the tracker's default, so the
-    # estimate does not run ahead of a person who stops (measured: closest approach 1.36 m → 1.63 m, l = 2 m)
-    try:
-        tracker = KalmanTracker(TrackerParams(**{"accel_psd": JOGGER_ACCEL_PSD, **tgt.tracker}))
-    except (TypeError, GeronaError, ValueError) as exc:
-        raise ConfigError(f"{scn.source}: target.tracker: {exc}") from None
+    tracker = _tracker(scn)
     grid = map_of(others)
     system = PersonFollowingSystem(robot, ctrl, tracker=tracker, local_planner=base.local_planner,
                                    avoider=base.avoider, static_map=grid, params=fp)  # fmt: skip
     engine = build_engine(scn, robot, world)
-    d = tgt.detector
-    detector = PersonDetector(
-        DetectorParams(
-            noise_std_m=d.noise_std_m,
-            range_m=d.range_m,
-            min_range_m=d.min_range_m,
-            fov_rad=math.radians(d.fov_deg),
-            miss_probability=d.miss_probability,
-            occlusion=d.occlusion,
-        ),
-        world,
-        seed=scn.seed + 104729,
-    )
+    detector = _detector(scn, world)
     start = (
         Pose2D(scn.start.x, scn.start.y, scn.start.yaw)
         if scn.start
