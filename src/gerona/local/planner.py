@@ -85,13 +85,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from gerona.core import LocalPlanStatus
 from gerona.errors import ConfigError, PlanningError
 from gerona.geometry import Pose2D, transform_points
+from gerona.local.global_piece import global_piece, poses_clear
 from gerona.local.params import LocalPlannerParams
 from gerona.local.restructure import Reconnection, restructure
 from gerona.local.result import LocalPlanResult
@@ -138,6 +139,17 @@ GRAVITY_MPS2 = 9.81
 #: Largest spacing (m) of the checked poses of a local path (tree edges, the global path's pieces); at most
 #: half the footprint's smaller side. The default subdivisions stay below it up to the presets' top speeds.
 SAMPLE_DS_M = 0.3
+
+
+class _Cycle(NamedTuple):
+    """One planning cycle's settings: the step (m), the curvature bound (1/m), the braking front (m), the
+    safety shape and the look-ahead (m)."""
+
+    step_m: float
+    kappa_max: float
+    front_m: float
+    shape: SafetyShape
+    lookahead_m: float
 
 
 class LocalPlanner:
@@ -273,59 +285,76 @@ class LocalPlanner:
                 t=t,
                 variant=name,
             )
-        v = min(self._velocity, self.robot.limits.max_speed_mps)  # (module notes, "Step length")
-        step = p.step_scale * v * p.update_interval_s
-        kappa_max = self._kappa_max(v)
-        v_meas = max(0.0, float(obs.twist.vx))
-        front = v_meas * p.update_interval_s + v_meas * v_meas / (2.0 * self.braking_decel_mps2)
-        shape = self._safety_shape(front if p.speed_scaled_front else 0.0)
-        lookahead = p.max_depth * step
-        cloud = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
-        if cloud.shape[0]:
-            reach = lookahead + float(np.hypot(*shape.centre)) + shape.circumradius
-            keep = np.einsum("ij,ij->i", cloud, cloud) <= (reach + p.obstacle_near_m) ** 2
-            cloud = transform_points(cloud[keep], pose)
-        fieldobj = ObstacleField(cloud, near_m=p.obstacle_near_m)
+        cyc = self._cycle(obs)
+        fieldobj = self._obstacle_field(obs, cyc)
         extra: dict[str, Any] = {
-            "step_m": step,
-            "front_m": front,
-            "kappa_max": kappa_max,
-            "cloud_points": len(cloud),
+            "step_m": cyc.step_m,
+            "front_m": cyc.front_m,
+            "kappa_max": cyc.kappa_max,
+            "cloud_points": len(fieldobj.cloud),
         }
         if remaining < p.goal_distance_m:
             return self._final_approach(gp, proj.s, pose, fieldobj, t, extra)
         near_path = proj.distance <= p.handover_m and abs(proj.heading_error) <= p.handover_rad
         if p.global_when_clear and near_path:
-            res = self._global_when_clear(gp, proj, fieldobj, shape, lookahead, t, extra)
+            res = self._global_when_clear(gp, proj, fieldobj, cyc.shape, cyc.lookahead_m, t, extra)
             if res is not None:
                 return res
+        return self._tree_plan(gp, proj, pose, fieldobj, cyc, near_path, t, extra)
+
+    def _cycle(self, obs: Observation) -> _Cycle:
+        """This cycle's step, curvature bound, braking front, safety shape and look-ahead (module notes,
+        "Step length")."""
+        p = self.params
+        v = min(self._velocity, self.robot.limits.max_speed_mps)  # (module notes, "Step length")
+        step = p.step_scale * v * p.update_interval_s
+        v_meas = max(0.0, float(obs.twist.vx))
+        front = v_meas * p.update_interval_s + v_meas * v_meas / (2.0 * self.braking_decel_mps2)
+        shape = self._safety_shape(front if p.speed_scaled_front else 0.0)
+        return _Cycle(step, self._kappa_max(v), front, shape, p.max_depth * step)
+
+    def _obstacle_field(self, obs: Observation, cyc: _Cycle) -> ObstacleField:
+        """The cloud points the look-ahead can reach (world frame) as an obstacle field."""
+        p = self.params
+        cloud = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
+        if cloud.shape[0]:
+            shape = cyc.shape
+            reach = cyc.lookahead_m + float(np.hypot(*shape.centre)) + shape.circumradius
+            keep = np.einsum("ij,ij->i", cloud, cloud) <= (reach + p.obstacle_near_m) ** 2
+            cloud = transform_points(cloud[keep], obs.pose)
+        return ObstacleField(cloud, near_m=p.obstacle_near_m)
+
+    def _tree_plan(
+        self,
+        gp: Path,
+        proj: Projection,
+        pose: Pose2D,
+        fieldobj: ObstacleField,
+        cyc: _Cycle,
+        near_path: bool,
+        t: float,
+        extra: dict[str, Any],
+    ) -> LocalPlanResult:
+        """The tree search (thesis §5.3.2), the escape, the restructuring (§5.3.3) and the path."""
+        p = self.params
+        step, kappa_max, lookahead = cyc.step_m, cyc.kappa_max, cyc.lookahead_m
         window = PathWindow(gp, proj.s - lookahead - 1.0, proj.s + 2.0 * lookahead + 1.0)
         kappas = steering_curvatures(math.atan(kappa_max * self.axle_m), self.axle_m, p.intermediate_angles)
         r_n = discretisation_radius(step, 1.0 / kappas[0])
         prims = motion_primitives(step, self.offset_m, kappas)
-        ctx = Evaluator(p, self.tree, window, fieldobj, shape, step, prims, r_n)
+        ctx = Evaluator(p, self.tree, window, fieldobj, cyc.shape, step, prims, r_n)
         root_yaw, root_kappa = self._root_state(pose, proj.curvature)
         root = pose if root_yaw == pose.yaw else Pose2D(pose.x, pose.y, root_yaw, pose.frame)
         ctx.init_root(root, root_kappa, proj)
         extra.update(r_n=r_n, lookahead_m=lookahead)
         out = self._search(ctx)
         if out.best < 0 and p.escape and p.obstacle_distance == "footprint" and not fieldobj.empty:
-            # escape: a robot inside its safety margin (tracking error, a stop) may leave on paths that keep
-            # the bare footprint at least ~its present clearance from the cloud, instead of standing still
-            bare = fieldobj.clearance(
-                np.array([pose.x]), np.array([pose.y]), np.array([pose.yaw]), self._bare
-            )
-            clear = float(bare[0][0])
-            if clear > 0.0:
-                ctx = Evaluator(p, self.tree, window, fieldobj, self._bare, step, prims, r_n)
-                ctx.min_clearance_m = min(p.safety_margin_m, 0.9 * clear)
-                ctx.init_root(root, root_kappa, proj)
-                out = self._search(ctx)
-                extra["escape_clearance_m"] = ctx.min_clearance_m
+            ctx, out = self._escape(ctx, pose, root, root_kappa, proj, extra, out)
         tree = self.tree
         extra.update(iterations=out.iterations, goal_node=out.goal)
         common: dict[str, Any]
-        common = {"t": t, "nodes": tree.n, "expansions": out.expansions, "variant": name, "extra": extra}
+        common = {"t": t, "nodes": tree.n, "expansions": out.expansions, "variant": self.variant.name,
+                  "extra": extra}  # fmt: skip
         if out.best < 0:
             return LocalPlanResult(LocalPlanStatus.NO_PATH, reason=self._no_successor_reason(ctx), **common)
         rec: Reconnection | None = None
@@ -350,6 +379,32 @@ class LocalPlanner:
                 consistency=p.consistency_weight,
             )
         return self._extract(ctx, out.best, rec, gp.frame, common)
+
+    def _escape(
+        self,
+        ctx: Evaluator,
+        pose: Pose2D,
+        root: Pose2D,
+        root_kappa: float,
+        proj: Projection,
+        extra: dict[str, Any],
+        out: SearchOutcome,
+    ) -> tuple[Evaluator, SearchOutcome]:
+        """A robot inside its safety margin (tracking error, a stop) may leave on paths that keep the bare
+        footprint at least ~its present clearance from the cloud, instead of standing still: the search
+        again with that clearance (the search of ``ctx`` and its outcome ``out`` when it has none)."""
+        fieldobj = ctx.field
+        bare = fieldobj.clearance(np.array([pose.x]), np.array([pose.y]), np.array([pose.yaw]), self._bare)
+        clear = float(bare[0][0])
+        if clear <= 0.0:
+            return ctx, out
+        p = self.params
+        ctx = Evaluator(p, self.tree, ctx.window, fieldobj, self._bare, ctx.step, ctx.prims, ctx.r_n)
+        ctx.min_clearance_m = min(p.safety_margin_m, 0.9 * clear)
+        ctx.init_root(root, root_kappa, proj)
+        out = self._search(ctx)
+        extra["escape_clearance_m"] = ctx.min_clearance_m
+        return ctx, out
 
     # ------------------------------------------------------------------ helpers
     def _search(self, ctx: Evaluator) -> SearchOutcome:
@@ -431,51 +486,13 @@ class LocalPlanner:
             f"{int((obst_ok & ~path_ok).sum())} outside the corridor)"
         )
 
-    @staticmethod
-    def _global_piece(gp: Path, s: float, s_end: float, max_ds: float) -> tuple[np.ndarray, ...] | None:
-        """The global path from arc length ``s`` to ``s_end`` (m; a new first sample at ``s``) as arrays
-        (xy, s from 0, θ, κ), None if no sample lies beyond ``s``.
-
-        Samples farther apart than ``max_ds`` (a sparse global path, e.g. a two-point line) get points in
-        between (x, y, θ, κ interpolated along s) and the piece then ends at ``s_end``: the pose checks of
-        the caller see every ``max_ds`` of it, not only its far end."""
-        i = int(np.searchsorted(gp.s, s + 1e-6, side="right"))  # first sample beyond the projection
-        if i >= gp.n:
-            return None
-        j = max(int(np.searchsorted(gp.s, s_end, side="right")), i + 1)
-        sk = np.concatenate(([s], gp.s[i:j]))
-        if np.diff(sk).max() > max_ds:
-            m = np.ceil(np.diff(sk) / max_ds).astype(np.int64)
-            fill = [a + (b - a) * np.arange(1, k + 1) / k for a, b, k in zip(sk[:-1], sk[1:], m, strict=True)]
-            sk = np.concatenate([sk[:1], *fill])
-            sk = sk[: max(2, int(np.searchsorted(sk, s_end, side="right")))]
-            xy = np.column_stack((np.interp(sk, gp.s, gp.x), np.interp(sk, gp.s, gp.y)))
-            return xy, sk - s, np.interp(sk, gp.s, gp.theta), np.interp(sk, gp.s, gp.kappa)
-        xy = np.vstack(([[np.interp(s, gp.s, gp.x), np.interp(s, gp.s, gp.y)]], gp.xy[i:j]))
-        ss = np.concatenate(([0.0], gp.s[i:j] - s))
-        theta = np.concatenate(([np.interp(s, gp.s, gp.theta)], gp.theta[i:j]))
-        kappa = np.concatenate(([np.interp(s, gp.s, gp.kappa)], gp.kappa[i:j]))
-        return xy, ss, theta, kappa
-
-    @staticmethod
-    def _clear(xy: np.ndarray, theta: np.ndarray, field_: ObstacleField, shape: SafetyShape) -> bool:
-        """Every pose (xy, θ) after the first keeps ``shape`` clear of the cloud (every 8th pose first: a
-        blocked path is usually refused after those)."""
-        if field_.empty:
-            return True
-        for sel in (slice(8, None, 8), slice(1, None)):
-            d, _ = field_.clearance(xy[sel, 0], xy[sel, 1], theta[sel], shape)
-            if (d <= 0.0).any():
-                return False
-        return True
-
     def _final_approach(
         self, gp: Path, s: float, pose: Pose2D, field_: ObstacleField, t: float, extra: dict[str, Any]
     ) -> LocalPlanResult:
         """The remainder of the global path from the robot's projection, if its poses are clear of the
         cloud with the static margin."""
         name = self.variant.name
-        piece = self._global_piece(gp, s, gp.length, self._sample_ds_m)
+        piece = global_piece(gp, s, gp.length, self._sample_ds_m)
         if piece is None:
             return LocalPlanResult(
                 LocalPlanStatus.GOAL_REACHED,
@@ -484,7 +501,7 @@ class LocalPlanner:
                 variant=name,
                 extra=extra,
             )
-        if not self._clear(piece[0], piece[2], field_, self._safety_shape(0.0)):
+        if not poses_clear(piece[0], piece[2], field_, self._safety_shape(0.0)):
             return LocalPlanResult(
                 LocalPlanStatus.NO_PATH, t=t, variant=name, extra=extra,
                 reason="no collision-free local path: the end of the global path is blocked",
@@ -503,8 +520,8 @@ class LocalPlanner:
     ) -> LocalPlanResult | None:  # fmt: skip
         """The next ``lookahead`` of the global path, if its poses keep the safety polygon clear of the cloud
         (the caller checks that the robot is within the hand-over distance and heading of it); else None."""
-        piece = self._global_piece(gp, proj.s, proj.s + lookahead, self._sample_ds_m)
-        if piece is None or not self._clear(piece[0], piece[2], field_, shape):
+        piece = global_piece(gp, proj.s, proj.s + lookahead, self._sample_ds_m)
+        if piece is None or not poses_clear(piece[0], piece[2], field_, shape):
             return None
         path = Path.from_trusted_arrays(*piece, forward=True, frame=gp.frame)
         n = path.n
