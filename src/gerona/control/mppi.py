@@ -45,7 +45,7 @@ from scipy.signal import lfilter
 
 from gerona.control import mppi_critics as critics
 from gerona.control.base import Controller, ControlOutput
-from gerona.control.mppi_models import F32, MotionModel, Workspace, make_models
+from gerona.control.mppi_models import F32, MotionModel, Rollouts, Workspace, make_models
 from gerona.control.registry import register
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
@@ -317,45 +317,93 @@ class MPPI(Controller[MPPIParams]):
             segment, proj.s, 1.5 * v_n * horizon_s + 1.0, p.reference_ds_m, (pose.x, pose.y, yaw_v)
         )
         u = self._samples(model, mean)
-        ws = self._ws
-        ro = model.rollout(u, state, ws)
+        ro = model.rollout(u, state, self._ws)
         cost = np.zeros(p.batch_size, dtype=F32)
         # obstacles first: they decide whether the path is blocked
-        collided = None
+        collided = self._obstacle_costs(cost, obs, fwd, ro, ref, yaw_v)
+        if collided is not None and collided.all():
+            self._ext = None
+            self._last_u = None
+            return self.stop("mppi: every rollout collides", ControlStatus.OBSTACLE)
+        self._path_costs(cost, ro, ref, v_n * horizon_s)
+        critics.constraint(
+            cost, ro, v_n, p.min_speed_mps, self.robot.limits.max_yaw_rate_rps, p.constraint_weight, self._ws
+        )
+        critics.prefer_forward(cost, ro, p.prefer_forward_weight, self._ws)
+        if p.twirling_weight > 0.0:
+            critics.twirling(cost, ro, p.twirling_weight, self._ws)
+        self._control_cost(cost, u, mean)
+        c = cost.astype(float)
+        c[~np.isfinite(c)] = np.inf
+        c_min = float(c.min())
+        if not math.isfinite(c_min):
+            return self.stop("mppi: no finite rollout cost")
+        ext = self._new_mean(u, c, c_min, collided, ext)
+        model.constrain(ext[:, _HIST:])
+        self._ext = ext
+        u0 = ext[:, _HIST].copy()
+        self._last_u = u0
+        debug = {
+            "cost_min": c_min,
+            "collided": float(collided.sum()) if collided is not None else 0.0,
+            "blocked": float(ref.blocked),
+            "u0": float(u0[0]),
+            "u1": float(u0[1]),
+        }
+        return ControlOutput(model.command(u0), debug=debug)
+
+    def _obstacle_costs(
+        self,
+        cost: np.ndarray,
+        obs: Observation,
+        fwd: bool,
+        ro: Rollouts,
+        ref: critics.Reference,
+        yaw_v: float,
+    ) -> np.ndarray | None:
+        """The obstacle critic on the rollouts ``ro`` (the cloud and the static map; the reference is
+        marked blocked where they cover it); which rollouts collide (None: nothing to collide with)."""
+        p: MPPIParams = self.params
         cloud = obs.obstacles if fwd else -obs.obstacles
-        if len(cloud) or self._static is not None:
-            discs = self._discs if fwd else -self._discs
-            bbox = (float(ro.x.min()), float(ro.x.max()), float(ro.y.min()), float(ro.y.max()))
-            field = critics.ClearanceField(
-                np.asarray(cloud, dtype=F32),
-                bbox,
-                p.inflation_m + self._disc_r + p.collision_margin_m,
-                p.grid_resolution_m,
-                p.grid_max_cells,
-                discs,
-                self._disc_r,
-                self._static,
-                (pose.x, pose.y, yaw_v),
-                p.cloud_age_s * abs(obs.twist.speed if math.isfinite(obs.twist.speed) else 0.0),
-            )
-            if not field.empty:
-                critics.mark_blocked(ref, field, p.collision_margin_m, p.max_path_occupancy_ratio)
-                collided, _ = critics.obstacles(
-                    cost,
-                    ro,
-                    field,
-                    ws,
-                    margin_m=p.collision_margin_m,
-                    inflation_m=p.inflation_m,
-                    collision_cost=p.collision_cost,
-                    critical_weight=p.critical_weight,
-                    repulsion_weight=p.repulsion_weight,
-                    near_goal=ref.remaining_m < p.near_goal_m,
-                )
-                if collided.all():
-                    self._ext = None
-                    self._last_u = None
-                    return self.stop("mppi: every rollout collides", ControlStatus.OBSTACLE)
+        if not (len(cloud) or self._static is not None):
+            return None
+        pose = obs.pose
+        discs = self._discs if fwd else -self._discs
+        bbox = (float(ro.x.min()), float(ro.x.max()), float(ro.y.min()), float(ro.y.max()))
+        field = critics.ClearanceField(
+            np.asarray(cloud, dtype=F32),
+            bbox,
+            p.inflation_m + self._disc_r + p.collision_margin_m,
+            p.grid_resolution_m,
+            p.grid_max_cells,
+            discs,
+            self._disc_r,
+            self._static,
+            (pose.x, pose.y, yaw_v),
+            p.cloud_age_s * abs(obs.twist.speed if math.isfinite(obs.twist.speed) else 0.0),
+        )
+        if field.empty:
+            return None
+        critics.mark_blocked(ref, field, p.collision_margin_m, p.max_path_occupancy_ratio)
+        collided, _ = critics.obstacles(
+            cost,
+            ro,
+            field,
+            self._ws,
+            margin_m=p.collision_margin_m,
+            inflation_m=p.inflation_m,
+            collision_cost=p.collision_cost,
+            critical_weight=p.critical_weight,
+            repulsion_weight=p.repulsion_weight,
+            near_goal=ref.remaining_m < p.near_goal_m,
+        )
+        return collided
+
+    def _path_costs(self, cost: np.ndarray, ro: Rollouts, ref: critics.Reference, follow_m: float) -> None:
+        """The path critics (align and angle unless the path is blocked, follow ``follow_m`` ahead) and,
+        near the end of the reference, the goal critics."""
+        p: MPPIParams = self.params
+        ws = self._ws
         omni = self.robot.kinematics is Kinematics.OMNI
         pair = critics.Pairing(ro, ref, p.stride, ws)
         if not ref.blocked:
@@ -371,33 +419,32 @@ class MPPI(Controller[MPPIParams]):
                 p.path_angle_max_rad,
                 ws,
             )
-        critics.path_follow(cost, ro, ref, v_n * horizon_s, p.path_follow_weight)
+        critics.path_follow(cost, ro, ref, follow_m, p.path_follow_weight)
         if ref.remaining_m < p.goal_dist_m:
             critics.goal(cost, ro, ref, p.goal_weight, p.stride, ws)
         if ref.remaining_m < p.goal_angle_dist_m:
             critics.goal_angle(cost, ro, ref, p.goal_angle_weight, p.stride, ws)
-        critics.constraint(
-            cost, ro, v_n, p.min_speed_mps, self.robot.limits.max_yaw_rate_rps, p.constraint_weight, ws
-        )
-        critics.prefer_forward(cost, ro, p.prefer_forward_weight, ws)
-        if p.twirling_weight > 0.0:
-            critics.twirling(cost, ro, p.twirling_weight, ws)
-        # the control cost of information-theoretic MPC (Nav2's gamma term)
-        # (of the noisy samples; the warm start has none, the braking and grid samples are not drawn)
+
+    def _control_cost(self, cost: np.ndarray, u: np.ndarray, mean: np.ndarray) -> None:
+        """The control cost of information-theoretic MPC (Nav2's gamma term), of the noisy samples (the warm
+        start has none, the braking and grid samples are not drawn)."""
+        p: MPPIParams = self.params
         mean32 = mean.astype(F32)
         for i in range(self._m):
             s = self._std[i]
             if s > 0.0 and p.gamma > 0.0:
-                t = np.subtract(u[i], mean32[i][:, None], out=ws("gamma", u[i].shape))
+                t = np.subtract(u[i], mean32[i][:, None], out=self._ws("gamma", u[i].shape))
                 t *= mean32[i][:, None]
                 ctl = t.sum(axis=0)
                 ctl[1 : 2 + self._n_grid] = 0.0
                 cost += F32(p.gamma / (s * s)) * ctl
-        c = cost.astype(float)
-        c[~np.isfinite(c)] = np.inf
-        c_min = float(c.min())
-        if not math.isfinite(c_min):
-            return self.stop("mppi: no finite rollout cost")
+
+    def _new_mean(
+        self, u: np.ndarray, c: np.ndarray, c_min: float, collided: np.ndarray | None, ext: np.ndarray
+    ) -> np.ndarray:
+        """The next control sequence (with its history ``_HIST``): the softmax mean of the rollouts'
+        controls by cost ``c``, Savitzky–Golay smoothed."""
+        p: MPPIParams = self.params
         if collided is not None and collided[0]:
             # the warm start (last cycle's mean) collides: the softmax mean of rollouts that pass an
             # obstacle on either side would lead into it; follow the best rollout instead
@@ -412,15 +459,4 @@ class MPPI(Controller[MPPIParams]):
                 new[i] = np.convolve(padded, _SGF, mode="valid")
         ext = ext.copy()
         ext[:, _HIST:] = new
-        model.constrain(ext[:, _HIST:])
-        self._ext = ext
-        u0 = ext[:, _HIST].copy()
-        self._last_u = u0
-        debug = {
-            "cost_min": c_min,
-            "collided": float(collided.sum()) if collided is not None else 0.0,
-            "blocked": float(ref.blocked),
-            "u0": float(u0[0]),
-            "u1": float(u0[1]),
-        }
-        return ControlOutput(model.command(u0), debug=debug)
+        return ext

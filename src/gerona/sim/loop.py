@@ -189,124 +189,18 @@ def run_loop(
     p: Pipeline, *, progress: ProgressFn | None = None, record: str | FsPath | None = None
 ) -> RunResult:
     """Run ``p`` to its end (module docstring); ``record``: an MCAP log of the run."""
-    scn, engine, agent = p.scenario, p.engine, p.agent
+    engine, agent = p.engine, p.agent
     wall0 = time.perf_counter()
-    obs = engine.reset(pose=p.start, seed=scn.seed)
+    obs = engine.reset(pose=p.start, seed=p.scenario.seed)
     agent.reset(obs)
-    dt = engine.control_dt
-    duration = scn.sim.duration_s
-    n_max = math.ceil(duration / dt)
-    max_err = scn.sim.max_error_m
-    has_world = not engine.world.is_empty
-    clearance = p.clearance if p.clearance is not None else engine.clearance
     cmd_fields, cmd_values = command_recorder(p.robot)
     keys = (*STATE_COLUMNS, *agent.columns, *TAIL_COLUMNS, *(f"cmd_{f}" for f in cmd_fields))
-    rows: list[tuple[float, ...]] = []
-    events: list[dict[str, Any]] = []
-    paths: list[PathSequence] = [agent.path] if agent.path is not None else []
-    min_clear = math.inf
-    distance = 0.0
-    contacts = 0
-    status, reason = agent.timeout_status, f"duration {duration:g} s elapsed"
-    veh = engine.vehicle
-    every = max(1, round(0.1 / dt))
-    terrain_now = getattr(engine, "terrain_now", None)
-    append = rows.append
-    nan = math.nan
-    hypot = math.hypot
     rec = _open_recorder(p, record, keys) if record is not None else None
     try:
-        for k in range(n_max + 1):
-            st = agent.step(obs, dt)
-            t = engine.t
-            if st.events:
-                events.extend(st.events)
-                if rec is not None:
-                    for ev in st.events:
-                        rec.record_event(ev)
-            if st.global_path is not None:
-                paths.append(st.global_path)
-                if rec is not None:
-                    rec.record_global_path(t, st.global_path)
-            x, y = veh.x, veh.y
-            pose = obs.pose
-            w = veh.wheel_speeds()
-            row = (
-                t,
-                x,
-                y,
-                veh.yaw,
-                veh.vx,
-                veh.vy,
-                veh.omega,
-                hypot(veh.vx, veh.vy),
-                *st.values,
-                pose.x,
-                pose.y,
-                pose.yaw,
-                w[0] if w else nan,
-                w[1] if len(w) > 1 else nan,
-                *cmd_values(st.command),
-            )
-            append(row)
-            if rec is not None:
-                seen = obs if st.target is None else obs._replace(target=st.target)
-                rec.record_cycle(row, seen, st.local_path)
-            if has_world:
-                c = clearance()
-                if c < min_clear:
-                    min_clear = c
-                if engine.collision_count != contacts:
-                    contacts = engine.collision_count
-                    ev = {"t": t, "type": RunStatus.COLLISION.value, "x": x, "y": y}
-                    events.append(ev)
-                    if rec is not None:
-                        rec.record_event(ev)
-                    if engine.stop_on_collision:
-                        status = RunStatus.COLLISION
-                        reason = f"collision at ({x:.2f}, {y:.2f}) m, t = {t:.2f} s"
-                        break
-            if st.done:
-                status, reason = st.status or RunStatus.ABORTED, st.reason
-                break
-            err = st.error_m
-            if abs(err) > max_err:
-                status, reason = RunStatus.LOST_PATH, f"lateral error {abs(err):.2f} m > sim.max_error_m"
-                ev = {"t": t, "type": "lost_path", "error": err}
-                events.append(ev)
-                if rec is not None:
-                    rec.record_event(ev)
-                break
-            if k == n_max:
-                break  # duration elapsed: the last state is recorded, no further step
-            obs = engine.step(st.command)
-            distance += hypot(veh.vx, veh.vy) * dt
-            if terrain_now is not None and engine.terrain_now != terrain_now:
-                terrain_now = engine.terrain_now
-                ev = {"t": engine.t, "type": "terrain", "terrain": terrain_now}
-                events.append(ev)
-                if rec is not None:
-                    rec.record_event(ev)
-            if progress is not None and k % every == 0:
-                progress(engine.t / duration)
-        wall = time.perf_counter() - wall0
-        table = np.asarray(rows, dtype=float).reshape(len(rows), len(keys))
-        traj = {c: np.ascontiguousarray(table[:, j]) for j, c in enumerate(keys)}
-        speed = traj["speed"]
-        figures = Figures(
-            status=status,
-            reason=reason,
-            collisions=engine.collision_count,
-            min_clearance_m=min_clear,
-            mean_speed_mps=float(np.mean(np.abs(speed))) if speed.size else 0.0,
-            max_speed_mps=float(np.max(np.abs(speed))) if speed.size else 0.0,
-            distance_m=distance,
-            duration_s=float(traj["t"][-1]) if len(rows) else 0.0,
-            steps=engine.cycles,
-            physics_steps=engine.physics_steps,
-            wall_time_s=wall,
-        )
-        result = agent.finish(figures, traj, events, paths)
+        run = _Run(p, rec)
+        status, reason = run.drive(obs, cmd_values, progress)
+        figures, traj = run.figures(keys, status, reason, time.perf_counter() - wall0)
+        result = agent.finish(figures, traj, run.events, run.paths)
         if progress is not None:
             progress(1.0)
         if rec is not None:
@@ -316,3 +210,116 @@ def run_loop(
     finally:
         if rec is not None:
             rec.close()  # idempotent; after an error the log ends where the run stopped
+
+
+class _Run:
+    """One run's bookkeeping in `run_loop`: the trajectory rows, the events (also into the log), the global
+    paths, the least clearance, the contacts seen and the distance driven."""
+
+    def __init__(self, p: Pipeline, rec: Any) -> None:
+        self.p = p
+        self.rec = rec
+        self.rows: list[tuple[float, ...]] = []
+        self.events: list[dict[str, Any]] = []
+        self.paths: list[PathSequence] = [p.agent.path] if p.agent.path is not None else []
+        self.min_clear = math.inf
+        self.distance = 0.0
+        self.contacts = 0
+
+    def event(self, ev: dict[str, Any]) -> None:
+        self.events.append(ev)
+        if self.rec is not None:
+            self.rec.record_event(ev)
+
+    def drive(
+        self,
+        obs: Observation,
+        cmd_values: Callable[[Command], tuple[float, ...]],
+        progress: ProgressFn | None,
+    ) -> tuple[RunStatus | str, str]:
+        """Step the agent and the engine to one of the ends (module docstring, 3.); the run's status and
+        reason."""
+        p, rec = self.p, self.rec
+        scn, engine, agent = p.scenario, p.engine, p.agent
+        dt = engine.control_dt
+        duration = scn.sim.duration_s
+        n_max = math.ceil(duration / dt)
+        max_err = scn.sim.max_error_m
+        has_world = not engine.world.is_empty
+        clearance = p.clearance if p.clearance is not None else engine.clearance
+        veh = engine.vehicle
+        every = max(1, round(0.1 / dt))
+        terrain_now = getattr(engine, "terrain_now", None)
+        append = self.rows.append
+        nan = math.nan
+        hypot = math.hypot
+        for k in range(n_max + 1):
+            st = agent.step(obs, dt)
+            t = engine.t
+            if st.events:
+                for ev in st.events:
+                    self.event(ev)
+            if st.global_path is not None:
+                self.paths.append(st.global_path)
+                if rec is not None:
+                    rec.record_global_path(t, st.global_path)
+            x, y = veh.x, veh.y
+            pose = obs.pose
+            w = veh.wheel_speeds()
+            row = (
+                t, x, y, veh.yaw, veh.vx, veh.vy, veh.omega, hypot(veh.vx, veh.vy), *st.values,
+                pose.x, pose.y, pose.yaw, w[0] if w else nan, w[1] if len(w) > 1 else nan,
+                *cmd_values(st.command),
+            )  # fmt: skip
+            append(row)
+            if rec is not None:
+                seen = obs if st.target is None else obs._replace(target=st.target)
+                rec.record_cycle(row, seen, st.local_path)
+            if has_world:
+                c = clearance()
+                if c < self.min_clear:
+                    self.min_clear = c
+                if engine.collision_count != self.contacts:
+                    self.contacts = engine.collision_count
+                    self.event({"t": t, "type": RunStatus.COLLISION.value, "x": x, "y": y})
+                    if engine.stop_on_collision:
+                        return RunStatus.COLLISION, f"collision at ({x:.2f}, {y:.2f}) m, t = {t:.2f} s"
+            if st.done:
+                return st.status or RunStatus.ABORTED, st.reason
+            err = st.error_m
+            if abs(err) > max_err:
+                self.event({"t": t, "type": "lost_path", "error": err})
+                return RunStatus.LOST_PATH, f"lateral error {abs(err):.2f} m > sim.max_error_m"
+            if k == n_max:
+                break  # duration elapsed: the last state is recorded, no further step
+            obs = engine.step(st.command)
+            self.distance += hypot(veh.vx, veh.vy) * dt
+            if terrain_now is not None and engine.terrain_now != terrain_now:
+                terrain_now = engine.terrain_now
+                self.event({"t": engine.t, "type": "terrain", "terrain": terrain_now})
+            if progress is not None and k % every == 0:
+                progress(engine.t / duration)
+        return agent.timeout_status, f"duration {duration:g} s elapsed"
+
+    def figures(
+        self, keys: tuple[str, ...], status: RunStatus | str, reason: str, wall_s: float
+    ) -> tuple[Figures, dict[str, np.ndarray]]:
+        """The common figures (ground truth) and the trajectory's columns."""
+        engine, rows = self.p.engine, self.rows
+        table = np.asarray(rows, dtype=float).reshape(len(rows), len(keys))
+        traj = {c: np.ascontiguousarray(table[:, j]) for j, c in enumerate(keys)}
+        speed = traj["speed"]
+        figures = Figures(
+            status=status,
+            reason=reason,
+            collisions=engine.collision_count,
+            min_clearance_m=self.min_clear,
+            mean_speed_mps=float(np.mean(np.abs(speed))) if speed.size else 0.0,
+            max_speed_mps=float(np.max(np.abs(speed))) if speed.size else 0.0,
+            distance_m=self.distance,
+            duration_s=float(traj["t"][-1]) if len(rows) else 0.0,
+            steps=engine.cycles,
+            physics_steps=engine.physics_steps,
+            wall_time_s=wall_s,
+        )
+        return figures, traj
