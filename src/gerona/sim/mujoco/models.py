@@ -385,114 +385,18 @@ def build_mjcf(
     world = world if world is not None else World(())
     obstacles, obstacle_names = _obstacle_geoms(world)
     r = spec.wheel_radius_m
-    fp = robot.footprint.vertices
-    x_lo, x_hi = float(fp[:, 0].min()), float(fp[:, 0].max())
-    y_half = 0.5 * float(fp[:, 1].max() - fp[:, 1].min())
-    chassis_l = x_hi - x_lo
-    chassis_cx = 0.5 * (x_hi + x_lo)
     k = robot.kinematics
-    if k is Kinematics.ACKERMANN:
-        # the car's wheels sit inside its footprint: the track follows the footprint width
-        half_track = max(0.05, y_half - 0.6 * spec.wheel_width_m)
-    else:
-        half_track = robot.half_track_m
-    # chassis slab above the wheels' lowest point, clear of the ground
-    ch = spec.chassis_height_m
-    clearance = 0.35 * r
-    chassis_z = -r + clearance + 0.5 * ch
-    chassis_mass = spec.mass_kg - 4 * spec.wheel_mass_kg
-    com = (spec.com_x_m, 0.0, spec.com_height_m - r)
-    inertia = _box_inertia(chassis_mass, chassis_l, 2 * y_half, ch)
-    parts: list[str] = [
-        f'<inertial pos="{_f(*com)}" mass="{chassis_mass:.6g}" diaginertia="{_f(*inertia)}"/>',
-        f'<geom name="chassis" type="box" size="{_f(0.5 * chassis_l, y_half, 0.5 * ch)}" '
-        f'pos="{_f(chassis_cx, 0.0, chassis_z)}" contype="2" conaffinity="1" group="{GROUP_ROBOT}" '
-        f'mass="0" rgba="0.85 0.55 0.1 1"/>',
-        '<site name="lidar" pos="0 0 0.1" size="0.02"/>',
-    ]
-    actuators: list[str] = []
-    act_names: list[str] = []
-    left: list[str] = []
-    right: list[str] = []
-    rear: list[str] = []
-    steer: list[str] = []
-    n_driven = 4
-    spring = tyre_spring(spec, 2 if k is Kinematics.DIFFERENTIAL else 4)
-    if k is Kinematics.SKID_STEER:
-        half_base = 0.5 * (spec.wheelbase_m or 0.6 * chassis_l)
-        for side, ys, names in (("l", half_track, left), ("r", -half_track, right)):
-            for end, xs in (("f", half_base), ("r", -half_base)):
-                n = f"wheel_{end}{side}"
-                parts.append(_wheel(n, (xs, ys, 0.0), spec, fr, spring))
-                names.append(n)
-        wheelbase = 2 * half_base
-    elif k is Kinematics.DIFFERENTIAL:
-        n_driven = 2
-        for side, ys, names in (("l", half_track, left), ("r", -half_track, right)):
-            n = f"wheel_{side}"
-            parts.append(_wheel(n, (0.0, ys, 0.0), spec, fr, spring))
-            names.append(n)
-        rc = 0.3 * r
-        # the casters touch the ground once the tyres carry the robot's weight (deflected): they only
-        # keep it from tipping and carry no load
-        caster_z = -(r - spec.tyre_deflection_m - rc)
-        for end, xs in (("front", x_hi - rc - 0.01), ("rear", x_lo + rc + 0.01)):
-            # frictionless ball casters (priority: their condim and friction win the contact)
-            parts.append(
-                f'<geom name="caster_{end}" type="sphere" size="{rc:.6g}" pos="{_f(xs, 0.0, caster_z)}" '
-                f'contype="2" conaffinity="1" group="{GROUP_ROBOT}" condim="1" priority="1" mass="0.1" '
-                f'rgba="0.6 0.6 0.6 1"/>'
-            )
-        wheelbase = robot.wheelbase_m
-    else:  # Ackermann: reference point at the rear axle, steered front wheels
-        n_driven = 2
-        wheelbase = robot.wheelbase_m
-        for side, ys in (("l", half_track), ("r", -half_track)):
-            n = f"wheel_r{side}"
-            parts.append(_wheel(n, (0.0, ys, 0.0), spec, fr, spring))
-            rear.append(n)
-        for side, ys in (("l", half_track), ("r", -half_track)):
-            n = f"steer_f{side}"
-            wheel = _wheel(f"wheel_f{side}", (0.0, 0.0, 0.0), spec, fr, spring)
-            parts.append(
-                f'<body name="{n}" pos="{_f(wheelbase, ys, 0.0)}">'
-                f'<joint name="{n}" type="hinge" axis="0 0 1" range="{_f(-1.2, 1.2)}" damping="0.5" '
-                f'armature="0.005"/>'
-                f'<inertial pos="0 0 0" mass="0.05" diaginertia="1e-4 1e-4 1e-4"/>{wheel}</body>'
-            )
-            steer.append(n)
-    torque = wheel_torque_limit(robot, spec, n_driven)
-    for n in (*left, *right, *rear):
-        actuators.append(
-            f'<velocity name="{n}" joint="{n}" kv="{spec.servo_kv:.6g}" forcerange="{_f(-torque, torque)}"/>'
-        )
-        act_names.append(n)
-    for n in steer:
-        actuators.append(f'<position name="{n}" joint="{n}" kp="{20.0 * spec.mass_kg:.6g}" dampratio="1"/>')
-        act_names.append(n)
+    chassis = _Chassis.of(robot, spec)
+    parts = chassis.geoms(spec)
+    wheels = _wheels(robot, spec, fr, chassis)
+    parts += wheels.parts
+    half_track = chassis.half_track_m
+    wheelbase = wheels.wheelbase_m
+    left, right, rear, steer = wheels.left, wheels.right, wheels.rear, wheels.steer
+    torque = wheel_torque_limit(robot, spec, wheels.n_driven)
+    actuators, act_names = _actuators(spec, torque, wheels)
     z0 = r
-    body = "".join(parts)
-    xml = f"""<mujoco model="gerona_{robot.name}">
-  <compiler angle="radian" autolimits="true"/>
-  <option timestep="{timestep_s:.9g}" integrator="implicitfast" cone="elliptic"
-    gravity="0 0 -{GRAVITY_MPS2}"/>
-  <visual><global offwidth="1280" offheight="960"/><quality shadowsize="2048"/></visual>
-  <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.42 0.5 0.42" rgb2="0.36 0.44 0.36"
-      width="512" height="512"/>
-    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0.05"/>
-  </asset>
-  <worldbody>
-    <light name="sun" pos="0 0 20" dir="0 0 -1" directional="true" diffuse="0.8 0.8 0.8"/>
-    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2"
-      group="{GROUP_FLOOR}" condim="4" friction="{_f(fr.sliding, 0.0, 0.0)}"
-      solref="{fr.timeconst_s:.6g} 1"/>
-    {"".join(obstacles)}
-    <body name="base" pos="0 0 {z0:.6g}"><freejoint name="base"/>{body}</body>
-  </worldbody>
-  <actuator>{"".join(actuators)}</actuator>
-</mujoco>
-"""
+    xml = _mjcf_text(robot, timestep_s, fr, "".join(obstacles), z0, "".join(parts), "".join(actuators))
     return MjcfModel(
         xml=xml,
         kinematics=k,
@@ -510,3 +414,161 @@ def build_mjcf(
         lidar_height_m=z0 + 0.1,
         assumptions=spec.assumptions,
     )
+
+
+@dataclass(frozen=True)
+class _Chassis:
+    """The chassis slab from the footprint: its extent along x, half its width, the wheels' half track."""
+
+    x_lo: float
+    x_hi: float
+    y_half: float
+    half_track_m: float
+
+    @classmethod
+    def of(cls, robot: RobotModel, spec: BodySpec) -> _Chassis:
+        fp = robot.footprint.vertices
+        x_lo, x_hi = float(fp[:, 0].min()), float(fp[:, 0].max())
+        y_half = 0.5 * float(fp[:, 1].max() - fp[:, 1].min())
+        if robot.kinematics is Kinematics.ACKERMANN:
+            # the car's wheels sit inside its footprint: the track follows the footprint width
+            half_track = max(0.05, y_half - 0.6 * spec.wheel_width_m)
+        else:
+            half_track = robot.half_track_m
+        return cls(x_lo, x_hi, y_half, half_track)
+
+    @property
+    def length_m(self) -> float:
+        return self.x_hi - self.x_lo
+
+    def geoms(self, spec: BodySpec) -> list[str]:
+        """The chassis' inertial, its box (above the wheels' lowest point, clear of the ground), the lidar
+        site."""
+        r = spec.wheel_radius_m
+        chassis_l = self.length_m
+        chassis_cx = 0.5 * (self.x_hi + self.x_lo)
+        ch = spec.chassis_height_m
+        clearance = 0.35 * r
+        chassis_z = -r + clearance + 0.5 * ch
+        chassis_mass = spec.mass_kg - 4 * spec.wheel_mass_kg
+        com = (spec.com_x_m, 0.0, spec.com_height_m - r)
+        inertia = _box_inertia(chassis_mass, chassis_l, 2 * self.y_half, ch)
+        return [
+            f'<inertial pos="{_f(*com)}" mass="{chassis_mass:.6g}" diaginertia="{_f(*inertia)}"/>',
+            f'<geom name="chassis" type="box" size="{_f(0.5 * chassis_l, self.y_half, 0.5 * ch)}" '
+            f'pos="{_f(chassis_cx, 0.0, chassis_z)}" contype="2" conaffinity="1" group="{GROUP_ROBOT}" '
+            f'mass="0" rgba="0.85 0.55 0.1 1"/>',
+            '<site name="lidar" pos="0 0 0.1" size="0.02"/>',
+        ]
+
+
+@dataclass
+class _Wheels:
+    """The wheels' bodies and geoms (``parts``), the joint names by role, the wheelbase and the number of
+    driven wheels."""
+
+    parts: list[str] = field(default_factory=list)
+    left: list[str] = field(default_factory=list)
+    right: list[str] = field(default_factory=list)
+    rear: list[str] = field(default_factory=list)
+    steer: list[str] = field(default_factory=list)
+    wheelbase_m: float = 0.0
+    n_driven: int = 4
+
+
+def _wheels(robot: RobotModel, spec: BodySpec, fr: TerrainFriction, chassis: _Chassis) -> _Wheels:
+    """The wheels of a skid-steered (four driven), differential (two driven, two ball casters) or Ackermann
+    (driven rear axle at the reference point, steered front wheels) robot."""
+    k = robot.kinematics
+    r = spec.wheel_radius_m
+    half_track = chassis.half_track_m
+    spring = tyre_spring(spec, 2 if k is Kinematics.DIFFERENTIAL else 4)
+    w = _Wheels()
+    if k is Kinematics.SKID_STEER:
+        half_base = 0.5 * (spec.wheelbase_m or 0.6 * chassis.length_m)
+        for side, ys, names in (("l", half_track, w.left), ("r", -half_track, w.right)):
+            for end, xs in (("f", half_base), ("r", -half_base)):
+                n = f"wheel_{end}{side}"
+                w.parts.append(_wheel(n, (xs, ys, 0.0), spec, fr, spring))
+                names.append(n)
+        w.wheelbase_m = 2 * half_base
+    elif k is Kinematics.DIFFERENTIAL:
+        w.n_driven = 2
+        for side, ys, names in (("l", half_track, w.left), ("r", -half_track, w.right)):
+            n = f"wheel_{side}"
+            w.parts.append(_wheel(n, (0.0, ys, 0.0), spec, fr, spring))
+            names.append(n)
+        rc = 0.3 * r
+        # the casters touch the ground once the tyres carry the robot's weight (deflected): they only
+        # keep it from tipping and carry no load
+        caster_z = -(r - spec.tyre_deflection_m - rc)
+        for end, xs in (("front", chassis.x_hi - rc - 0.01), ("rear", chassis.x_lo + rc + 0.01)):
+            # frictionless ball casters (priority: their condim and friction win the contact)
+            w.parts.append(
+                f'<geom name="caster_{end}" type="sphere" size="{rc:.6g}" pos="{_f(xs, 0.0, caster_z)}" '
+                f'contype="2" conaffinity="1" group="{GROUP_ROBOT}" condim="1" priority="1" mass="0.1" '
+                f'rgba="0.6 0.6 0.6 1"/>'
+            )
+        w.wheelbase_m = robot.wheelbase_m
+    else:  # Ackermann: reference point at the rear axle, steered front wheels
+        w.n_driven = 2
+        w.wheelbase_m = wheelbase = robot.wheelbase_m
+        for side, ys in (("l", half_track), ("r", -half_track)):
+            n = f"wheel_r{side}"
+            w.parts.append(_wheel(n, (0.0, ys, 0.0), spec, fr, spring))
+            w.rear.append(n)
+        for side, ys in (("l", half_track), ("r", -half_track)):
+            n = f"steer_f{side}"
+            wheel = _wheel(f"wheel_f{side}", (0.0, 0.0, 0.0), spec, fr, spring)
+            w.parts.append(
+                f'<body name="{n}" pos="{_f(wheelbase, ys, 0.0)}">'
+                f'<joint name="{n}" type="hinge" axis="0 0 1" range="{_f(-1.2, 1.2)}" damping="0.5" '
+                f'armature="0.005"/>'
+                f'<inertial pos="0 0 0" mass="0.05" diaginertia="1e-4 1e-4 1e-4"/>{wheel}</body>'
+            )
+            w.steer.append(n)
+    return w
+
+
+def _actuators(spec: BodySpec, torque: float, wheels: _Wheels) -> tuple[list[str], list[str]]:
+    """Velocity servos on the driven wheels, then position servos on the steering joints; their names in
+    ``ctrl`` order."""
+    actuators: list[str] = []
+    names: list[str] = []
+    for n in (*wheels.left, *wheels.right, *wheels.rear):
+        actuators.append(
+            f'<velocity name="{n}" joint="{n}" kv="{spec.servo_kv:.6g}" forcerange="{_f(-torque, torque)}"/>'
+        )
+        names.append(n)
+    for n in wheels.steer:
+        actuators.append(f'<position name="{n}" joint="{n}" kp="{20.0 * spec.mass_kg:.6g}" dampratio="1"/>')
+        names.append(n)
+    return actuators, names
+
+
+def _mjcf_text(
+    robot: RobotModel, timestep_s: float, fr: TerrainFriction, obstacles: str, z0: float, body: str,
+    actuators: str,
+) -> str:  # fmt: skip
+    """The MJCF document: options, the floor with the terrain's friction, the obstacles, the robot."""
+    return f"""<mujoco model="gerona_{robot.name}">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{timestep_s:.9g}" integrator="implicitfast" cone="elliptic"
+    gravity="0 0 -{GRAVITY_MPS2}"/>
+  <visual><global offwidth="1280" offheight="960"/><quality shadowsize="2048"/></visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.42 0.5 0.42" rgb2="0.36 0.44 0.36"
+      width="512" height="512"/>
+    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0.05"/>
+  </asset>
+  <worldbody>
+    <light name="sun" pos="0 0 20" dir="0 0 -1" directional="true" diffuse="0.8 0.8 0.8"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="2"
+      group="{GROUP_FLOOR}" condim="4" friction="{_f(fr.sliding, 0.0, 0.0)}"
+      solref="{fr.timeconst_s:.6g} 1"/>
+    {obstacles}
+    <body name="base" pos="0 0 {z0:.6g}"><freejoint name="base"/>{body}</body>
+  </worldbody>
+  <actuator>{actuators}</actuator>
+</mujoco>
+"""
