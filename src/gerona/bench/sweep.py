@@ -37,6 +37,7 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -412,31 +413,10 @@ def run_sweep(
         Job(j.scenario, j.overrides, {**j.labels, "cell_hash": prints[j.labels["cell"]]}, j.scenario_changes)
         for j in sweep_jobs(spec)
     ]
-    previous = read_table(out_path) + _read_journal(journal)
-    done_rows: dict[str, dict[str, Any]] = {}
-    stale: set[str] = set()
-    dropped = 0
-    for r in previous:
-        cell = None if r.get("cell") is None else str(r["cell"])
-        if cell not in prints:
-            dropped += cell is not None
-        elif r.get("cell_hash") == prints[cell]:
-            done_rows[cell] = r  # the latest row of a cell wins
-        else:
-            stale.add(cell)
-    stale -= set(done_rows)
-    if stale or dropped:
-        line = f"{out_path}: " + ", ".join(
-            part
-            for part in (
-                f"{len(stale)} cell(s) had rows made with another spec or gerona version: run again"
-                if stale
-                else "",
-                f"{dropped} row(s) of cells not in this spec: left out of the table" if dropped else "",
-            )
-            if part
-        )
-        (warn or (lambda m: print(f"warning: {m}", file=sys.stderr)))(line)
+    prev = _previous_rows(read_table(out_path) + _read_journal(journal), prints)
+    if prev.stale or prev.dropped:
+        (warn or (lambda m: print(f"warning: {m}", file=sys.stderr)))(prev.warning(out_path))
+    done_rows = prev.done
     finished = {k for k, r in done_rows.items() if r.get("status") != RunStatus.ERROR}
     todo = [j for j in jobs if j.labels["cell"] not in finished]
     wall0 = time.perf_counter()
@@ -468,14 +448,55 @@ def run_sweep(
         "cells": len(jobs),
         "ran": len(todo),
         "skipped": len(jobs) - len(todo),
-        "stale": len(stale),
-        "dropped": dropped,
+        "stale": len(prev.stale),
+        "dropped": prev.dropped,
         "errors": len(failed),
         "error_reasons": sorted({str(r.get("reason")) for r in failed})[:5],
         "wall_time_s": wall,
         "runs_per_s": len(todo) / wall if todo and wall > 0 else None,
         "rows": summarize(rows),
     }
+
+
+@dataclass
+class _Previous:
+    """The rows an earlier run of the sweep left (its table and journal): the latest row of each cell made
+    with this spec (``done``), the cells whose rows were made with another (``stale``) and the number of
+    rows of cells outside the grid (``dropped``)."""
+
+    done: dict[str, dict[str, Any]]
+    stale: set[str]
+    dropped: int
+
+    def warning(self, out_path: Path) -> str:
+        stale, dropped = self.stale, self.dropped
+        return f"{out_path}: " + ", ".join(
+            part
+            for part in (
+                f"{len(stale)} cell(s) had rows made with another spec or gerona version: run again"
+                if stale
+                else "",
+                f"{dropped} row(s) of cells not in this spec: left out of the table" if dropped else "",
+            )
+            if part
+        )
+
+
+def _previous_rows(previous: list[dict[str, Any]], prints: dict[str, str]) -> _Previous:
+    """Sort the earlier rows by the cells' hashes ``prints`` (cell → `cell_hash`)."""
+    done_rows: dict[str, dict[str, Any]] = {}
+    stale: set[str] = set()
+    dropped = 0
+    for r in previous:
+        cell = None if r.get("cell") is None else str(r["cell"])
+        if cell not in prints:
+            dropped += cell is not None
+        elif r.get("cell_hash") == prints[cell]:
+            done_rows[cell] = r  # the latest row of a cell wins
+        else:
+            stale.add(cell)
+    stale -= set(done_rows)
+    return _Previous(done_rows, stale, dropped)
 
 
 def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
