@@ -116,4 +116,5 @@ def test_a_target_tracker_declares_its_gap_and_whether_it_follows_local_paths(na
 
 def test_only_hbz_tt_follows_the_local_planners_paths() -> None:
     assert [n for n in TT_NAMES if registered()[n].uses_local_planner] == ["kinematic_hbz_tt"]
-    assert not any(c.gap_param or c.uses_local_planner for c in registered().values() if not c.target_tracking)
+    followers = [c for c in registered().values() if not c.target_tracking]
+    assert not any(c.gap_param or c.uses_local_planner for c in followers)
