@@ -22,6 +22,9 @@ Per cycle (:meth:`PersonFollowingSystem.step`):
 5. **Control**: the target-tracking controller (HBZ-TT by default: eqs. 5.3–5.4 inside the scheme of
    eq. 4.33, or OFC, PFM-TT, DWA-TT, EKM-TT …) gets the tracked pose and velocity in the observation;
    then the obstacle factor of eq. (5.2) (``obstacle_k_o``) and the collision avoider as the last line.
+   Steps 4–5 are the follower's cycle (`gerona.navigation.Follower`: ``plan_local``, ``use_path``,
+   ``drive``), driven without a path task: at the end of the controller's path the robot holds (a stop,
+   still through the avoider) instead of ending anything.
 6. **Lost target** (``lost_behaviour``): by default (``"last_seen"``) the robot drives on to where the
    tracker last had the person (that estimate, held still, is the target: planning, the local planner,
    the obstacle factor and the collision avoider work as before, and the controller stops at its gap

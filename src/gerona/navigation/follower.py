@@ -4,7 +4,10 @@ supervisors, stepped once per control cycle (the original's path_follower cycle,
 Per step: supervisors (may end the task), the local planner (its own replanning period; the controller
 follows the local path), the controller, the obstacle speed factor of eq. (5.2) on top of the
 controller's own speed law, and the collision avoider as the last line (stop + ``OBSTACLE``). The
-statuses are returned directly (the original lost them, original-framework §8.4 quirk).
+statuses are returned directly (the original lost them, original-framework §8.4 quirk). The steps after
+the supervisors are public and shared with person following (`gerona.following.system`): `plan_local`,
+`use_path`, `drive` (controller, then `guard`: eq. (5.2), a caller's ``speed_limit``, the avoider); `drive`
+returns the controller's end of path without acting on it — `step` ends the task there.
 
 With a local planner: at :meth:`Follower.start` the planner's velocity is set to the controller's desired
 speed (the original: "planner velocity := goal velocity", original-framework §8.4; without it the planner
