@@ -355,9 +355,9 @@ class PersonFollowingSystem:
         self, obs: Observation, est: TargetEstimate, dt: float, events: list[NavEvent]
     ) -> FollowingStep:
         """The follower's drive on the path in use (step 5 of the module doc). At the end of that path the
-        robot holds (a stop, still through the avoider): the person moves on, the next plan reaches on.
-        The speed limits on the command are the follower's (eq. (5.2)), and any of person following's
-        own go to it as ``speed_limit``."""
+        robot holds (a stop, still through the avoider): the person moves on and the next plan leads to
+        them again. The speed limits on the command are the follower's (eq. (5.2)); any of person
+        following's own go to it as ``speed_limit``."""
         fol = self.follower
         out = fol.drive(obs, dt, events)
         if out.status is ControlStatus.END_OF_PATH:  # hold
