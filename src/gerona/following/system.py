@@ -158,7 +158,7 @@ class PersonFollowingSystem:
         params: FollowingParams | None = None,
         movers: MovingObstacleTracker | None = None,
     ) -> None:
-        if not getattr(controller, "target_tracking", False):
+        if not controller.target_tracking:
             raise ConfigError(
                 f"person following needs a target-tracking controller, {controller.name!r} is a path follower"
             )
