@@ -147,3 +147,20 @@ def test_at_the_end_of_its_path_person_following_holds_through_the_avoider() -> 
     avoider.block = False
     out = system.step(at(0.0, t=0.5), Detection(0.5, 6.0, 0.0), 0.1)
     assert out.reason == "at the end of the path" and math.isfinite(out.command.v)
+
+
+def test_the_pipeline_reads_the_controllers_gap_and_local_planner_declarations() -> None:
+    """The gap parameter the controller declares gets ``following.desired_distance_m``, and the local
+    planner is kept as it declares — also when the controller is given by its family name."""
+    from gerona.sim.person_agent import follow_pipeline
+    from gerona.sim.runner import resolve_scenario
+
+    base = resolve_scenario("jogger_park_loop")
+    for name, gap, local in (("hbz_tt", "des_dist", True), ("kinematic_hbz_tt", "des_dist", True),
+                             ("ofc", "goal_x", False)):  # fmt: skip
+        scn = base.with_overrides(controller=name, following={**base.following, "desired_distance_m": 2.5})
+        system = follow_pipeline(scn).agent.system  # type: ignore[attr-defined]
+        assert getattr(system.controller.params, gap) == 2.5, name
+        assert (system.local_planner is not None) is local, name
+    kept = base.with_overrides(controller="ofc", controller_params={"goal_x": 3.0})
+    assert follow_pipeline(kept).agent.system.controller.params.goal_x == 3.0  # type: ignore[attr-defined]
