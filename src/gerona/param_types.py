@@ -3,7 +3,8 @@
 `check_value` accepts a value for an annotation or says what was expected: ``float`` takes numbers and
 numeric strings of the float grammar (YAML 1.1 reads ``5e-2`` as a string), never booleans; ``int`` takes
 integers (and integral numbers such as ``1e3``); ``bool`` only booleans; ``str`` only strings; a
-``Literal`` or an ``Enum`` its values; ``X | None`` also None; ``Any`` anything.
+``Literal`` or an ``Enum`` its values; ``X | None`` also None; ``Any`` anything; a dataclass an instance or a
+mapping (a nested section, built and checked by the dataclass that holds it).
 """
 
 from __future__ import annotations
@@ -103,6 +104,8 @@ def _check(tp: Any, value: Any) -> Any:
     if isinstance(tp, type):
         if isinstance(value, tp):
             return value
+        if dataclasses.is_dataclass(tp) and isinstance(value, dict):
+            return value  # a nested section: the owning dataclass builds (and checks) it
         raise _Refused(f"a {tp.__name__}")
     return value  # an annotation this module does not know: the constructor decides
 

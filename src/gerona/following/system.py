@@ -21,7 +21,10 @@ Per cycle (:meth:`PersonFollowingSystem.step`):
    follows the global path itself.
 5. **Control**: the target-tracking controller (HBZ-TT by default: eqs. 5.3–5.4 inside the scheme of
    eq. 4.33, or OFC, PFM-TT, DWA-TT, EKM-TT …) gets the tracked pose and velocity in the observation;
-   then the obstacle factor of eq. (5.2) (``obstacle_k_o``) and the collision avoider as the last line.
+   then the obstacle factor of eq. (5.2) (``obstacle_k_o``), the occlusion-aware speed limit
+   (``occlusion``, `gerona.safety.occlusion`: the robot can stop before a pedestrian stepping out from
+   behind an edge of the sensed cloud beside the followed path reaches it) and the collision avoider as the
+   last line.
 6. **Lost target** (``lost_behaviour``): by default (``"last_seen"``) the robot drives on to where the
    tracker last had the person (that estimate, held still, is the target: planning, the local planner,
    the obstacle factor and the collision avoider work as before, and the controller stops at its gap
@@ -38,6 +41,7 @@ Nothing here ends a task: person following runs until the caller stops it.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -45,7 +49,7 @@ import numpy as np
 
 from gerona.control import Controller
 from gerona.control.speed import nearest_obstacle, obstacle_factor
-from gerona.core import ControlStatus, Feedback, LocalPlanStatus
+from gerona.core import ControlStatus, Feedback, LocalPlanStatus, make_params
 from gerona.errors import ConfigError, GeronaError
 from gerona.following.global_path import RollingGridPlanner, straight_path, towards, truncate_path
 from gerona.geometry import inverse_transform_points, transform_points
@@ -55,13 +59,18 @@ from gerona.observation import Observation
 from gerona.path import Path, PathSequence
 from gerona.protocols import CollisionAvoider, LocalPlanner
 from gerona.robots import Command, RobotModel, stop_command
+from gerona.safety.collision_box import command_motion
 from gerona.safety.moving_obstacles import MovingObstacleTracker
+from gerona.safety.occlusion import OcclusionLimit, OcclusionParams, OcclusionSpeedLimit
 from gerona.tracking import Detection, KalmanTracker, TargetEstimate, TrackerParams
 
 __all__ = ["FollowingParams", "FollowingStep", "PersonFollowingSystem", "gap_parameter"]
 
 #: what the system does while the tracker has lost the person (`FollowingParams.lost_behaviour`)
 LOST_BEHAVIOURS = ("last_seen", "stop")
+#: the length of the followed path ahead (m) the occlusion limit looks along (beyond the stopping distance
+#: of every robot preset at its top speed)
+OCCLUSION_HORIZON_M = 15.0
 #: names under which target-tracking controllers take the desired distance to the person
 GAP_FIELDS = ("des_dist", "des_dist_m", "dest_distance", "goal_x")
 
@@ -92,6 +101,8 @@ class FollowingParams:
     - ``max_plan_distance_m`` (m): a person farther away gets a global path of this length towards them
       (50; a spurious far detection would otherwise cost a huge window or a line of 10⁷ samples).
     - ``lost_behaviour``: "last_seen" (drive on to the last estimate) or "stop" (module doc, 6.).
+    - ``occlusion``: the occlusion-aware speed limit (module doc, 5.; `gerona.safety.occlusion`), a
+      mapping of `OcclusionParams` fields (section ``following.occlusion``).
     """
 
     desired_distance_m: float = 2.0
@@ -107,8 +118,15 @@ class FollowingParams:
     predict_movers: bool = True
     max_plan_distance_m: float = 50.0
     lost_behaviour: str = "last_seen"
+    occlusion: OcclusionParams = field(default_factory=OcclusionParams)
 
     def __post_init__(self) -> None:
+        if isinstance(self.occlusion, Mapping):  # from a scenario's following: {occlusion: {...}}
+            object.__setattr__(
+                self, "occlusion", make_params(OcclusionParams, self.occlusion, field="following.occlusion")
+            )
+        if not isinstance(self.occlusion, OcclusionParams):
+            raise ConfigError(f"following.occlusion must be a mapping of parameters, got {self.occlusion!r}")
         if self.lost_behaviour not in LOST_BEHAVIOURS:
             raise ConfigError(
                 f"following.lost_behaviour must be one of {list(LOST_BEHAVIOURS)}, "
@@ -191,6 +209,10 @@ class PersonFollowingSystem:
             max_distance_m=p.max_plan_distance_m,
         )
         self._stop = stop_command(robot.kinematics)
+        #: the occlusion-aware speed limit (module doc, 5.), None when off
+        self.occlusion = (
+            OcclusionSpeedLimit(p.occlusion, robot, avoider=avoider) if p.occlusion.enabled else None
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -211,6 +233,8 @@ class PersonFollowingSystem:
         self._obstacle_reported = False
         self.plans = 0
         self.failed_plans = 0
+        self.occlusion_limited_steps = 0  # cycles the occlusion limit slowed the command
+        self.last_occlusion: OcclusionLimit | None = None
 
     # ------------------------------------------------------------------ helpers
     def _without_person(self, cloud: np.ndarray, obs: Observation, est: TargetEstimate) -> np.ndarray:
@@ -292,6 +316,24 @@ class PersonFollowingSystem:
         except GeronaError:
             return None
 
+    def _occlusion_limit(self, obs: Observation, sensed: np.ndarray, cmd: Command) -> Command:
+        """``cmd`` slowed to the occlusion-aware limit (`gerona.safety.occlusion`) on the followed path."""
+        limiter, followed = self.occlusion, self._followed
+        assert limiter is not None
+        speed, _ = command_motion(cmd, self.robot)
+        if followed is None or speed <= 0.0:
+            return cmd
+        seg = followed[0]
+        s_r = seg.project(obs.pose.x, obs.pose.y).s
+        ahead = seg.xy[(seg.s > s_r) & (seg.s < s_r + OCCLUSION_HORIZON_M)]
+        ahead = np.vstack(((obs.pose.x, obs.pose.y), ahead))
+        lim = limiter.limit(speed, sensed, inverse_transform_points(ahead, obs.pose))
+        self.last_occlusion = lim
+        if lim.speed_mps >= speed:
+            return cmd
+        self.occlusion_limited_steps += 1
+        return scale_command(cmd, lim.speed_mps / speed)
+
     # ------------------------------------------------------------------ the cycle
     def step(self, obs: Observation, detection: Detection | None, dt: float) -> FollowingStep:
         """One control cycle (module doc). ``obs.target`` is ignored: the tracker's estimate replaces it."""
@@ -332,6 +374,7 @@ class PersonFollowingSystem:
         cloud = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
         if not searching:
             cloud = self._without_person(cloud, obs, est)
+        sensed = cloud  # what the lidar sees (the occlusion limit's input), before the predicted movers
         if self.movers is not None:
             cloud = self._with_predicted_movers(obs, cloud)
         obs = obs._replace(obstacles=cloud, target=est.pose, target_velocity=est.velocity)
@@ -367,6 +410,8 @@ class PersonFollowingSystem:
         if self.params.obstacle_k_o > 0.0 and len(cloud):
             d, bearing = nearest_obstacle(cloud)
             cmd = scale_command(cmd, obstacle_factor(self.params.obstacle_k_o, d, bearing))
+        if self.occlusion is not None:
+            cmd = self._occlusion_limit(obs, sensed, cmd)
         if self.avoider is not None:
             cmd, status = self.avoider.filter(cmd, obs, self.robot)
             if status is ControlStatus.OBSTACLE:

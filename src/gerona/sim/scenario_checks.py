@@ -9,6 +9,7 @@ parameters depend on the robot's kinematics) is checked when the run is built (`
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 import re
@@ -118,7 +119,14 @@ def check_following(values: Mapping[str, Any]) -> dict[str, Any]:
             f"{p.resolution_m:g} m has {side * side:.3g} cells, more than the limit MAX_WINDOW_CELLS = "
             f"{MAX_WINDOW_CELLS}",
         )
-    return {k: getattr(p, k) for k in values}
+    # a nested section (``occlusion``) stays plain data, its values converted
+    return {k: _plain(getattr(p, k)) for k in values}
+
+
+def _plain(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)
+    return value
 
 
 def check_tracker(values: Mapping[str, Any]) -> dict[str, Any]:
