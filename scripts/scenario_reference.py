@@ -304,6 +304,7 @@ PLAIN = (
     ("collision_avoider.params", "gerona.safety.collision_box", "CollisionBoxParams"),
     ("local_planner.params", "gerona.local", "LocalPlannerParams"),
     ("following", "gerona.following", "FollowingParams"),
+    ("following.occlusion", "gerona.safety.occlusion", "OcclusionParams"),
     ("navigator", "gerona.navigation", "NavigatorOptions"),
     ("navigator.recovery", "gerona.navigation", "RecoveryOptions"),
     ("target.tracker", "gerona.tracking", "TrackerParams"),

@@ -93,3 +93,24 @@ def test_the_parameters_are_checked_by_name() -> None:
     p = make_params(FollowingParams, {"occlusion": {"walk_speed_mps": "1.2"}})
     assert p.occlusion == OcclusionParams(walk_speed_mps=1.2)
     assert FollowingParams().occlusion.enabled  # on by default for person following
+
+
+def _pedestrian(x: float, y: float) -> np.ndarray:
+    """The near half of a 0.3 m pedestrian at (x, y), as the lidar sees it from the origin."""
+    a = np.linspace(math.pi / 2, 3 * math.pi / 2, 9) + math.atan2(y, x)
+    return np.column_stack((x + 0.3 * np.cos(a), y + 0.3 * np.sin(a)))
+
+
+def test_a_pedestrian_in_view_walking_towards_the_path_is_one_to_stop_for() -> None:
+    lim = OcclusionSpeedLimit(OcclusionParams(), ROBOT, horizon_s=1.5)
+    ped = _pedestrian(1.8, -2.0)
+    towards = lim.limit(2.4, np.zeros((0, 2)), PATH, [(ped, (0.0, 1.2))])
+    s_c = float(np.min(ped[:, 0])) - float(np.max(ROBOT.footprint.vertices[:, 0])) - 0.1
+    t, a = CollisionAvoider().latency(ROBOT), ROBOT.limits.decel_mps2
+    v = towards.speed_mps
+    assert v < 2.4
+    assert v * t + v * v / (2.0 * a) == pytest.approx(s_c, abs=1e-6)  # the reaction only: it is seen
+    away = lim.limit(2.4, np.zeros((0, 2)), PATH, [(ped, (0.0, -1.2))])
+    along = lim.limit(2.4, np.zeros((0, 2)), PATH, [(ped, (1.2, 0.0))])
+    far = lim.limit(2.4, np.zeros((0, 2)), PATH, [(_pedestrian(1.8, -7.0), (0.0, 1.2))])  # passed first
+    assert math.isinf(away.speed_mps) and math.isinf(along.speed_mps) and math.isinf(far.speed_mps)

@@ -211,7 +211,14 @@ class PersonFollowingSystem:
         self._stop = stop_command(robot.kinematics)
         #: the occlusion-aware speed limit (module doc, 5.), None when off
         self.occlusion = (
-            OcclusionSpeedLimit(p.occlusion, robot, avoider=avoider) if p.occlusion.enabled else None
+            OcclusionSpeedLimit(
+                p.occlusion,
+                robot,
+                avoider=avoider,
+                horizon_s=self.movers.params.horizon_s if self.movers is not None else 0.0,
+            )
+            if p.occlusion.enabled
+            else None
         )
         self.reset()
 
@@ -327,7 +334,13 @@ class PersonFollowingSystem:
         s_r = seg.project(obs.pose.x, obs.pose.y).s
         ahead = seg.xy[(seg.s > s_r) & (seg.s < s_r + OCCLUSION_HORIZON_M)]
         ahead = np.vstack(((obs.pose.x, obs.pose.y), ahead))
-        lim = limiter.limit(speed, sensed, inverse_transform_points(ahead, obs.pose))
+        movers = []  # the tracked movers now, robot frame (points, velocity)
+        cos_y, sin_y = math.cos(obs.pose.yaw), math.sin(obs.pose.yaw)
+        for tr in self.movers.movers() if self.movers is not None else ():
+            pts = tr.points + np.array([tr.vx, tr.vy]) * (obs.t - tr.t)
+            vel = (cos_y * tr.vx + sin_y * tr.vy, -sin_y * tr.vx + cos_y * tr.vy)
+            movers.append((inverse_transform_points(pts, obs.pose), vel))
+        lim = limiter.limit(speed, sensed, inverse_transform_points(ahead, obs.pose), movers)
         self.last_occlusion = lim
         if lim.speed_mps >= speed:
             return cmd

@@ -42,6 +42,14 @@ The latency T: the tracker confirms a mover on its ``min_hits``-th scan (`gerona
 one scan period later (``detect_latency_s`` 0.4 s); the collision box then stops the command within its
 own latency (``reaction_s``, None: `CollisionAvoider.latency` — two control cycles and the actuator lag).
 
+5. **Pedestrians in view.** A tracked mover (`gerona.safety.moving_obstacles`) walking towards the path is
+   the phantom's certain case: unless the robot's rear is past its lane (``2·r_p`` beyond its nearest
+   point) before the predicted pedestrian reaches the corridor — the gap over its speed towards the path,
+   less the prediction horizon, after which the collision box stops for the prediction —, the robot keeps
+   able to stop before its nearest point, with only the reaction time as latency and no creep speed. (The
+   box alone brakes once the prediction enters it, and from 2.5 m/s that can be too late to stop before
+   the lane of a pedestrian who then walks into the standing robot.)
+
 Walking speed: 1.5 m/s, the mean crossing speed of pedestrians aged 14–64 measured at 16 crosswalks
 (Knoblauch, Pietrucha & Nitzburg, "Field studies of pedestrian walking speed and start-up time",
 Transportation Research Record 1538, 1996: 1.51 m/s; 1.25 m/s for those over 65).
@@ -50,6 +58,7 @@ Transportation Research Record 1538, 1996: 1.51 m/s; 1.25 m/s for those over 65)
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -167,49 +176,131 @@ class OcclusionLimit(NamedTuple):
 
 class OcclusionSpeedLimit:
     """The occlusion-aware speed limit for ``robot`` (module doc); ``avoider`` supplies the reaction time
-    when ``params.reaction_s`` is None (the default collision box's otherwise)."""
+    when ``params.reaction_s`` is None (the default collision box's otherwise); ``horizon_s`` is how far
+    ahead the moving-obstacle tracker predicts the movers (module doc, 5.)."""
 
     def __init__(
-        self, params: OcclusionParams, robot: RobotModel, *, avoider: CollisionAvoider | None = None
+        self,
+        params: OcclusionParams,
+        robot: RobotModel,
+        *,
+        avoider: CollisionAvoider | None = None,
+        horizon_s: float = 0.0,
     ) -> None:
         self.params = p = params
         fp = robot.footprint
         self.half_width_m = 0.5 * fp.width
         self.front_m = float(np.max(fp.vertices[:, 0]))
         box = avoider if isinstance(avoider, CollisionAvoider) else CollisionAvoider()
-        reaction = p.reaction_s if p.reaction_s is not None else box.latency(robot)
-        self.latency_s = p.detect_latency_s + reaction
+        self.reaction_s = p.reaction_s if p.reaction_s is not None else box.latency(robot)
+        self.latency_s = p.detect_latency_s + self.reaction_s
+        self.length_m = fp.length
+        self.horizon_s = horizon_s
         self.decel_mps2 = p.decel_mps2 if p.decel_mps2 is not None else robot.limits.decel_mps2
 
-    def limit(self, speed_mps: float, cloud: np.ndarray, path_xy: np.ndarray | None) -> OcclusionLimit:
+    def limit(
+        self,
+        speed_mps: float,
+        cloud: np.ndarray,
+        path_xy: np.ndarray | None,
+        movers: Sequence[tuple[np.ndarray, tuple[float, float]]] = (),
+    ) -> OcclusionLimit:
         """The speed limit for a command of ``speed_mps`` (forward; others are not limited), the sensed
-        ``cloud`` (N×2, robot frame) and the path ahead ``path_xy`` (M×2, robot frame, from the robot)."""
+        ``cloud`` (N×2, robot frame), the path ahead ``path_xy`` (M×2, robot frame, from the robot) and the
+        tracked ``movers`` (each its points, K×2, and velocity, m/s, robot frame; module doc, 5.)."""
         p = self.params
-        if not p.enabled or speed_mps <= 0.0 or path_xy is None or len(path_xy) < 2 or len(cloud) < 2:
+        if not p.enabled or speed_mps <= 0.0 or path_xy is None or len(path_xy) < 2:
             return OcclusionLimit(math.inf)
+        path = _PathAhead(path_xy)
+        best = self._edges_limit(speed_mps, cloud, path)
+        for points, velocity in movers:
+            got = self._mover_limit(speed_mps, np.asarray(points, dtype=float).reshape(-1, 2), velocity, path)
+            if got.speed_mps < best.speed_mps:
+                best = got
+        return best
+
+    def _edges_limit(self, speed_mps: float, cloud: np.ndarray, path: _PathAhead) -> OcclusionLimit:
+        p = self.params
+        best = OcclusionLimit(math.inf)
+        if len(cloud) < 2:
+            return best
         edges = occluding_edges(
             cloud, min_gap_m=2.0 * p.pedestrian_radius_m, min_width_m=p.min_occluder_width_m
         )
         if not len(edges):
-            return OcclusionLimit(math.inf)
+            return best
         a, t = self.decel_mps2, self.latency_s
         band = p.walk_speed_mps * (t + (0.0 if math.isinf(a) else speed_mps / a))
-        reach = speed_mps * t + (0.0 if math.isinf(a) else speed_mps * speed_mps / (2.0 * a))
-        xy = np.asarray(path_xy, dtype=float)
-        seg = xy[1:] - xy[:-1]
-        len2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-18)
-        s0 = np.concatenate(([0.0], np.cumsum(np.sqrt(len2))))[:-1]
-        offset = self.front_m + p.pedestrian_radius_m + p.stop_margin_m
-        best = OcclusionLimit(math.inf)
-        for ex, ey in edges:
-            tt = np.clip(((ex - xy[:-1, 0]) * seg[:, 0] + (ey - xy[:-1, 1]) * seg[:, 1]) / len2, 0.0, 1.0)
-            d = np.hypot(xy[:-1, 0] + tt * seg[:, 0] - ex, xy[:-1, 1] + tt * seg[:, 1] - ey)
-            k = int(np.argmin(d))
-            gap = max(0.0, float(d[k]) - self.half_width_m)
-            s_c = float(s0[k] + tt[k] * math.sqrt(len2[k])) - offset
-            if gap > band or s_c <= 0.0 or s_c >= reach:
-                continue  # out of the pedestrian's reach, under the robot already, or no limit there
-            v = max(p.min_speed_mps, stopping_speed(s_c, t, a))
+        reach = _stopping_distance(speed_mps, t, a)
+        s_e, d_e = path.project(edges)
+        s_c = s_e - (self.front_m + p.pedestrian_radius_m + p.stop_margin_m)
+        gap = np.maximum(0.0, d_e - self.half_width_m)
+        for k in np.flatnonzero((gap <= band) & (s_c > 0.0) & (s_c < reach)).tolist():
+            # in the pedestrian's reach, ahead of the front, nearer than the stopping distance
+            v = max(p.min_speed_mps, stopping_speed(float(s_c[k]), t, a))
             if v < best.speed_mps:
-                best = OcclusionLimit(v, (float(ex), float(ey)), s_c)
+                best = OcclusionLimit(v, (float(edges[k, 0]), float(edges[k, 1])), float(s_c[k]))
         return best
+
+    def _mover_limit(
+        self, speed_mps: float, points: np.ndarray, velocity: tuple[float, float], path: _PathAhead
+    ) -> OcclusionLimit:
+        """A seen pedestrian walking towards the path (module doc, 5.)."""
+        p = self.params
+        none = OcclusionLimit(math.inf)
+        if not len(points):
+            return none
+        s, d = path.project(points)
+        k = int(np.argmin(d))
+        gap = float(d[k]) - self.half_width_m
+        if gap <= 0.0:
+            return none  # in the corridor already: the collision box's
+        fx, fy = path.foot(points[k])
+        nx, ny = fx - points[k, 0], fy - points[k, 1]
+        toward = (velocity[0] * nx + velocity[1] * ny) / max(math.hypot(nx, ny), 1e-9)
+        if toward <= 0.0:
+            return none  # walking along or away from the path
+        line = float(np.min(s))
+        s_c = line - self.front_m - p.stop_margin_m
+        if s_c <= 0.0:
+            return none
+        clear = line + 2.0 * p.pedestrian_radius_m + self.length_m  # the rear past the pedestrian's lane
+        if clear / speed_mps < gap / toward - self.horizon_s:
+            return none  # past before the predicted pedestrian reaches the corridor
+        v = stopping_speed(s_c, self.reaction_s, self.decel_mps2)
+        return OcclusionLimit(v, (float(points[k, 0]), float(points[k, 1])), s_c) if v < speed_mps else none
+
+
+def _stopping_distance(speed_mps: float, latency_s: float, decel_mps2: float) -> float:
+    return speed_mps * latency_s + (0.0 if math.isinf(decel_mps2) else speed_mps**2 / (2.0 * decel_mps2))
+
+
+class _PathAhead:
+    """The path ahead (M×2, robot frame): the arc length and distance of points projected onto it."""
+
+    def __init__(self, xy: np.ndarray) -> None:
+        self.xy = xy = np.asarray(xy, dtype=float)
+        self.seg = xy[1:] - xy[:-1]
+        self.len2 = np.maximum(np.einsum("ij,ij->i", self.seg, self.seg), 1e-18)
+        self.s0 = np.concatenate(([0.0], np.cumsum(np.sqrt(self.len2))))[:-1]
+
+    def _nearest(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, seg = self.xy[:-1], self.seg
+        rel_x = pts[:, None, 0] - a[None, :, 0]
+        rel_y = pts[:, None, 1] - a[None, :, 1]
+        t = np.clip((rel_x * seg[:, 0] + rel_y * seg[:, 1]) / self.len2, 0.0, 1.0)
+        d = np.hypot(rel_x - t * seg[:, 0], rel_y - t * seg[:, 1])
+        k = np.argmin(d, axis=1)
+        rows = np.arange(len(pts))
+        return k, t[rows, k], d[rows, k]
+
+    def project(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Arc length (m, from the robot) and distance (m) of each point's nearest path point."""
+        k, t, d = self._nearest(pts)
+        return self.s0[k] + t * np.sqrt(self.len2[k]), d
+
+    def foot(self, pt: np.ndarray) -> tuple[float, float]:
+        """The nearest path point to ``pt``."""
+        k, t, _ = self._nearest(pt.reshape(1, 2))
+        x, y = self.xy[k[0]] + t[0] * self.seg[k[0]]
+        return float(x), float(y)
