@@ -33,20 +33,24 @@ From the **sensed cloud only** (robot frame; no map, no script):
 
        v_stop(s_c) = a·(√(T² + 2·s_c/a) − T),
 
-   never below ``min_speed_mps`` (the law goes to 0 at the line: the robot passes the last centimetres
-   at a creep, from which it stops within v·T + v²/(2a) ≈ 0.2 m). The limit is the smallest v_stop over
-   the edges that matter; it only lowers a forward command's speed.
+   never below ``min_speed_mps`` (1.5 m/s, from which the Summit XL stops within 1.0 m: the law goes to 0
+   at the line, and the tangent point of a round tree passed close runs ahead of the robot all along it;
+   measured on ``jogger_long_run``, seed 0: with a floor of 1.0 m/s each such tree costs ≈ 3 m of the gap to
+   the jogger and the jogger is lost after 50 s, with 1.5 m/s it is not). The limit is the smallest v_stop
+   over the edges that matter; it only lowers a forward command's speed.
 
 The latency T: the tracker confirms a mover on its ``min_hits``-th scan (`gerona.safety.moving_obstacles`:
-4 scans at 10 Hz, 0.3 s after the first) and a pedestrian stepping out between two scans is first seen up to
-one scan period later (``detect_latency_s`` 0.4 s); the collision box then stops the command within its
-own latency (``reaction_s``, None: `CollisionAvoider.latency` — two control cycles and the actuator lag).
+4 scans at 10 Hz, ``detect_latency_s`` 0.3 s after the first); the collision box then stops the command
+within its own latency (``reaction_s``, None: `CollisionAvoider.latency` — two control cycles and the
+actuator lag, 0.12 s for the Summit XL).
 
 5. **Pedestrians in view.** A tracked mover (`gerona.safety.moving_obstacles`) walking towards the path is
    the phantom's certain case: unless the robot's rear is past its lane (``2·r_p`` beyond its nearest
-   point) before the predicted pedestrian reaches the corridor — the gap over its speed towards the path,
-   less the prediction horizon, after which the collision box stops for the prediction —, the robot keeps
-   able to stop before its nearest point, with only the reaction time as latency and no creep speed. (The
+   point) before the predicted pedestrian reaches the corridor — the gap over its speed towards the path
+   (at least ``walk_speed_mps``: the estimate of a pedestrian who just set off is still rising), less the
+   prediction horizon, after which the collision box stops for the prediction —, the robot keeps
+   able to stop before its nearest point, with the same latency T (the estimate of a walker's speed and
+   the base's lag while it brakes along the limit cost as much) and no creep speed. (The
    box alone brakes once the prediction enters it, and from 2.5 m/s that can be too late to stop before
    the lane of a pedestrian who then walks into the standing robot.)
 
@@ -79,13 +83,13 @@ class OcclusionParams:
     - ``walk_speed_mps`` (m/s): the hidden pedestrian's speed v_p (1.5: Knoblauch et al. 1996, module doc).
     - ``pedestrian_radius_m`` (m): the pedestrian's radius r_p (0.3); two neighbouring returns farther apart
       than 2·r_p leave room for one.
-    - ``min_occluder_width_m`` (m): narrower occluders hide nobody (0.3).
-    - ``detect_latency_s`` (s): from stepping out to the tracker's confirmation (0.4: one scan period and the
-      three more scans of `min_hits` at 10 Hz).
+    - ``min_occluder_width_m`` (m): narrower occluders hide nobody (0.3, a person's chest depth).
+    - ``detect_latency_s`` (s): from the first return of a pedestrian who stepped out to the tracker's
+      confirmation (0.3: the three more scans of `min_hits` at 10 Hz).
     - ``reaction_s`` (s): from confirmation to braking; None = the collision box's latency.
     - ``decel_mps2`` (m/s²): the braking deceleration a; None = the robot's deceleration limit.
     - ``stop_margin_m`` (m): the gap left before the pedestrian's crossing line (0.1).
-    - ``min_speed_mps`` (m/s): the limit never goes below this creep speed (0.3).
+    - ``min_speed_mps`` (m/s): the edges' limit never goes below this speed (1.5; module doc, 4.).
     """
 
     enabled: bool = True
@@ -96,7 +100,7 @@ class OcclusionParams:
     reaction_s: float | None = None
     decel_mps2: float | None = None
     stop_margin_m: float = 0.1
-    min_speed_mps: float = 1.0
+    min_speed_mps: float = 1.5
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -265,9 +269,9 @@ class OcclusionSpeedLimit:
         if s_c <= 0.0:
             return none
         clear = line + 2.0 * p.pedestrian_radius_m + self.length_m  # the rear past the pedestrian's lane
-        if clear / speed_mps < gap / toward - self.horizon_s:
+        if clear / speed_mps < gap / max(toward, p.walk_speed_mps) - self.horizon_s:
             return none  # past before the predicted pedestrian reaches the corridor
-        v = stopping_speed(s_c, self.reaction_s, self.decel_mps2)
+        v = stopping_speed(s_c, self.latency_s, self.decel_mps2)
         return OcclusionLimit(v, (float(points[k, 0]), float(points[k, 1])), s_c) if v < speed_mps else none
 
 
