@@ -44,7 +44,8 @@ def test_a_wall_edge_beside_the_path_limits_the_speed_to_the_stopping_law() -> N
     assert out.edge_xy == pytest.approx((2.5, -1.0))
     # nearer the edge, slower; never below the creep speed
     assert lim.limit(2.5, _wall(-2.0, 1.8, -1.0), PATH).speed_mps < v
-    assert lim.limit(2.5, _wall(-2.0, 1.0, -1.0), PATH).speed_mps == pytest.approx(1.0)
+    creep = OcclusionParams().min_speed_mps
+    assert lim.limit(2.5, _wall(-2.0, 1.0, -1.0), PATH).speed_mps == pytest.approx(creep)
 
 
 @pytest.mark.parametrize(
