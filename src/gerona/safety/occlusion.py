@@ -44,15 +44,16 @@ The latency T: the tracker confirms a mover on its ``min_hits``-th scan (`gerona
 within its own latency (``reaction_s``, None: `CollisionAvoider.latency` — two control cycles and the
 actuator lag, 0.12 s for the Summit XL).
 
-5. **Pedestrians in view.** A tracked mover (`gerona.safety.moving_obstacles`) walking towards the path is
-   the phantom's certain case: unless the robot's rear is past its lane (``2·r_p`` beyond its nearest
-   point) before the predicted pedestrian reaches the corridor — the gap over its speed towards the path
-   (at least ``walk_speed_mps``: the estimate of a pedestrian who just set off is still rising), less the
-   prediction horizon, after which the collision box stops for the prediction —, the robot keeps
-   able to stop before its nearest point, with the same latency T (the estimate of a walker's speed and
-   the base's lag while it brakes along the limit cost as much) and no creep speed. (The
-   box alone brakes once the prediction enters it, and from 2.5 m/s that can be too late to stop before
-   the lane of a pedestrian who then walks into the standing robot.)
+5. **Pedestrians in view.** A tracked mover (`gerona.safety.moving_obstacles`) ahead of the front, in the
+   corridor or walking towards it, is the phantom's certain case. Unless it is beside the corridor and the
+   robot's rear is past its lane (``2·r_p`` beyond its nearest point) before the predicted pedestrian
+   reaches the corridor — the gap over its speed towards the path (at least ``walk_speed_mps``: the
+   estimate of a pedestrian who just set off is still rising), less the prediction horizon, after which
+   the collision box stops for the prediction —, the robot keeps able to stop ``stop_margin_m`` before
+   its nearest point and waits there while it is in the way, with the same latency T (the estimate of a
+   walker's speed and the base's lag while it brakes along the limit cost as much) and no floor. (The box
+   alone brakes once the prediction enters it, and from 2.5 m/s that can be too late to stop before the
+   lane of a pedestrian who then walks into the standing robot.)
 
 Walking speed: 1.5 m/s, the mean crossing speed of pedestrians aged 14–64 measured at 16 crosswalks
 (Knoblauch, Pietrucha & Nitzburg, "Field studies of pedestrian walking speed and start-up time",
@@ -249,29 +250,28 @@ class OcclusionSpeedLimit:
     def _mover_limit(
         self, speed_mps: float, points: np.ndarray, velocity: tuple[float, float], path: _PathAhead
     ) -> OcclusionLimit:
-        """A seen pedestrian walking towards the path (module doc, 5.)."""
+        """A seen pedestrian ahead, in the corridor or walking towards it (module doc, 5.)."""
         p = self.params
         none = OcclusionLimit(math.inf)
         if not len(points):
             return none
         s, d = path.project(points)
+        line = float(np.min(s))
+        if line < self.front_m:
+            return none  # beside or behind the front: not one to stop for
         k = int(np.argmin(d))
         gap = float(d[k]) - self.half_width_m
-        if gap <= 0.0:
-            return none  # in the corridor already: the collision box's
-        fx, fy = path.foot(points[k])
-        nx, ny = fx - points[k, 0], fy - points[k, 1]
-        toward = (velocity[0] * nx + velocity[1] * ny) / max(math.hypot(nx, ny), 1e-9)
-        if toward <= 0.0:
-            return none  # walking along or away from the path
-        line = float(np.min(s))
+        if gap > 0.0:
+            fx, fy = path.foot(points[k])
+            nx, ny = fx - points[k, 0], fy - points[k, 1]
+            toward = (velocity[0] * nx + velocity[1] * ny) / max(math.hypot(nx, ny), 1e-9)
+            if toward <= 0.0:
+                return none  # beside the corridor, walking along or away from it
+            clear = line + 2.0 * p.pedestrian_radius_m + self.length_m  # the rear past the pedestrian's lane
+            if clear / speed_mps < gap / max(toward, p.walk_speed_mps) - self.horizon_s:
+                return none  # past before the predicted pedestrian reaches the corridor
         s_c = line - self.front_m - p.stop_margin_m
-        if s_c <= 0.0:
-            return none
-        clear = line + 2.0 * p.pedestrian_radius_m + self.length_m  # the rear past the pedestrian's lane
-        if clear / speed_mps < gap / max(toward, p.walk_speed_mps) - self.horizon_s:
-            return none  # past before the predicted pedestrian reaches the corridor
-        v = stopping_speed(s_c, self.latency_s, self.decel_mps2)
+        v = stopping_speed(s_c, self.latency_s, self.decel_mps2)  # 0 once at the line: it waits there
         return OcclusionLimit(v, (float(points[k, 0]), float(points[k, 1])), s_c) if v < speed_mps else none
 
 
