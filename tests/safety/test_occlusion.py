@@ -115,3 +115,16 @@ def test_a_pedestrian_in_view_walking_towards_the_path_is_one_to_stop_for() -> N
     along = lim.limit(2.4, np.zeros((0, 2)), PATH, [(ped, (1.2, 0.0))])
     far = lim.limit(2.4, np.zeros((0, 2)), PATH, [(_pedestrian(1.8, -7.0), (0.0, 1.2))])  # passed first
     assert math.isinf(away.speed_mps) and math.isinf(along.speed_mps) and math.isinf(far.speed_mps)
+
+
+def test_the_robot_waits_at_the_line_of_a_pedestrian_in_its_way() -> None:
+    lim = OcclusionSpeedLimit(OcclusionParams(), ROBOT, horizon_s=1.5)
+    front = float(np.max(ROBOT.footprint.vertices[:, 0]))
+    for ahead in (0.1, 0.05):  # its nearest point where the robot stopped for it, or a little nearer
+        ped = _pedestrian(1.0, -0.6)
+        ped[:, 0] += front + ahead - ped[:, 0].min()
+        assert lim.limit(1.0, np.zeros((0, 2)), PATH, [(ped, (0.0, 1.2))]).speed_mps == 0.0
+    in_lane = _pedestrian(front + 1.0, 0.0)  # crossing the corridor ahead, whatever its heading
+    assert lim.limit(2.0, np.zeros((0, 2)), PATH, [(in_lane, (0.0, -1.2))]).speed_mps < 1.1
+    beside = _pedestrian(0.0, -1.0)  # beside the robot: nothing to stop for
+    assert math.isinf(lim.limit(1.0, np.zeros((0, 2)), PATH, [(beside, (0.0, 1.2))]).speed_mps)
