@@ -257,8 +257,8 @@ class OcclusionSpeedLimit:
             return none
         s, d = path.project(points)
         line = float(np.min(s))
-        if line < self.front_m:
-            return none  # beside or behind the front: not one to stop for
+        if line <= 0.0:
+            return none  # beside or behind the reference point: stopping does not keep out of its way
         k = int(np.argmin(d))
         gap = float(d[k]) - self.half_width_m
         if gap > 0.0:
