@@ -120,7 +120,7 @@ def test_a_pedestrian_in_view_walking_towards_the_path_is_one_to_stop_for() -> N
 def test_the_robot_waits_at_the_line_of_a_pedestrian_in_its_way() -> None:
     lim = OcclusionSpeedLimit(OcclusionParams(), ROBOT, horizon_s=1.5)
     front = float(np.max(ROBOT.footprint.vertices[:, 0]))
-    for ahead in (0.1, 0.05):  # its nearest point where the robot stopped for it, or a little nearer
+    for ahead in (0.1, 0.05, -0.05):  # its nearest point where the robot stopped for it, or nearer
         ped = _pedestrian(1.0, -0.6)
         ped[:, 0] += front + ahead - ped[:, 0].min()
         assert lim.limit(1.0, np.zeros((0, 2)), PATH, [(ped, (0.0, 1.2))]).speed_mps == 0.0
