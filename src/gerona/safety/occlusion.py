@@ -180,16 +180,16 @@ class OcclusionLimit(NamedTuple):
 
 
 class OcclusionSpeedLimit:
-    """The occlusion-aware speed limit for ``robot`` (module doc); ``avoider`` supplies the reaction time
-    when ``params.reaction_s`` is None (the default collision box's otherwise); ``horizon_s`` is how far
-    ahead the moving-obstacle tracker predicts the movers (module doc, 5.)."""
+    """The occlusion-aware speed limit for ``robot`` (module doc); ``avoider``, a `CollisionAvoider`,
+    supplies the reaction time when ``params.reaction_s`` is None (the default collision box's otherwise);
+    ``horizon_s`` is how far ahead the moving-obstacle tracker predicts the movers (module doc, 5.)."""
 
     def __init__(
         self,
         params: OcclusionParams,
         robot: RobotModel,
         *,
-        avoider: CollisionAvoider | None = None,
+        avoider: object | None = None,
         horizon_s: float = 0.0,
     ) -> None:
         self.params = p = params
