@@ -36,8 +36,8 @@ From the **sensed cloud only** (robot frame; no map, no script):
    never below ``min_speed_mps`` (1.5 m/s, from which the Summit XL stops within 1.0 m: the law goes to 0
    at the line, and the tangent point of a round tree passed close runs ahead of the robot all along it;
    measured on ``jogger_long_run``, seed 0, with an earlier form of 5.: with a floor of 1.0 m/s each such
-   tree cost ≈ 3 m of the gap to the jogger and the jogger was lost after 50 s, with 1.5 m/s it was not). The limit is the smallest v_stop
-   over the edges that matter; it only lowers a forward command's speed.
+   tree cost ≈ 3 m of the gap to the jogger and the jogger was lost after 50 s, with 1.5 m/s it was not).
+   The limit is the smallest v_stop over the edges that matter; it only lowers a forward command's speed.
 
 The latency T: the tracker confirms a mover on its ``min_hits``-th scan (`gerona.safety.moving_obstacles`:
 4 scans at 10 Hz, ``detect_latency_s`` 0.3 s after the first); the collision box then stops the command
