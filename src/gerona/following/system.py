@@ -21,10 +21,13 @@ Per cycle (:meth:`PersonFollowingSystem.step`):
    follows the global path itself.
 5. **Control**: the target-tracking controller (HBZ-TT by default: eqs. 5.3–5.4 inside the scheme of
    eq. 4.33, or OFC, PFM-TT, DWA-TT, EKM-TT …) gets the tracked pose and velocity in the observation;
-   then the obstacle factor of eq. (5.2) (``obstacle_k_o``) and the collision avoider as the last line.
-   Steps 4–5 are the follower's cycle (`gerona.navigation.Follower`: ``plan_local``, ``use_path``,
-   ``drive``), driven without a path task: at the end of the controller's path the robot holds (a stop,
-   still through the avoider) instead of ending anything.
+   then the obstacle factor of eq. (5.2) (``obstacle_k_o``), the occlusion-aware speed limit
+   (``occlusion``, `gerona.safety.occlusion`: the robot can stop before a pedestrian stepping out from
+   behind an edge of the sensed cloud beside the followed path reaches it) and the collision avoider as the
+   last line. Steps 4–5 are the follower's cycle (`gerona.navigation.Follower`: ``plan_local``,
+   ``use_path``, ``drive``; the occlusion limit is its ``speed_limit``), driven without a path task: at the
+   end of the controller's path the robot holds (a stop, still through the avoider) instead of ending
+   anything.
 6. **Lost target** (``lost_behaviour``): by default (``"last_seen"``) the robot drives on to where the
    tracker last had the person (that estimate, held still, is the target: planning, the local planner,
    the obstacle factor and the collision avoider work as before, and the controller stops at its gap
@@ -41,29 +44,35 @@ Nothing here ends a task: person following runs until the caller stops it.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from gerona.control import Controller
-from gerona.core import ControlStatus, Feedback
+from gerona.core import ControlStatus, Feedback, make_params
 from gerona.errors import ConfigError, GeronaError
 from gerona.following.global_path import RollingGridPlanner, straight_path, towards, truncate_path
 from gerona.geometry import inverse_transform_points, transform_points
-from gerona.navigation.follower import OBSTACLE_REASON, Follower
+from gerona.navigation.follower import OBSTACLE_REASON, Follower, scale_command
 from gerona.navigation.status import NavEvent
 from gerona.observation import Observation
 from gerona.path import Path, PathSequence
 from gerona.protocols import CollisionAvoider, LocalPlanner
 from gerona.robots import Command, RobotModel, stop_command
+from gerona.safety.collision_box import command_motion
 from gerona.safety.moving_obstacles import MovingObstacleTracker
+from gerona.safety.occlusion import OcclusionLimit, OcclusionParams, OcclusionSpeedLimit
 from gerona.tracking import Detection, KalmanTracker, TargetEstimate, TrackerParams
 
 __all__ = ["FollowingParams", "FollowingStep", "PersonFollowingSystem"]
 
 #: what the system does while the tracker has lost the person (`FollowingParams.lost_behaviour`)
 LOST_BEHAVIOURS = ("last_seen", "stop")
+#: the length of the followed path ahead (m) the occlusion limit looks along (beyond the stopping distance
+#: of every robot preset at its top speed)
+OCCLUSION_HORIZON_M = 15.0
 
 
 @dataclass(frozen=True)
@@ -86,6 +95,8 @@ class FollowingParams:
     - ``max_plan_distance_m`` (m): a person farther away gets a global path of this length towards them
       (50; a spurious far detection would otherwise cost a huge window or a line of 10⁷ samples).
     - ``lost_behaviour``: "last_seen" (drive on to the last estimate) or "stop" (module doc, 6.).
+    - ``occlusion``: the occlusion-aware speed limit (module doc, 5.; `gerona.safety.occlusion`), a
+      mapping of `OcclusionParams` fields (section ``following.occlusion``).
     """
 
     desired_distance_m: float = 2.0
@@ -101,8 +112,15 @@ class FollowingParams:
     predict_movers: bool = True
     max_plan_distance_m: float = 50.0
     lost_behaviour: str = "last_seen"
+    occlusion: OcclusionParams = field(default_factory=OcclusionParams)
 
     def __post_init__(self) -> None:
+        if isinstance(self.occlusion, Mapping):  # from a scenario's following: {occlusion: {...}}
+            object.__setattr__(
+                self, "occlusion", make_params(OcclusionParams, self.occlusion, field="following.occlusion")
+            )
+        if not isinstance(self.occlusion, OcclusionParams):
+            raise ConfigError(f"following.occlusion must be a mapping of parameters, got {self.occlusion!r}")
         if self.lost_behaviour not in LOST_BEHAVIOURS:
             raise ConfigError(
                 f"following.lost_behaviour must be one of {list(LOST_BEHAVIOURS)}, "
@@ -188,6 +206,17 @@ class PersonFollowingSystem:
             max_distance_m=p.max_plan_distance_m,
         )
         self._stop = stop_command(robot.kinematics)
+        #: the occlusion-aware speed limit (module doc, 5.), None when off
+        self.occlusion = (
+            OcclusionSpeedLimit(
+                p.occlusion,
+                robot,
+                avoider=avoider,
+                horizon_s=self.movers.params.horizon_s if self.movers is not None else 0.0,
+            )
+            if p.occlusion.enabled
+            else None
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -208,6 +237,8 @@ class PersonFollowingSystem:
         self._last_estimate: TargetEstimate | None = None
         self.plans = 0
         self.failed_plans = 0
+        self.occlusion_limited_steps = 0  # cycles the occlusion limit slowed the command
+        self.last_occlusion: OcclusionLimit | None = None
 
     # ------------------------------------------------------------------ helpers
     def _without_person(self, cloud: np.ndarray, obs: Observation, est: TargetEstimate) -> np.ndarray:
@@ -286,6 +317,30 @@ class PersonFollowingSystem:
         except GeronaError:
             return None
 
+    def _occlusion_limit(self, obs: Observation, sensed: np.ndarray, cmd: Command) -> Command:
+        """``cmd`` slowed to the occlusion-aware limit (`gerona.safety.occlusion`) on the followed path."""
+        limiter, followed = self.occlusion, self._followed
+        assert limiter is not None
+        speed, _ = command_motion(cmd, self.robot)
+        if followed is None or speed <= 0.0:
+            return cmd
+        seg = followed[0]
+        s_r = seg.project(obs.pose.x, obs.pose.y).s
+        ahead = seg.xy[(seg.s > s_r) & (seg.s < s_r + OCCLUSION_HORIZON_M)]
+        ahead = np.vstack(((obs.pose.x, obs.pose.y), ahead))
+        movers = []  # the tracked movers now, robot frame (points, velocity)
+        cos_y, sin_y = math.cos(obs.pose.yaw), math.sin(obs.pose.yaw)
+        for tr in self.movers.movers() if self.movers is not None else ():
+            pts = tr.points + np.array([tr.vx, tr.vy]) * (obs.t - tr.t)
+            vel = (cos_y * tr.vx + sin_y * tr.vy, -sin_y * tr.vx + cos_y * tr.vy)
+            movers.append((inverse_transform_points(pts, obs.pose), vel))
+        lim = limiter.limit(speed, sensed, inverse_transform_points(ahead, obs.pose), movers)
+        self.last_occlusion = lim
+        if lim.speed_mps >= speed:
+            return cmd
+        self.occlusion_limited_steps += 1
+        return scale_command(cmd, lim.speed_mps / speed)
+
     # ------------------------------------------------------------------ the cycle
     def step(self, obs: Observation, detection: Detection | None, dt: float) -> FollowingStep:
         """One control cycle (module doc). ``obs.target`` is ignored: the tracker's estimate replaces it."""
@@ -326,6 +381,7 @@ class PersonFollowingSystem:
         cloud = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
         if not searching:
             cloud = self._without_person(cloud, obs, est)
+        sensed = cloud  # what the lidar sees (the occlusion limit's input), before the predicted movers
         if self.movers is not None:
             cloud = self._with_predicted_movers(obs, cloud)
         obs = obs._replace(obstacles=cloud, target=est.pose, target_velocity=est.velocity)
@@ -349,17 +405,22 @@ class PersonFollowingSystem:
                     )
         else:
             self._follow(self.global_path)
-        return self._drive(obs, est, dt, events)
+        return self._drive(obs, est, dt, events, sensed)
 
     def _drive(
-        self, obs: Observation, est: TargetEstimate, dt: float, events: list[NavEvent]
+        self, obs: Observation, est: TargetEstimate, dt: float, events: list[NavEvent], sensed: np.ndarray
     ) -> FollowingStep:
         """The follower's drive on the path in use (step 5 of the module doc). At the end of that path the
         robot holds (a stop, still through the avoider): the person moves on and the next plan leads to
-        them again. The speed limits on the command are the follower's (eq. (5.2)); any of person
-        following's own go to it as ``speed_limit``."""
+        them again. The speed limits on the command are the follower's (eq. (5.2)) and person following's
+        occlusion limit (``speed_limit``, on the ``sensed`` cloud: what the lidar sees, before the predicted
+        movers)."""
         fol = self.follower
-        out = fol.drive(obs, dt, events)
+        limit = None
+        if self.occlusion is not None:
+            def limit(cmd: Command, o: Observation) -> Command:
+                return self._occlusion_limit(o, sensed, cmd)
+        out = fol.drive(obs, dt, events, speed_limit=limit)
         if out.status is ControlStatus.END_OF_PATH:  # hold
             out = fol.guard(self._stop, obs, events, status=out.status, reason=out.reason)
         elif out.status is ControlStatus.ERROR:
