@@ -30,7 +30,7 @@ from pydantic import Field, ValidationError, field_validator
 from gerona.core.models import StrictModel
 from gerona.errors import ConfigError
 from gerona.io import topics as T
-from gerona.navigation.navigator import ODOMETRY_WATCHDOG_S
+from gerona.navigation.task import ODOMETRY_WATCHDOG_S
 from gerona.sim.scenario import AvoiderSpec, ControllerSpec, LocalPlannerSpec, RobotSpec
 from gerona.sim.scenario_types import NonNeg, Positive
 
