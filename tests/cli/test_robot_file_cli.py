@@ -13,7 +13,9 @@ import yaml
 from typer.testing import CliRunner
 
 from gerona.cli.main import app
+from gerona.core import NavStatus
 from gerona.robots import load_robot
+from gerona.ros.bridge import TaskSource
 from gerona.sim.build import build
 from gerona.sim.scenario import load_scenario
 from gerona.sim.skid_fidelity import FidelitySkidSteerVehicle
@@ -152,7 +154,7 @@ def test_the_ros_node_core_drives_the_robot_file_to_a_goal() -> None:
     sim = Simulator(bridge.robot, lidar=LidarConfig())
     obs = sim.reset(pose=Pose2D(0.0, 0.0, 0.0))
     bridge.set_odometry(obs.t, Pose2D(obs.pose.x, obs.pose.y, obs.pose.yaw, "odom"), obs.twist)
-    bridge.navigate_to(Pose2D(3.0, 1.0, 0.0, "map"), Task("topic"))
+    bridge.navigate_to(Pose2D(3.0, 1.0, 0.0, "map"), Task(TaskSource.TOPIC))
     result = None
     while obs.t < 60.0 and result is None:
         out = bridge.step(obs.t).output
@@ -160,5 +162,5 @@ def test_the_ros_node_core_drives_the_robot_file_to_a_goal() -> None:
         obs = sim.step(out.command)
         bridge.set_odometry(obs.t, Pose2D(obs.pose.x, obs.pose.y, obs.pose.yaw, "odom"), obs.twist)
         bridge.set_cloud(obs.obstacles, "base_link")
-    assert result is not None and result.status.value == "success"
+    assert result is not None and result.status is NavStatus.SUCCESS
     assert math.hypot(obs.pose.x - 3.0, obs.pose.y - 1.0) < 0.3

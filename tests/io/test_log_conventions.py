@@ -103,7 +103,7 @@ def test_the_scan_is_a_laser_scan_of_the_lidar(sim_log: tuple[Path, Any]) -> Non
 def test_a_laser_scan_keeps_rep117_infinities(tmp_path: Path) -> None:
     """-inf (a surface nearer than range_min) and +inf (no return) survive; the angles are the beams'."""
     cfg = LidarConfig(
-        range_min_m=0.1, range_max_m=8.0, fov_rad=math.radians(270), rate_hz=20.0, mount_x_m=0.3
+        range_min_m=0.1, range_max_m=8.0, fov_deg=270, rate_hz=20.0, mount_x_m=0.3
     )
     angles = _beam_angles(cfg.fov_rad, cfg.resolution_rad)
     ranges = np.full(len(angles), np.inf)

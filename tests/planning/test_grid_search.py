@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from gerona.core import PlanStatus
 from gerona.geometry import Pose2D
 from gerona.navigation.plan import planner_function
 from gerona.planning import PlanRequest, grid_cells
@@ -84,7 +85,7 @@ def test_weighted_costs_are_exact_with_landmarks(seed: int, landmarks_everywhere
         ref = weighted_dijkstra(free, 1.0 + 2.0 * np.asarray(layer.cost), s, {g}, cc) * grid.resolution
         res = planner.plan(req)
         if math.isinf(ref):
-            assert res.status.value == "no_path_found", res.reason
+            assert res.status is PlanStatus.NO_PATH_FOUND, res.reason
             continue
         assert res.ok, res.reason
         assert res.cost == pytest.approx(ref, abs=1e-9)

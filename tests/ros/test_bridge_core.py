@@ -17,8 +17,8 @@ from gerona.geometry import Pose2D, Twist2D, angle_diff
 from gerona.navigation import NavResult
 from gerona.robots import AckermannCommand
 from gerona.robots.body_velocity import command_body_velocity, twist_to_command
-from gerona.ros.actions import goal_state
-from gerona.ros.bridge import Bridge, Task
+from gerona.ros.actions import EndedBy, GoalState, goal_state
+from gerona.ros.bridge import Bridge, Task, TaskSource
 from gerona.ros.config import load_node_config
 from gerona.ros.frames import StampedPose
 from gerona.sim import LidarConfig, Simulator
@@ -97,7 +97,7 @@ def test_robots_that_can_turn_end_at_the_goals_heading(preset: str, xy_tol_m: fl
     b, sim = _bridge(preset, tf)
     assert b.tf_mode and b.working_frame() == "map"
     goal = Pose2D(2.5, 1.0, 2.0, "map")
-    b.navigate_to(goal, Task("move_base"))
+    b.navigate_to(goal, Task(TaskSource.MOVE_BASE))
     _, result = _loop(b, sim, tf, 60.0)
     assert result is not None and result.status is NavStatus.SUCCESS, result
     p = sim.true_pose
@@ -109,7 +109,7 @@ def test_robots_that_can_turn_end_at_the_goals_heading(preset: str, xy_tol_m: fl
 def test_a_car_gets_no_turn_in_place() -> None:
     b, sim = _bridge("ackermann")
     b.set_odometry(0.0, Pose2D(0.0, 0.0, 0.0, "odom"), Twist2D())
-    b.navigate_to(Pose2D(3.0, 1.0, 0.0, "map"), Task("topic"))
+    b.navigate_to(Pose2D(3.0, 1.0, 0.0, "map"), Task(TaskSource.TOPIC))
     _, result = _loop(b, sim, None, 60.0)
     assert result is not None and result.status is NavStatus.SUCCESS
     assert "heading" not in result.reason  # the Navigator's own result: no alignment phase
@@ -141,7 +141,7 @@ def test_a_stale_transform_stops_the_robot_at_once_and_ends_the_task_with_a_name
     tf = FakeTf()
     b, sim = _bridge("summit_xl", tf)
     tf_timeout, watchdog = b.cfg.frames.tf_timeout_s, b.cfg.navigation.watchdog_timeout_s
-    b.navigate_to(Pose2D(8.0, 0.0, 0.0, "map"), Task("move_base"))
+    b.navigate_to(Pose2D(8.0, 0.0, 0.0, "map"), Task(TaskSource.MOVE_BASE))
     tf.stop_at = 4.0  # the transform stops at t = 4 s; odometry goes on
     log, result = _loop(b, sim, tf, 30.0)
     moving = [c for t, c, _ in log if 3.0 < t < 4.0]
@@ -157,7 +157,7 @@ def test_a_stale_transform_stops_the_robot_at_once_and_ends_the_task_with_a_name
 def test_stale_odometry_is_never_driven_on() -> None:
     b, sim = _bridge("summit_xl", navigation={"watchdog_timeout_s": 0.4, "failure_mode": "abort"})
     b.set_odometry(0.0, Pose2D(0.0, 0.0, 0.0, "odom"), Twist2D())
-    b.navigate_to(Pose2D(8.0, 0.0, 0.0, "map"), Task("topic"))
+    b.navigate_to(Pose2D(8.0, 0.0, 0.0, "map"), Task(TaskSource.TOPIC))
     log, result = _loop(b, sim, None, 20.0, odom_until=3.0)
     late = [c for t, c, _ in log if t > 3.0 + 0.4 + 1e-6]
     assert all(c is None or command_body_velocity(c, b.robot) == (0.0, 0.0, 0.0) for c in late)
@@ -168,7 +168,7 @@ def test_the_speed_limit_caps_what_is_published_and_lifts_again() -> None:
     b, sim = _bridge("differential")
     b.set_odometry(0.0, Pose2D(0.0, 0.0, 0.0, "odom"), Twist2D())
     b.set_speed_limit(0.3)
-    b.navigate_to(Pose2D(6.0, 0.0, 0.0, "map"), Task("topic"))
+    b.navigate_to(Pose2D(6.0, 0.0, 0.0, "map"), Task(TaskSource.TOPIC))
     log, _ = _loop(b, sim, None, 6.0)
     speeds = [abs(command_body_velocity(c, b.robot)[0]) for _, c, _ in log if c is not None]
     assert max(speeds) <= 0.3 + 1e-9 and max(speeds) > 0.25
@@ -183,7 +183,7 @@ def test_a_cancel_ramps_down_within_the_smoothers_limits_then_sends_nothing() ->
     lim = b.shaper.smoother.limits.vx  # type: ignore[union-attr]
     obs = sim.reset(pose=Pose2D(0.0, 0.0, 0.0))
     b.set_odometry(0.0, Pose2D(0.0, 0.0, 0.0, "odom"), obs.twist)
-    b.navigate_to(Pose2D(8.0, 0.0, 0.0, "map"), Task("topic"))
+    b.navigate_to(Pose2D(8.0, 0.0, 0.0, "map"), Task(TaskSource.TOPIC))
     v_prev, cancelled, sent_after, t = 0.0, False, [], 0.0
     for _ in range(400):
         res = b.step(t)
@@ -209,8 +209,8 @@ def test_goals_and_clouds_in_other_frames() -> None:
     tf.update(1.0, Pose2D(1.0, 2.0, 0.5))
     b.set_odometry(1.0, Pose2D(1.0, 2.0, 0.5, "odom"), Twist2D())
     with pytest.raises(ConfigError, match="'nowhere'"):
-        b.navigate_to(Pose2D(1.0, 1.0, 0.0, "nowhere"), Task("move_base"))
-    task = Task("move_base")
+        b.navigate_to(Pose2D(1.0, 1.0, 0.0, "nowhere"), Task(TaskSource.MOVE_BASE))
+    task = Task(TaskSource.MOVE_BASE)
     b.navigate_to(Pose2D(1.0, 0.0, 0.0, "base_link"), task)  # 1 m ahead of the robot
     assert task.goal is not None and task.goal.frame == "map"
     assert (task.goal.x, task.goal.y) == pytest.approx((1.0 + math.cos(0.5), 2.0 + math.sin(0.5)))
@@ -239,16 +239,22 @@ def test_without_tf_the_odometry_frame_is_the_working_frame() -> None:
 @pytest.mark.parametrize(
     ("status", "ended_by", "state"),
     [
-        (NavStatus.SUCCESS, "result", "succeeded"),
-        (NavStatus.NO_PATH_FOUND, "result", "aborted"),
-        (NavStatus.OBSTACLE, "result", "aborted"),
-        (NavStatus.OTHER_ERROR, "result", "aborted"),  # stale odometry or tf, a failed final turn
-        (NavStatus.TIMEOUT, "result", "aborted"),
-        (NavStatus.BLOCKED, "result", "aborted"),  # stuck after recovery
-        (NavStatus.ABORTED, "cancel", "preempted"),
-        (NavStatus.ABORTED, "preempt", "preempted"),
-        (NavStatus.SUCCESS, "preempt", "preempted"),
+        (NavStatus.SUCCESS, EndedBy.RESULT, GoalState.SUCCEEDED),
+        (NavStatus.NO_PATH_FOUND, EndedBy.RESULT, GoalState.ABORTED),
+        (NavStatus.OBSTACLE, EndedBy.RESULT, GoalState.ABORTED),
+        (NavStatus.OTHER_ERROR, EndedBy.RESULT, GoalState.ABORTED),  # stale odometry or tf, a failed turn
+        (NavStatus.TIMEOUT, EndedBy.RESULT, GoalState.ABORTED),
+        (NavStatus.BLOCKED, EndedBy.RESULT, GoalState.ABORTED),  # stuck after recovery
+        (NavStatus.ABORTED, EndedBy.CANCEL, GoalState.PREEMPTED),
+        (NavStatus.ABORTED, EndedBy.PREEMPT, GoalState.PREEMPTED),
+        (NavStatus.SUCCESS, EndedBy.PREEMPT, GoalState.PREEMPTED),
     ],
 )
-def test_task_ends_map_onto_move_bases_states(status: NavStatus, ended_by: str, state: str) -> None:
-    assert goal_state(NavResult(status, "why", 0.0), ended_by) == state
+def test_task_ends_map_onto_move_bases_states(status: NavStatus, ended_by: EndedBy, state: GoalState) -> None:
+    assert goal_state(NavResult(status, "why", 0.0), ended_by) is state
+
+
+def test_a_task_source_is_a_member_and_an_unknown_one_is_named() -> None:
+    assert Task("move_base").source is TaskSource.MOVE_BASE  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"task source must be one of .*got 'rviz'"):
+        Task("rviz")  # type: ignore[arg-type]

@@ -18,11 +18,13 @@ from typing import Any
 import numpy as np
 import pytest
 
+from gerona.core import NavStatus
 from gerona.geometry import Pose2D
 from gerona.io import topics as T
 from gerona.planning import OccupancyGrid
 from gerona.robots import AckermannCommand
 from gerona.ros import convert as cv
+from gerona.ros.bridge import TaskSource
 from ros_graph import (
     PEN,
     Graph,
@@ -313,7 +315,7 @@ def _close_loop(bridge: Any, sim: Any, start: Pose2D, goal: Pose2D, t_max_s: flo
     robot = bridge.robot
     obs = sim.reset(pose=start)
     bridge.set_odometry(obs.t, Pose2D(obs.pose.x, obs.pose.y, obs.pose.yaw, "odom"), obs.twist)
-    bridge.navigate_to(Pose2D(goal.x, goal.y, goal.yaw, "map"), Task("topic"))
+    bridge.navigate_to(Pose2D(goal.x, goal.y, goal.yaw, "map"), Task(TaskSource.TOPIC))
     while obs.t < t_max_s:
         res = bridge.step(obs.t)
         if res.output.result is not None:
@@ -336,7 +338,7 @@ def test_the_node_core_reaches_a_goal_with_every_drive(preset: str) -> None:
     sim = Simulator(bridge.robot, lidar=LidarConfig())
     goal = Pose2D(3.0, 1.0, 0.0)
     result, obs = _close_loop(bridge, sim, Pose2D(0.0, 0.0, 0.0), goal, 60.0)
-    assert result.status.value == "success", result
+    assert result.status is NavStatus.SUCCESS, result
     assert math.hypot(obs.pose.x - goal.x, obs.pose.y - goal.y) < 0.3
 
 
@@ -351,5 +353,5 @@ def test_the_node_core_plans_on_the_map_and_refuses_a_walled_in_goal() -> None:
     bridge.set_map(grid)
     sim = Simulator(bridge.robot, lidar=LidarConfig())
     result, obs = _close_loop(bridge, sim, Pose2D(0.0, 0.0, 0.0), Pose2D(4.0, 0.0, 0.0), 10.0)
-    assert result.status.value == "no_path_found", result
+    assert result.status is NavStatus.NO_PATH_FOUND, result
     assert obs.pose.x == pytest.approx(0.0, abs=1e-6)  # it never moved

@@ -66,9 +66,9 @@ def test_field_of_view_edges() -> None:
     heading_up = Pose2D(0.0, 0.0, math.pi / 2)
     assert reason(det, (0.0, -5.0), heading_up) == "fov"
     assert reason(det, (5.0, 0.0), heading_up) == "seen"  # 90° to the right
-    narrow = PersonDetector(DetectorParams(fov_rad=math.radians(60.0), miss_probability=0.0))
+    narrow = PersonDetector(DetectorParams(fov_deg=60.0, miss_probability=0.0))
     assert reason(narrow, (5.0, 2.5)) == "seen" and reason(narrow, (5.0, 3.5)) == "fov"  # 26.6° / 35°
-    full = PersonDetector(DetectorParams(fov_rad=2 * math.pi, miss_probability=0.0))
+    full = PersonDetector(DetectorParams(fov_deg=360.0, miss_probability=0.0))
     assert reason(full, (-5.0, 0.0)) == "seen"
 
 
@@ -91,7 +91,7 @@ def test_occlusion_by_static_shapes() -> None:
             PolygonObstacle(((-4.0, -1.0), (-3.0, -1.0), (-3.5, 1.0))),
         ]
     )
-    det = PersonDetector(DetectorParams(miss_probability=0.0, fov_rad=2 * math.pi), world)
+    det = PersonDetector(DetectorParams(miss_probability=0.0, fov_deg=360.0), world)
     assert reason(det, (10.0, 0.0)) == "occluded"  # behind the box
     assert reason(det, (10.0, 0.4)) == "occluded"  # the ray to its centre crosses the box's corner
     assert reason(det, (10.0, 1.6)) == "seen"  # passes beside the box
@@ -199,14 +199,15 @@ def test_deterministic_given_the_seed() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"noise_std_m": -0.1}, r"DetectorParams\.noise_std_m must be ≥ 0"),
-        ({"range_m": 0.2}, r"DetectorParams\.range_m must exceed min_range_m"),
-        ({"min_range_m": -1.0}, r"DetectorParams\.min_range_m"),
-        ({"fov_rad": 0.0}, r"DetectorParams\.fov_rad must be in"),
-        ({"fov_rad": 7.0}, r"DetectorParams\.fov_rad must be in"),
-        ({"miss_probability": 1.5}, r"DetectorParams\.miss_probability must be in \[0, 1\]"),
-        ({"occlusion": 1}, r"DetectorParams\.occlusion"),
-        ({"sensor_offset_x_m": math.nan}, r"DetectorParams\.sensor_offset_x_m must be a finite"),
+        ({"noise_std_m": -0.1}, r"^noise_std_m: .*greater than or equal to 0 \(got -0\.1\)"),
+        ({"range_m": 0.2}, r"^range_m: must exceed min_range_m \(0\.3\), got 0\.2"),
+        ({"min_range_m": -1.0}, r"^min_range_m"),
+        ({"fov_deg": 0.0}, r"^fov_deg: .*greater than 0"),
+        ({"fov_deg": 400.0}, r"^fov_deg: .*less than or equal to 360"),
+        ({"fov_rad": 1.0}, r"^fov_rad: unknown field"),  # radians are derived, not set
+        ({"miss_probability": 1.5}, r"^miss_probability: .*less than or equal to 1"),
+        ({"occlusion": 1}, r"^occlusion"),
+        ({"sensor_offset_x_m": math.nan}, r"^sensor_offset_x_m: .*finite"),
     ],
 )
 def test_params_validation(kwargs: dict, match: str) -> None:
@@ -236,7 +237,7 @@ def test_kalman_tracker_converges_on_a_jogger() -> None:
     )
     jogger = person(route)
     world = World([CircleObstacle(2.0, -0.5, 0.3)], movers=[jogger])
-    det = PersonDetector(DetectorParams(fov_rad=2 * math.pi), world, seed=5)
+    det = PersonDetector(DetectorParams(fov_deg=360.0), world, seed=5)
     tracker = KalmanTracker()
     errs, verrs, reasons = [], [], []
     for k in range(130):

@@ -66,13 +66,18 @@ def _reference_scan(world: World, config: LidarConfig, angles: np.ndarray, x, y,
         ({"range_max_m": 0.0}, "range_max_m"),
         ({"range_max_m": 0.01}, "range_max_m"),  # below range_min
         ({"range_min_m": -0.1}, "range_min_m"),
-        ({"fov_rad": 0.0}, "fov_rad"),
-        ({"fov_rad": 7.0}, "fov_rad"),
-        ({"resolution_rad": 0.0}, "resolution_rad"),
+        ({"fov_deg": 0.0}, "fov_deg"),
+        ({"fov_deg": 400.0}, "fov_deg"),
+        ({"resolution_deg": 0.0}, "resolution_deg"),
+        ({"resolution_deg": 50.0}, "resolution_deg"),
+        ({"fov_deg": 5.0, "resolution_deg": 10.0}, "resolution_deg: must be at most fov_deg"),
+        ({"resolution_deg": 0.001}, "resolution_deg: .*MAX_LIDAR_BEAMS"),
+        ({"fov_rad": 1.0}, "fov_rad: unknown field"),  # radians are derived, not set
         ({"noise_std_m": -0.01}, "noise_std_m"),
         ({"rate_hz": 0.0}, "rate_hz"),
         ({"mount_x_m": math.nan}, "mount_x_m"),
-        ({"mount_y_m": "0"}, "mount_y_m"),
+        ({"mount_y_m": "x"}, "mount_y_m"),
+        ({"mount_y_m": True}, "mount_y_m"),
         ({"range_max_m": math.inf}, "range_max_m"),
     ],
 )
@@ -94,7 +99,7 @@ def test_default_beams_full_circle() -> None:
 
 
 def test_partial_fov_beams() -> None:
-    lidar = _lidar(World(), LidarConfig(fov_rad=math.radians(90.0), noise_std_m=0.0))
+    lidar = _lidar(World(), LidarConfig(fov_deg=90.0, noise_std_m=0.0))
     a = lidar.angles
     assert a.shape == (91,)
     assert a[0] == pytest.approx(-math.pi / 4)
@@ -145,7 +150,7 @@ def test_fov_limits() -> None:
     world = World(
         [CircleObstacle(0.0, 3.0, 0.5), CircleObstacle(3.0 * math.cos(0.6), 3.0 * math.sin(0.6), 0.2)]
     )
-    narrow = _lidar(world, LidarConfig(fov_rad=math.radians(90.0), noise_std_m=0.0))
+    narrow = _lidar(world, LidarConfig(fov_deg=90.0, noise_std_m=0.0))
     r = narrow.scan(0.0, 0.0, 0.0)
     assert np.all(np.abs(narrow.angles) <= math.pi / 4 + 1e-12)
     assert np.isfinite(r).sum() > 0  # the circle at 34° is inside the ±45° field of view
@@ -157,7 +162,7 @@ def test_fov_limits() -> None:
 def test_fov_across_the_back() -> None:
     # robot facing -x, 300° field of view: the circle straight behind the robot (at +x) is in the blind gap,
     # the one at 150° (robot frame) is seen across the ±π seam of the world angles
-    cfg = LidarConfig(fov_rad=math.radians(300.0), noise_std_m=0.0)
+    cfg = LidarConfig(fov_deg=300.0, noise_std_m=0.0)
     world = World([CircleObstacle(3.0, 0.0, 0.3)])
     lidar = _lidar(world, cfg)
     assert np.all(np.isinf(lidar.scan(0.0, 0.0, math.pi)))
@@ -243,7 +248,7 @@ def test_matches_brute_force_reference() -> None:
             rr = rng.uniform(0.3, 1.0, 5)
             obstacles.append(PolygonObstacle(tuple(zip(x + rr * np.cos(t), y + rr * np.sin(t), strict=True))))
     world = World(obstacles)
-    cfg = LidarConfig(noise_std_m=0.0, resolution_rad=math.radians(0.5), mount_x_m=0.3)
+    cfg = LidarConfig(noise_std_m=0.0, resolution_deg=0.5, mount_x_m=0.3)
     lidar = _lidar(world, cfg)
     for x, y, yaw in [(0.0, 0.0, 0.0), (0.5, -0.7, 2.0), (-1.0, 0.4, -2.9)]:
         got = lidar.scan(x, y, yaw)

@@ -107,7 +107,7 @@ def test_world_without_movers_is_unchanged() -> None:
 
 # -- lidar ---------------------------------------------------------------------------------------------
 def _quiet_lidar(world: World) -> Lidar:
-    cfg = LidarConfig(noise_std_m=0.0, resolution_rad=math.radians(0.5), range_max_m=10.0)
+    cfg = LidarConfig(noise_std_m=0.0, resolution_deg=0.5, range_max_m=10.0)
     return Lidar(cfg, world, rng=np.random.default_rng(0))
 
 

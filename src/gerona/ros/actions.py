@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -25,20 +26,34 @@ from gerona.core import Feedback, NavStatus
 from gerona.errors import ConfigError
 from gerona.navigation import FollowerOptions, NavEvent, NavResult
 from gerona.path import Path, PathSequence
-from gerona.ros.bridge import Bridge, Task
+from gerona.ros.bridge import Bridge, Task, TaskSource
 
 #: Inbox keys of the actions (a cancel request is ``<key>/cancel``).
-ACTION_KEYS = ("move_base", "navigate_to_goal", "follow_path")
+ACTION_KEYS = (TaskSource.MOVE_BASE, TaskSource.NAVIGATE_TO_GOAL, TaskSource.FOLLOW_PATH)
 
 
-def goal_state(result: NavResult, ended_by: str) -> str:
-    """The actionlib terminal state of a task that ended: ``"succeeded"``, ``"preempted"`` or
-    ``"aborted"``. ``ended_by``: ``"result"`` (the task ended by itself), ``"cancel"`` or ``"preempt"``
-    (a new task took over). Every status other than success aborts, so new failure statuses need no
-    change here."""
-    if ended_by in ("cancel", "preempt"):
-        return "preempted"
-    return "succeeded" if result.status is NavStatus.SUCCESS else "aborted"
+class GoalState(StrEnum):
+    """The actionlib terminal state of an action goal (`goal_state`)."""
+
+    SUCCEEDED = "succeeded"
+    PREEMPTED = "preempted"
+    ABORTED = "aborted"
+
+
+class EndedBy(StrEnum):
+    """How a task ended: by itself (its result), a cancel request, or a new task taking over."""
+
+    RESULT = "result"
+    CANCEL = "cancel"
+    PREEMPT = "preempt"
+
+
+def goal_state(result: NavResult, ended_by: EndedBy) -> GoalState:
+    """The actionlib terminal state of a task that ended. Every status other than success aborts, so new
+    failure statuses need no change here."""
+    if ended_by is not EndedBy.RESULT:
+        return GoalState.PREEMPTED
+    return GoalState.SUCCEEDED if result.status is NavStatus.SUCCESS else GoalState.ABORTED
 
 
 def planner_options_from_msg(opts: Any, planner_name: str) -> dict[str, Any]:
@@ -79,7 +94,7 @@ def sequence_from_msg(msg: Any, default_frame: str) -> PathSequence:
     return PathSequence(segs)
 
 
-def action_specs() -> dict[str, Any]:
+def action_specs() -> dict[TaskSource, Any]:
     """Action key → its actionlib spec (the ``…Action`` message class)."""
     from move_base_msgs.msg import MoveBaseAction
 
@@ -87,13 +102,13 @@ def action_specs() -> dict[str, Any]:
 
     msgs = project_messages()
     return {
-        "move_base": MoveBaseAction,
-        "navigate_to_goal": msgs.NavigateToGoalAction,
-        "follow_path": msgs.FollowPathAction,
+        TaskSource.MOVE_BASE: MoveBaseAction,
+        TaskSource.NAVIGATE_TO_GOAL: msgs.NavigateToGoalAction,
+        TaskSource.FOLLOW_PATH: msgs.FollowPathAction,
     }
 
 
-def start_servers(names: dict[str, str], enqueue: Callable[[str, Any], None]) -> dict[str, Any]:
+def start_servers(names: dict[TaskSource, str], enqueue: Callable[[str, Any], None]) -> dict[str, Any]:
     """An actionlib server per non-empty name of ``names`` (action key → its name); a goal is queued as
     ``(key, handle)``, a cancel request as ``(key + "/cancel", handle)``."""
     import actionlib
@@ -130,7 +145,9 @@ def move_base_goal(msg: Any, goal_id: str, stamp: Any) -> Any:
     return g
 
 
-def action_task(key: str, handle: Any, bridge: Bridge, init_mode: str) -> tuple[Task | None, dict[str, Any]]:
+def action_task(
+    key: TaskSource, handle: Any, bridge: Bridge, init_mode: str
+) -> tuple[Task | None, dict[str, Any]]:
     """Start the task of an action goal on ``bridge`` and accept it; returns the task it preempted and the
     ``accepted`` status payload.
 
@@ -141,12 +158,12 @@ def action_task(key: str, handle: Any, bridge: Bridge, init_mode: str) -> tuple[
 
     g = handle.get_goal()
     frame = bridge.working_frame()
-    if key == "move_base":
+    if key is TaskSource.MOVE_BASE:
         goal = pose_stamped_to_pose(g.target_pose, default_frame=frame)
         task = Task(key, handle=handle)
         old = bridge.navigate_to(goal, task)
         info: dict[str, Any] = {"source": key, "goal": list(task.goal.as_tuple()) if task.goal else None}
-    elif key == "navigate_to_goal":
+    elif key is TaskSource.NAVIGATE_TO_GOAL:
         if int(g.goal.type) != 0:
             raise ConfigError("navigate_to_goal: only pose goals (GOAL_TYPE_POSE) are supported")
         goal = pose_stamped_to_pose(g.goal.pose, default_frame=frame)
@@ -169,17 +186,19 @@ def action_task(key: str, handle: Any, bridge: Bridge, init_mode: str) -> tuple[
     return old, info
 
 
-def send_result(task: Task, result: NavResult, warn: Callable[..., None], ended_by: str = "result") -> None:
+def send_result(
+    task: Task, result: NavResult, warn: Callable[..., None], ended_by: EndedBy = EndedBy.RESULT
+) -> None:
     """The action result of an ended task (nothing for a topic task), in the state of `goal_state`."""
     if task.handle is None:
         return
     from gerona.ros.convert import FOLLOW_RESULT_CODE, NAV_RESULT_CODE, project_messages
 
-    if task.source == "move_base":
+    if task.source is TaskSource.MOVE_BASE:
         from move_base_msgs.msg import MoveBaseResult
 
         r: Any = MoveBaseResult()
-    elif task.source == "navigate_to_goal":
+    elif task.source is TaskSource.NAVIGATE_TO_GOAL:
         r = project_messages().NavigateToGoalResult()
         r.reached_goal = result.reached_goal
         r.status = NAV_RESULT_CODE.get(result.status, NAV_RESULT_CODE[NavStatus.OTHER_ERROR])
@@ -189,9 +208,9 @@ def send_result(task: Task, result: NavResult, warn: Callable[..., None], ended_
     h = task.handle
     state = goal_state(result, ended_by)
     try:
-        if state == "preempted":
+        if state is GoalState.PREEMPTED:
             h.set_canceled(r, result.reason)
-        elif state == "succeeded":
+        elif state is GoalState.SUCCEEDED:
             h.set_succeeded(r, result.reason)
         else:
             h.set_aborted(r, result.reason)
@@ -202,12 +221,12 @@ def send_result(task: Task, result: NavResult, warn: Callable[..., None], ended_
 def send_feedback(task: Task | None, ev: NavEvent, debug: Callable[..., None]) -> None:
     """A Navigator event as path_msgs action feedback, if the task is such an action's and the event has
     a code (move_base's feedback is the robot pose: `send_periodic_feedback`)."""
-    if task is None or task.handle is None or task.source == "move_base":
+    if task is None or task.handle is None or task.source is TaskSource.MOVE_BASE:
         return
     from gerona.ros.convert import FOLLOW_FEEDBACK_CODE, NAV_FEEDBACK_CODE, project_messages
 
     msgs = project_messages()
-    if task.source == "navigate_to_goal":
+    if task.source is TaskSource.NAVIGATE_TO_GOAL:
         code, fb = NAV_FEEDBACK_CODE.get(ev.kind), msgs.NavigateToGoalFeedback()
     else:
         code, fb = FOLLOW_FEEDBACK_CODE.get(ev.kind), msgs.FollowPathFeedback()
@@ -225,7 +244,7 @@ def send_periodic_feedback(task: Task | None, pose_msg: Any, debug: Callable[...
     move_base's robot pose (``base_position``, a geometry_msgs/PoseStamped), path_msgs' ``MOVING``."""
     if task is None or task.handle is None:
         return
-    if task.source == "move_base":
+    if task.source is TaskSource.MOVE_BASE:
         from move_base_msgs.msg import MoveBaseFeedback
 
         fb: Any = MoveBaseFeedback(base_position=pose_msg)
@@ -233,7 +252,7 @@ def send_periodic_feedback(task: Task | None, pose_msg: Any, debug: Callable[...
         from gerona.ros.convert import FOLLOW_FEEDBACK_CODE, NAV_FEEDBACK_CODE, project_messages
 
         msgs = project_messages()
-        if task.source == "navigate_to_goal":
+        if task.source is TaskSource.NAVIGATE_TO_GOAL:
             fb = msgs.NavigateToGoalFeedback(status=NAV_FEEDBACK_CODE[Feedback.MOVING])
         else:
             fb = msgs.FollowPathFeedback(status=FOLLOW_FEEDBACK_CODE[Feedback.MOVING])
@@ -253,6 +272,8 @@ def reject(handle: Any, reason: str, debug: Callable[..., None]) -> None:
 
 __all__ = [
     "ACTION_KEYS",
+    "EndedBy",
+    "GoalState",
     "action_specs",
     "action_task",
     "follower_options_from_msg",

@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -198,15 +199,41 @@ def status_json(kind: str, payload: dict[str, Any]) -> str:
     return json.dumps(_clean({"kind": kind, **payload}), allow_nan=False)
 
 
+class TaskSource(StrEnum):
+    """Where a task came from: a topic (``goal``, ``path``) or one of the actions."""
+
+    TOPIC = "topic"
+    MOVE_BASE = "move_base"
+    NAVIGATE_TO_GOAL = "navigate_to_goal"
+    FOLLOW_PATH = "follow_path"
+
+
+class StatusKind(StrEnum):
+    """The kind of a message on the node's status topic (and of its event in a recording)."""
+
+    ACCEPTED = "accepted"
+    REJECTED = "rejected"
+    FEEDBACK = "feedback"
+    RESULT = "result"
+
+
 @dataclass
 class Task:
-    """The running task: where it came from (``topic`` / ``move_base`` / ``navigate_to_goal`` /
-    ``follow_path``), the goal (None for a path) and, for an action, its goal handle."""
+    """The running task: where it came from (`TaskSource`; a source's name is taken too), the goal (None
+    for a path) and, for an action, its goal handle."""
 
-    source: str
+    source: TaskSource
     goal: Pose2D | None = None
     handle: Any = None
     info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        try:
+            self.source = TaskSource(self.source)
+        except ValueError:
+            raise ConfigError(
+                f"task source must be one of {', '.join(TaskSource)}, got {self.source!r}"
+            ) from None
 
 
 @dataclass

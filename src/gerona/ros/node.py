@@ -47,6 +47,7 @@ from gerona.navigation import NavResult
 from gerona.robots import AckermannCommand, Command, Kinematics
 from gerona.ros.actions import (
     ACTION_KEYS,
+    EndedBy,
     action_task,
     follower_options_from_msg,
     move_base_goal,
@@ -63,8 +64,10 @@ from gerona.ros.bridge import (
     PLAN_MARGIN_M,
     Bridge,
     NavigationStack,
+    StatusKind,
     StepResult,
     Task,
+    TaskSource,
     build_stack,
     default_planner,
     planning_grid,
@@ -164,9 +167,12 @@ class RosNavigationNode:
         self._servers: dict[str, Any] = {}
         self._relay = None
         if cfg.actions:
-            names = {"navigate_to_goal": top.navigate_to_goal, "follow_path": top.follow_path}
+            names = {
+                TaskSource.NAVIGATE_TO_GOAL: top.navigate_to_goal,
+                TaskSource.FOLLOW_PATH: top.follow_path,
+            }
             if cfg.move_base.enabled:
-                names["move_base"] = top.move_base
+                names[TaskSource.MOVE_BASE] = top.move_base
             self._servers = start_servers(names, self._enqueue)
             if cfg.move_base.enabled and top.move_base and top.move_base_simple:
                 from move_base_msgs.msg import MoveBaseActionGoal
@@ -294,7 +300,7 @@ class RosNavigationNode:
                 self._handle(key, item, t)
             except GeronaError as exc:
                 self.rospy.logwarn("gerona ros-node: %s refused: %s", key, exc)
-                self._status("rejected", {"input": key, "reason": str(exc)})
+                self._status(StatusKind.REJECTED, {"input": key, "reason": str(exc)})
                 if key in self._servers:
                     reject(item, str(exc), self.rospy.logdebug)
         res = self.bridge.step(t)
@@ -364,7 +370,7 @@ class RosNavigationNode:
                 b.set_speed_limit(v)
             except ValueError as exc:
                 raise ConfigError(str(exc)) from None
-            self._status("feedback", {"t": t, "type": "speed_limit", "speed_limit_mps": v})
+            self._status(StatusKind.FEEDBACK, {"t": t, "type": "speed_limit", "speed_limit_mps": v})
 
     def _handle(self, key: str, item: Any, t: float) -> None:
         from gerona.ros.convert import path_msg_to_sequence, pose_stamped_to_pose
@@ -372,29 +378,30 @@ class RosNavigationNode:
         b = self.bridge
         if key == "goal":
             goal = pose_stamped_to_pose(item, default_frame=b.working_frame())
-            task = Task("topic")
+            task = Task(TaskSource.TOPIC)
             self._preempted(b.navigate_to(goal, task), t)
-            self._accepted({"source": "topic", "goal": list(task.goal.as_tuple()) if task.goal else None})
+            goal_xy = list(task.goal.as_tuple()) if task.goal else None
+            self._accepted({"source": TaskSource.TOPIC, "goal": goal_xy})
         elif key == "path":
             if not item.poses:
-                self._end(*b.cancel(t), ended_by="cancel")
+                self._end(*b.cancel(t), ended_by=EndedBy.CANCEL)
                 return
             seq = path_msg_to_sequence(item, default_frame=b.working_frame())
-            self._preempted(b.follow_path(seq, Task("topic")), t)
-            self._accepted({"source": "topic", "path_length_m": seq.total_length})
+            self._preempted(b.follow_path(seq, Task(TaskSource.TOPIC)), t)
+            self._accepted({"source": TaskSource.TOPIC, "path_length_m": seq.total_length})
         elif key == "cancel":
-            self._end(*b.cancel(t), ended_by="cancel")
+            self._end(*b.cancel(t), ended_by=EndedBy.CANCEL)
         elif key in ACTION_KEYS:
-            old, info = action_task(key, item, b, self.cfg.init_mode)
+            old, info = action_task(TaskSource(key), item, b, self.cfg.init_mode)
             self._preempted(old, t)
             self._accepted(info)
         elif key.endswith("/cancel"):
             active = b.task
             if active is not None and active.handle is not None and active.handle == item:
-                self._end(*b.cancel(t), ended_by="cancel")
+                self._end(*b.cancel(t), ended_by=EndedBy.CANCEL)
 
     def _accepted(self, info: dict[str, Any]) -> None:
-        self._status("accepted", info)
+        self._status(StatusKind.ACCEPTED, info)
         task = self.bridge.task
         if self.pub_goal is not None and task is not None and task.goal is not None:
             from gerona.ros.convert import make_pose_stamped
@@ -404,9 +411,11 @@ class RosNavigationNode:
     def _preempted(self, old: Task | None, t: float) -> None:
         if old is None:
             return
-        self._end(old, NavResult(NavStatus.ABORTED, "preempted by a new task", t), ended_by="preempt")
+        self._end(old, NavResult(NavStatus.ABORTED, "preempted by a new task", t), ended_by=EndedBy.PREEMPT)
 
-    def _end(self, task: Task | None, result: NavResult | None, *, ended_by: str = "result") -> None:
+    def _end(
+        self, task: Task | None, result: NavResult | None, *, ended_by: EndedBy = EndedBy.RESULT
+    ) -> None:
         """A task ended (its result, a cancel or a preemption): tell its action client and the status
         topic. The robot is stopped by the next cycles (through the velocity smoother)."""
         if task is None or result is None:
@@ -415,13 +424,13 @@ class RosNavigationNode:
         payload = {"source": task.source, "pose": list(pose) if pose else None, **result.to_dict()}
         if task.goal is not None:
             payload["goal"] = list(task.goal.as_tuple())
-        if ended_by != "result":
+        if ended_by is not EndedBy.RESULT:
             payload["ended_by"] = ended_by
-        self._status("result", payload)
+        self._status(StatusKind.RESULT, payload)
         send_result(task, result, self.rospy.logwarn, ended_by)
 
     # -- outputs -----------------------------------------------------------------------------------
-    def _status(self, kind: str, payload: dict[str, Any]) -> None:
+    def _status(self, kind: StatusKind, payload: dict[str, Any]) -> None:
         if self.pub_status is not None:
             self.pub_status.publish(self._String(data=status_json(kind, payload)))
         self._record("event", self.rospy.get_time(), kind, payload)
@@ -450,15 +459,16 @@ class RosNavigationNode:
             cmd = self.bridge.stop
         if cmd is not None:
             self._send(cmd)
+        source = res.task.source if res.task else None
         for ev in out.events:
             if ev.kind is Feedback.PREEMPTED:
                 continue  # reported as the preempted task's result
-            self._status("feedback", {"source": res.task.source if res.task else None, **ev.to_dict()})
+            self._status(StatusKind.FEEDBACK, {"source": source, **ev.to_dict()})
             send_feedback(res.task, ev, self.rospy.logdebug)
         for note in res.events:
             if note["type"].endswith("stale"):
                 self.rospy.logwarn("gerona ros-node: %s: %s", note["type"], note["reason"])
-            self._status("feedback", {"source": res.task.source if res.task else None, **note})
+            self._status(StatusKind.FEEDBACK, {"source": source, **note})
         if res.new_global_path is not None:
             msg = sequence_to_path_msg(res.new_global_path, stamp)
             for p in (self.pub_global, self.pub_navfn):

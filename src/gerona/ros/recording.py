@@ -21,7 +21,7 @@ from typing import Any
 
 from gerona.errors import GeronaError
 from gerona.robots import AckermannCommand, Command
-from gerona.ros.bridge import Bridge
+from gerona.ros.bridge import Bridge, StatusKind
 from gerona.ros.config import NodeConfig
 
 #: The trajectory columns before the robot's command columns.
@@ -144,16 +144,16 @@ class NodeRecorder:
         self.rec.record_local_path(t_s, path)
         self.counts["local_paths"] += 1
 
-    def event(self, t_s: float, kind: str, payload: dict[str, Any]) -> None:
+    def event(self, t_s: float, kind: StatusKind, payload: dict[str, Any]) -> None:
         """One ``gerona/events`` message (``kind`` + payload; its ``t`` if it has one, else ``t_s``)."""
         ev = {"kind": kind, **payload}
         ev.setdefault("t", t_s)
         self.rec.record_event(ev)
         self._time(t_s)
         self.counts["events"] += 1
-        if kind == "result":
+        if kind is StatusKind.RESULT:
             self.results[str(payload.get("status"))] += 1
-        elif kind == "accepted" and payload.get("goal") is not None:
+        elif kind is StatusKind.ACCEPTED and payload.get("goal") is not None:
             g = payload["goal"]
             self.rec.record_goal(t_s, g, self.bridge.frame)
 

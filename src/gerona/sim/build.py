@@ -24,7 +24,7 @@ from gerona.input_limits import MAX_PATH_FILE_BYTES, MAX_PATH_POINTS
 from gerona.navigation.follower import Follower
 from gerona.path import PathSequence, generators, highest_curvature_point, load_path
 from gerona.robots import Footprint, ICRParams, RobotFileError, RobotModel, load_robot
-from gerona.sim.engine import build_engine, build_faults, check_terrains, lidar_config, terrain_patches
+from gerona.sim.engine import build_engine, build_faults, check_terrains
 from gerona.sim.movers import ConstantVelocity, MovingObstacle, WaypointMotion
 from gerona.sim.named import in_scenario
 from gerona.sim.named import named as _named
@@ -58,12 +58,10 @@ __all__ = [
     "check_start",
     "give_map",
     "in_scenario",
-    "lidar_config",
     "make_follower",
     "map_file",
     "path_file",
     "start_pose",
-    "terrain_patches",
 ]
 
 

@@ -26,7 +26,6 @@ The occlusion test is one vectorised segment-crossing test (numpy) over all prim
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -34,6 +33,7 @@ import numpy as np
 
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, wrap_angle
+from gerona.sim.components import DetectorParams
 from gerona.sim.movers import MovingObstacle
 from gerona.sim.world import World
 from gerona.tracking.kalman import Detection
@@ -59,61 +59,6 @@ class DetectorOutput(NamedTuple):
 
     detection: Detection | None
     reason: DetectReason
-
-
-@dataclass(frozen=True)
-class DetectorParams:
-    """Parameters of :class:`PersonDetector`.
-
-    - ``noise_std_m`` (m, ≥ 0): std of the position noise per axis; reported as the detection's ``std_m``
-      (None when 0: the tracker's default applies).
-    - ``range_m`` (m, > ``min_range_m``), ``min_range_m`` (m, ≥ 0): detection range about the sensor.
-    - ``fov_rad`` (rad, in (0, 2π]): field of view, centred on the robot's heading.
-    - ``miss_probability`` (in [0, 1]): chance that a visible target is not reported.
-    - ``occlusion``: test the line of sight against the world.
-    - ``sensor_offset_x_m`` (m): sensor position ahead of the robot's reference point.
-
-    Raises:
-        ConfigError: a value out of range (the message names the field).
-    """
-
-    noise_std_m: float = 0.05
-    range_m: float = 12.0
-    fov_rad: float = math.radians(270.0)
-    miss_probability: float = 0.05
-    occlusion: bool = True
-    min_range_m: float = 0.3
-    sensor_offset_x_m: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in (
-            "noise_std_m",
-            "range_m",
-            "fov_rad",
-            "miss_probability",
-            "min_range_m",
-            "sensor_offset_x_m",
-        ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ConfigError(f"DetectorParams.{name} must be a finite number, got {v!r}")
-            object.__setattr__(self, name, float(v))
-        if not isinstance(self.occlusion, bool):
-            raise ConfigError(f"DetectorParams.occlusion must be true or false, got {self.occlusion!r}")
-        if self.noise_std_m < 0.0:
-            raise ConfigError(f"DetectorParams.noise_std_m must be ≥ 0, got {self.noise_std_m!r}")
-        if self.min_range_m < 0.0:
-            raise ConfigError(f"DetectorParams.min_range_m must be ≥ 0, got {self.min_range_m!r}")
-        if not self.range_m > self.min_range_m:
-            raise ConfigError(
-                f"DetectorParams.range_m must exceed min_range_m ({self.min_range_m!r}), got {self.range_m!r}"
-            )
-        if not 0.0 < self.fov_rad <= _TWO_PI + 1e-9:
-            raise ConfigError(f"DetectorParams.fov_rad must be in (0, 2π], got {self.fov_rad!r}")
-        if not 0.0 <= self.miss_probability <= 1.0:
-            raise ConfigError(
-                f"DetectorParams.miss_probability must be in [0, 1], got {self.miss_probability!r}"
-            )
 
 
 #: Below this many primitives the crossing tests are scalar python (numpy's per-call overhead dominates).

@@ -13,18 +13,15 @@ cells and the movers are collision checks and lidar returns (`gerona.sim.engine_
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 from gerona.errors import ConfigError, GeronaError
 from gerona.robots import RobotModel
 from gerona.robots.terrain import check_terrain
-from gerona.sim.actuators import ActuatorConfig
 from gerona.sim.faults import ActuatorFault, CommandDropout, Fault, LocalizationJump
-from gerona.sim.lidar import LidarConfig
 from gerona.sim.named import named
 from gerona.sim.scenario import Scenario
-from gerona.sim.simulator import Simulator, TerrainPatch
+from gerona.sim.simulator import Simulator
 from gerona.sim.vehicle_model import VehicleFidelity
 from gerona.sim.world import World
 
@@ -37,12 +34,9 @@ else:
 
 __all__ = [
     "Engine",
-    "actuator_config",
     "build_engine",
     "build_faults",
     "check_terrains",
-    "lidar_config",
-    "terrain_patches",
     "vehicle_fidelity",
 ]
 
@@ -52,29 +46,6 @@ def check_terrains(scn: Scenario, robot: RobotModel) -> None:
     check_terrain(robot, scn.terrain.name)
     for i, patch in enumerate(scn.terrain_patches):
         check_terrain(robot, patch.terrain, field=f"terrain_patches.{i}.terrain")
-
-
-def lidar_config(scn: Scenario) -> LidarConfig | None:
-    """The scenario's lidar as a `LidarConfig` (degrees to radians), None without one."""
-    spec = scn.sensors.lidar
-    if spec is None:
-        return None
-    try:
-        return LidarConfig(
-            range_max_m=spec.range_max_m,
-            range_min_m=spec.range_min_m,
-            fov_rad=math.radians(spec.fov_deg),
-            resolution_rad=math.radians(spec.resolution_deg),
-            noise_std_m=spec.noise_std_m,
-            rate_hz=spec.rate_hz,
-        )
-    except GeronaError as exc:
-        raise ConfigError(f"sensors.lidar: {exc}") from None
-
-
-def terrain_patches(scn: Scenario) -> tuple[TerrainPatch, ...]:
-    """The scenario's ``terrain_patches`` for the simulator (each terrain must be one of the robot's)."""
-    return tuple(TerrainPatch(p.terrain, p.x_min, p.x_max, p.y_min, p.y_max) for p in scn.terrain_patches)
 
 
 def vehicle_fidelity(scn: Scenario) -> VehicleFidelity:
@@ -101,20 +72,11 @@ def build_faults(scn: Scenario) -> tuple[Fault, ...]:
     return tuple(out)
 
 
-def actuator_config(scn: Scenario) -> ActuatorConfig:
-    """The scenario's ``actuators`` (errors name the section)."""
-    try:
-        return ActuatorConfig(**scn.actuators.model_dump())
-    except GeronaError as exc:
-        raise ConfigError(f"actuators: {exc}") from None
-
-
 @named
 def build_engine(scn: Scenario, robot: RobotModel, world: World) -> Engine:
     """The engine of ``scn`` for ``robot`` in ``world`` (module docstring); ConfigError naming the field
     (the message starts with the scenario's source), EngineUnavailableError without the mujoco package."""
     check_terrains(scn, robot)
-    lidar = lidar_config(scn)
     mujoco = scn.sim.engine == "mujoco"
     if mujoco and scn.terrain_patches:
         raise ConfigError("terrain_patches: the mujoco engine has one ground; use the builtin engine")
@@ -123,9 +85,9 @@ def build_engine(scn: Scenario, robot: RobotModel, world: World) -> Engine:
         "terrain": scn.terrain,
         "control_rate_hz": scn.sim.control_rate_hz,
         "sim_rate_hz": scn.sim.sim_rate_hz,
-        "actuators": actuator_config(scn),
+        "actuators": scn.actuators,
         "pose_source": scn.sensors.pose_source,
-        "lidar": lidar,
+        "lidar": scn.sensors.lidar,
         "faults": build_faults(scn),
         "stop_on_collision": scn.sim.stop_on_collision,
         "seed": scn.seed,
@@ -135,4 +97,4 @@ def build_engine(scn: Scenario, robot: RobotModel, world: World) -> Engine:
         from gerona.sim.engine_mujoco import mujoco_engine
 
         return mujoco_engine(robot, **common)
-    return Simulator(robot, terrain_patches=terrain_patches(scn), **common)
+    return Simulator(robot, terrain_patches=tuple(scn.terrain_patches), **common)

@@ -11,7 +11,6 @@ either gets the plain `MujocoSimulator`.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -96,7 +95,7 @@ class MujocoEngine(MujocoSimulator):
         if base is None:
             self._combined = None
             return
-        cfg = dataclasses.replace(base.config, noise_std_m=0.0)
+        cfg = base.config.model_copy(update={"noise_std_m": 0.0})
         (rng,) = spawn_generators(self.seed + EXTRA_LIDAR_SEED, 1)
         extra = Lidar(cfg, self._extras, rng=rng)
         self._combined = CombinedLidar(base, extra, rng, lambda: self.t)

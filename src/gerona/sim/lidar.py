@@ -14,11 +14,11 @@ at once as N×M numpy arrays; the nearest hit wins, so occlusion is exact.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from gerona.errors import ConfigError
+from gerona.sim.components import LidarConfig
 from gerona.sim.world import World
 
 __all__ = ["Lidar", "LidarConfig"]
@@ -26,72 +26,6 @@ __all__ = ["Lidar", "LidarConfig"]
 _TWO_PI = 2.0 * math.pi
 _PARALLEL_EPS = 1e-12
 _WINDOW_EPS = 1e-9  # angular windows are widened by this (in cosine), the exact test decides at rims
-
-
-@dataclass(frozen=True)
-class LidarConfig:
-    """Lidar parameters.
-
-    - ``range_max_m``: farthest return (m), default 10.0; a hit beyond it reads ``inf``.
-    - ``range_min_m``: nearest return (m), default 0.05; surfaces closer than it are not seen (they
-      read ``-inf``, REP-117).
-    - ``fov_rad``: field of view (rad), default 2π, centred on the robot's x axis.
-    - ``resolution_rad``: angle between beams (rad), default 1°. With a full 2π field of view it is
-      rounded so that the beams close the circle evenly.
-    - ``noise_std_m``: standard deviation (m) of the Gaussian range noise added to hits, default 0.01.
-    - ``mount_x_m``, ``mount_y_m``: sensor position in the robot body frame (m), default 0.
-    - ``rate_hz``: scan rate (Hz), default 10.0 (used by the simulator to schedule scans).
-
-    Raises:
-        ConfigError: a value is not finite or out of range (the message names the field).
-    """
-
-    range_max_m: float = 10.0
-    range_min_m: float = 0.05
-    fov_rad: float = _TWO_PI
-    resolution_rad: float = math.radians(1.0)
-    noise_std_m: float = 0.01
-    mount_x_m: float = 0.0
-    mount_y_m: float = 0.0
-    rate_hz: float = 10.0
-
-    def __post_init__(self) -> None:
-        for name in (
-            "range_max_m",
-            "range_min_m",
-            "fov_rad",
-            "resolution_rad",
-            "noise_std_m",
-            "mount_x_m",
-            "mount_y_m",
-            "rate_hz",
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise ConfigError(f"LidarConfig.{name} must be a finite number, got {value!r}")
-            object.__setattr__(self, name, float(value))
-        if self.range_min_m < 0.0:
-            raise ConfigError(f"LidarConfig.range_min_m must be >= 0, got {self.range_min_m!r}")
-        if not self.range_max_m > self.range_min_m:
-            raise ConfigError(
-                f"LidarConfig.range_max_m must exceed range_min_m ({self.range_min_m!r}), "
-                f"got {self.range_max_m!r}"
-            )
-        if not 0.0 < self.fov_rad <= _TWO_PI + 1e-9:
-            raise ConfigError(f"LidarConfig.fov_rad must be in (0, 2π], got {self.fov_rad!r}")
-        if not 0.0 < self.resolution_rad <= min(self.fov_rad, math.pi):
-            raise ConfigError(
-                f"LidarConfig.resolution_rad must be in (0, min(fov_rad, π)], got {self.resolution_rad!r}"
-            )
-        if self.noise_std_m < 0.0:
-            raise ConfigError(f"LidarConfig.noise_std_m must be >= 0, got {self.noise_std_m!r}")
-        if not self.rate_hz > 0.0:
-            raise ConfigError(f"LidarConfig.rate_hz must be positive, got {self.rate_hz!r}")
-
-    @property
-    def period_s(self) -> float:
-        """Time between scans (s)."""
-        return 1.0 / self.rate_hz
 
 
 def _beam_angles(fov_rad: float, resolution_rad: float) -> np.ndarray:

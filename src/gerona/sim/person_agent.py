@@ -37,7 +37,7 @@ from gerona.observation import Observation
 from gerona.path import PathSequence
 from gerona.sim.agents import map_of
 from gerona.sim.build import build_controller, build_follower, build_path, build_robot, build_world
-from gerona.sim.detector import DetectorParams, PersonDetector
+from gerona.sim.detector import PersonDetector
 from gerona.sim.engine import build_engine, check_terrains
 from gerona.sim.loop import AgentStep, Pipeline, run_metadata
 from gerona.sim.person import PacedRoute, PaceLeg, person
@@ -296,19 +296,7 @@ def follow_pipeline(scn: Scenario, *, local_planner: bool | None = None) -> Pipe
     system = PersonFollowingSystem(robot, ctrl, tracker=tracker, local_planner=base.local_planner,
                                    avoider=base.avoider, static_map=grid, params=fp)  # fmt: skip
     engine = build_engine(scn, robot, world)
-    d = tgt.detector
-    detector = PersonDetector(
-        DetectorParams(
-            noise_std_m=d.noise_std_m,
-            range_m=d.range_m,
-            min_range_m=d.min_range_m,
-            fov_rad=math.radians(d.fov_deg),
-            miss_probability=d.miss_probability,
-            occlusion=d.occlusion,
-        ),
-        world,
-        seed=scn.seed + 104729,
-    )
+    detector = PersonDetector(tgt.detector, world, seed=scn.seed + 104729)
     start = (
         Pose2D(scn.start.x, scn.start.y, scn.start.yaw)
         if scn.start

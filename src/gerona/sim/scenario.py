@@ -27,7 +27,6 @@ from gerona.errors import ConfigError
 from gerona.input_limits import (
     MAX_CONTROL_CYCLES,
     MAX_CONTROL_RATE_HZ,
-    MAX_LIDAR_BEAMS,
     MAX_LIST_ITEMS,
     MAX_OBSTACLES,
     MAX_PATH_POINTS,
@@ -37,7 +36,14 @@ from gerona.input_limits import (
 from gerona.param_types import ParamError
 from gerona.robots.description import FootprintSpec, resolve_robot_path
 from gerona.sim import scenario_checks as checks
-from gerona.sim.components import PoseSourceConfig, Terrain
+from gerona.sim.components import (
+    ActuatorConfig,
+    DetectorParams,
+    LidarConfig,
+    PoseSourceConfig,
+    Terrain,
+    TerrainPatch,
+)
 from gerona.sim.scenario_types import (
     MUJOCO_MIN_PHYSICS_HZ,
     Finite,
@@ -55,20 +61,19 @@ from gerona.sim.scenario_world import (
     MapSpec,
     MotionSpec,
     ObstacleSpec,
-    TerrainPatchSpec,
     WaypointsMotionSpec,
 )
 
 __all__ = [
-    "ActuatorSpec",
+    "ActuatorConfig",
     "AvoiderSpec",
     "ConstantVelocityMotionSpec",
     "ControllerSpec",
     "CrossingMotionSpec",
-    "DetectorSpec",
+    "DetectorParams",
     "FaultSpec",
     "FootprintSpec",
-    "LidarSpec",
+    "LidarConfig",
     "LimitsSpec",
     "LocalPlannerSpec",
     "MapSpec",
@@ -82,7 +87,7 @@ __all__ = [
     "SensorsSpec",
     "SimSpec",
     "TargetSpec",
-    "TerrainPatchSpec",
+    "TerrainPatch",
     "WaypointsMotionSpec",
     "load_scenario",
     "parse_scenario",
@@ -200,38 +205,9 @@ class ControllerSpec(StrictModel):
         return dict(checks.check_speed_law(v))
 
 
-class LidarSpec(StrictModel):
-    """A 2-D lidar of at most `MAX_LIDAR_BEAMS` beams (``fov_deg / resolution_deg``)."""
-
-    range_max_m: Positive = 10.0
-    range_min_m: NonNeg = 0.05
-    fov_deg: Annotated[Positive, Field(le=360)] = 360.0
-    resolution_deg: Annotated[Positive, Field(le=45)] = 1.0
-    noise_std_m: NonNeg = 0.01
-    rate_hz: Annotated[PositiveNumber, Field(le=MAX_CONTROL_RATE_HZ)] = 10.0
-
-    @model_validator(mode="after")
-    def _beams(self) -> LidarSpec:
-        beams = self.fov_deg / self.resolution_deg
-        if beams > MAX_LIDAR_BEAMS:
-            raise ParamError(
-                "resolution_deg",
-                f"{self.resolution_deg:g}° over fov_deg {self.fov_deg:g}° is {beams:.0f} beams, more than "
-                f"the limit MAX_LIDAR_BEAMS = {MAX_LIDAR_BEAMS}",
-            )
-        return self
-
-
 class SensorsSpec(StrictModel):
-    lidar: LidarSpec | None = None
+    lidar: LidarConfig | None = None
     pose_source: PoseSourceConfig = Field(default_factory=PoseSourceConfig)
-
-
-class ActuatorSpec(StrictModel):
-    time_constant_s: NonNeg | None = None
-    steer_time_constant_s: NonNeg | None = None
-    delay_cycles: Annotated[int, BeforeValidator(_integer), Field(ge=0, le=100)] = 0
-    saturation: Literal["scale", "clip"] = "scale"
 
 
 class FaultSpec(StrictModel):
@@ -368,19 +344,6 @@ class PaceLegSpec(StrictModel):
         return self
 
 
-class DetectorSpec(StrictModel):
-    """The simulated person detector (`gerona.sim.detector`): noise, range, field of view (centred ahead),
-    missed detections, occlusion, and its rate."""
-
-    noise_std_m: NonNeg = 0.05
-    range_m: Positive = 12.0
-    min_range_m: NonNeg = 0.3
-    fov_deg: Annotated[Positive, Field(le=360)] = 270.0
-    miss_probability: Annotated[NonNeg, Field(lt=1)] = 0.05
-    occlusion: bool = True
-    rate_hz: Annotated[PositiveNumber, Field(le=MAX_CONTROL_RATE_HZ)] = 10.0
-
-
 class TargetSpec(StrictModel):
     """The person to follow (``gerona follow``): a route (default: the scenario's ``path``), a pace
     programme, the person's radius, and the detector and tracker that see them."""
@@ -393,7 +356,7 @@ class TargetSpec(StrictModel):
     radius_m: Positive = 0.25
     start_s: NonNeg = 0.0
     start_delay_s: NonNeg = 0.0
-    detector: DetectorSpec = Field(default_factory=DetectorSpec)
+    detector: DetectorParams = Field(default_factory=DetectorParams)
     tracker: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("tracker")
@@ -416,7 +379,7 @@ class Scenario(StrictModel):
     speed: PositiveNumber = 1.0  # at most the robot's limits.max_speed_mps (checked when the run is built)
     obstacles: Annotated[list[ObstacleSpec], Field(max_length=MAX_OBSTACLES)] = Field(default_factory=list)
     sensors: SensorsSpec = Field(default_factory=SensorsSpec)
-    actuators: ActuatorSpec = Field(default_factory=ActuatorSpec)
+    actuators: ActuatorConfig = Field(default_factory=ActuatorConfig)
     faults: Annotated[list[FaultSpec], Field(max_length=MAX_LIST_ITEMS)] = Field(default_factory=list)
     sim: SimSpec = Field(default_factory=SimSpec)
     supervisors: list[dict[str, Any]] = Field(default_factory=list)
@@ -425,7 +388,7 @@ class Scenario(StrictModel):
     target: TargetSpec | None = None  # person following (`gerona follow`)
     following: dict[str, Any] = Field(default_factory=dict)  # gerona.following.FollowingParams
     navigator: dict[str, Any] = Field(default_factory=dict)  # gerona.navigation.navigator_options
-    terrain_patches: Annotated[list[TerrainPatchSpec], Field(max_length=MAX_LIST_ITEMS)] = Field(
+    terrain_patches: Annotated[list[TerrainPatch], Field(max_length=MAX_LIST_ITEMS)] = Field(
         default_factory=list
     )
     seed: Annotated[int, BeforeValidator(_integer), Field(ge=0, lt=2**63)] = 0

@@ -128,19 +128,3 @@ class MapSpec(StrictModel):
 
     file: Annotated[str, Field(min_length=1)]
     unknown_is_occupied: bool = False
-
-
-class TerrainPatchSpec(StrictModel):
-    """A rectangle (axis-aligned, world frame, m) with its own terrain (the robot's true ICR set)."""
-
-    terrain: str
-    x_min: Finite
-    x_max: Finite
-    y_min: Finite
-    y_max: Finite
-
-    @model_validator(mode="after")
-    def _ordered(self) -> TerrainPatchSpec:
-        if not (self.x_min < self.x_max and self.y_min < self.y_max):
-            raise ValueError("a terrain patch needs x_min < x_max and y_min < y_max")
-        return self

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,30 +18,14 @@ from gerona.input_limits import MAX_CONTROL_RATE_HZ, MAX_SIM_RATE_HZ
 from gerona.observation import EMPTY_CLOUD, Observation
 from gerona.robots import ACCEPTED_COMMANDS, Command, RobotModel, stop_command
 from gerona.robots.terrain import check_terrain
-from gerona.sim.actuators import ActuatorConfig
-from gerona.sim.components import PoseSourceConfig, Terrain
+from gerona.sim.components import ActuatorConfig, LidarConfig, PoseSourceConfig, Terrain, TerrainPatch
 from gerona.sim.faults import ActuatorFault, CommandDropout, Fault, LocalizationJump
-from gerona.sim.lidar import Lidar, LidarConfig
+from gerona.sim.lidar import Lidar
 from gerona.sim.noise import PairedOrnsteinUhlenbeck, SpeedPairedDisturbance, spawn_generators, spawn_streams
 from gerona.sim.pose_source import PoseSourceMixin
 from gerona.sim.skid_fidelity import FidelitySkidSteerVehicle, true_vehicle
 from gerona.sim.vehicle_model import VehicleFidelity, terrain_contact
 from gerona.sim.world import World
-
-
-@dataclass(frozen=True)
-class TerrainPatch:
-    """An axis-aligned rectangle (world frame, m) whose ground is ``terrain`` (a name of the robot's ICR
-    sets): while the robot's reference point is inside, the true vehicle uses that set."""
-
-    terrain: str
-    x_min: float
-    x_max: float
-    y_min: float
-    y_max: float
-
-    def contains(self, x: float, y: float) -> bool:
-        return self.x_min <= x <= self.x_max and self.y_min <= y <= self.y_max
 
 
 def check_rates(control_rate_hz: float, sim_rate_hz: float) -> None:
