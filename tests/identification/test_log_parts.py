@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from gerona.errors import ConfigError, LogError
+from gerona.identification.icr_objective import DriveSamples
 from gerona.identification.identify import MIN_WINDOWS, identify_icr
 from gerona.identification.logs import read_log
 from gerona.identification.mapping import load_mapping, mapping_overrides
@@ -158,9 +159,9 @@ def test_prediction_of_a_steady_turn_is_the_model_circle() -> None:
     cx = 1.0 - (vx * math.sin(0.3) + vy * math.cos(0.3)) / w
     cy = 2.0 + (vx * math.cos(0.3) - vy * math.sin(0.3)) / w
     np.testing.assert_allclose(np.hypot(x - cx, y - cy), r, rtol=1e-4)
-    ho = holdout_report(ICR, t, x, y, yaw, vl, vr)
+    ho = holdout_report(ICR, DriveSamples(t, x, y, yaw, vl, vr))
     assert ho.to_dict()["max_position_m"] < 1e-12
-    wrong = holdout_report(ICRParams(0.05, 0.42, -0.38, 0.97, 0.99), t, x, y, yaw, vl, vr)
+    wrong = holdout_report(ICRParams(0.05, 0.42, -0.38, 0.97, 0.99), DriveSamples(t, x, y, yaw, vl, vr))
     assert wrong.to_dict()["max_position_m"] > 0.05
 
 

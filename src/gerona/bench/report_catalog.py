@@ -66,6 +66,44 @@ _RMP_CLAMP = (
     "evidently used a larger limit, not reported (gerona's SLP comes close to the thesis there)"
 )
 
+#: Table 4.1's figures of the original laws (the rows of gerona's defaults are compared with them too)
+_T41_FIGURES: dict[str, dict[str, Any]] = {
+    "SLP": {"mean_speed_mps": 1.55, "max_speed_mps": 2.25, "mean_abs_error_m": 0.56, "max_error_m": 1.83},
+    "PBR": {"mean_speed_mps": 1.94, "max_speed_mps": 2.29, "mean_abs_error_m": 0.83, "max_error_m": 3.61},
+}
+
+
+def _t41(row_id: str, what: str, config: str, reasons: dict[str, str]) -> Experiment:
+    """A row of Table 4.1 (the grass field at 2 m/s) of ``config``, against the figures of its law."""
+    figures = _T41_FIGURES[config.split()[0]]
+    return Experiment(row_id, "Table 4.1", f"grass field, {what}", "summit_grass_field", config, 2.0, figures,
+                      "Table 4.1", reasons=reasons)  # fmt: skip
+
+
+def _t42(icr_set: str, v_mps: float, v_max_mps: float, e_m: float, e_max_m: float) -> Experiment:
+    """A row of Table 4.2: HBZ on the vinyl lemniscate at 2 m/s with the controller's ICR set ``icr_set``;
+    the thesis's mean and top speed, mean and largest error."""
+    figures = {"mean_speed_mps": v_mps, "max_speed_mps": v_max_mps,
+               "mean_abs_error_m": e_m, "max_error_m": e_max_m}  # fmt: skip
+    return Experiment(f"t42_{icr_set}", "Table 4.2", f"vinyl lemniscate, HBZ with the {icr_set} set",
+                      "summit_vinyl_lemniscate", "HBZ", 2.0, figures, "Table 4.2",
+                      changes={"robot": {"controller_icr": icr_set}}, reasons={"*": _POSE})  # fmt: skip
+
+
+#: §4.9.2's figures of the original laws on the RMP 440's oval (gerona's rows are compared with them too)
+_RMP_OVAL_FIGURES: dict[str, dict[str, Any]] = {
+    "SLP": {"mean_speed_mps": 1.53, "mean_abs_error_m": 0.384, "max_error_m": 1.3},
+    "PBR": {"mean_speed_mps": 1.98, "mean_abs_error_m": 0.394, "max_error_m": 1.29},
+}
+
+
+def _rmp_oval(row_id: str, what: str, config: str, reasons: dict[str, str] | None = None) -> Experiment:
+    """A row of §4.9.2 (the RMP 440's grass/dirt oval, v_n chosen: 2 m/s) of ``config``."""
+    return Experiment(row_id, "§4.9.2 grass/dirt oval", f"RMP 440 oval, {what}, v_n chosen",
+                      "rmp440_grass_dirt_oval", config, 2.0, _RMP_OVAL_FIGURES[config.split()[0]],
+                      "§4.9.2, Fig. 4.18", reasons=reasons or {})  # fmt: skip
+
+
 EXPERIMENTS: tuple[Experiment, ...] = (
     # -- Table 4.1: the grass field -------------------------------------------------------------------------
     Experiment(
@@ -79,90 +117,20 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         "Table 4.1",
         reasons={"max_error_m": _CORNERS},
     ),
-    Experiment(
-        "t41_slp",
-        "Table 4.1",
-        "grass field, SLP (original defaults)",
-        "summit_grass_field",
-        "SLP",
-        2.0,
-        {"mean_speed_mps": 1.55, "max_speed_mps": 2.25, "mean_abs_error_m": 0.56, "max_error_m": 1.83},
-        "Table 4.1",
-        reasons={"*": _CLAMP, "max_speed_mps": "the simulated base never exceeds v_n"},
-    ),
-    Experiment(
-        "t41_pbr",
-        "Table 4.1",
-        "grass field, PBR (original law, defaults)",
-        "summit_grass_field",
-        "PBR",
-        2.0,
-        {"mean_speed_mps": 1.94, "max_speed_mps": 2.29, "mean_abs_error_m": 0.83, "max_error_m": 3.61},
-        "Table 4.1",
-        reasons={
-            "*": _CLAMP + "; the original law has no curvature feed-forward",
-            "mean_speed_mps": "the printed offset puts M on the left track, which drives at v_n",
-        },
-    ),
-    Experiment(
-        "t41_slp_g",
-        "Table 4.1",
-        "grass field, SLP (gerona's defaults)",
-        "summit_grass_field",
-        "SLP (gerona)",
-        2.0,
-        {"mean_speed_mps": 1.55, "max_speed_mps": 2.25, "mean_abs_error_m": 0.56, "max_error_m": 1.83},
-        "Table 4.1",
-        reasons={"*": "gerona's SLP turns up to the robot's 3 rad/s: no oscillation"},
-    ),
-    Experiment(
-        "t41_pbr_g",
-        "Table 4.1",
-        "grass field, PBR (gerona's defaults)",
-        "summit_grass_field",
-        "PBR (gerona)",
-        2.0,
-        {"mean_speed_mps": 1.94, "max_speed_mps": 2.29, "mean_abs_error_m": 0.83, "max_error_m": 3.61},
-        "Table 4.1",
-        reasons={"*": "gerona's PBR: 3 rad/s, curvature feed-forward, tread-speed output (REC): stable"},
-    ),
+    _t41("t41_slp", "SLP (original defaults)", "SLP",
+         {"*": _CLAMP, "max_speed_mps": "the simulated base never exceeds v_n"}),
+    _t41("t41_pbr", "PBR (original law, defaults)", "PBR", {
+        "*": _CLAMP + "; the original law has no curvature feed-forward",
+        "mean_speed_mps": "the printed offset puts M on the left track, which drives at v_n",
+    }),
+    _t41("t41_slp_g", "SLP (gerona's defaults)", "SLP (gerona)",
+         {"*": "gerona's SLP turns up to the robot's 3 rad/s: no oscillation"}),
+    _t41("t41_pbr_g", "PBR (gerona's defaults)", "PBR (gerona)",
+         {"*": "gerona's PBR: 3 rad/s, curvature feed-forward, tread-speed output (REC): stable"}),
     # -- Table 4.2: HBZ on vinyl with three ICR sets ---------------------------------------------------------
-    Experiment(
-        "t42_grass",
-        "Table 4.2",
-        "vinyl lemniscate, HBZ with the grass set",
-        "summit_vinyl_lemniscate",
-        "HBZ",
-        2.0,
-        {"mean_speed_mps": 1.45, "max_speed_mps": 1.96, "mean_abs_error_m": 0.049, "max_error_m": 0.448},
-        "Table 4.2",
-        changes={"robot": {"controller_icr": "grass"}},
-        reasons={"*": _POSE},
-    ),
-    Experiment(
-        "t42_vinyl",
-        "Table 4.2",
-        "vinyl lemniscate, HBZ with the vinyl set",
-        "summit_vinyl_lemniscate",
-        "HBZ",
-        2.0,
-        {"mean_speed_mps": 1.34, "max_speed_mps": 1.74, "mean_abs_error_m": 0.045, "max_error_m": 0.156},
-        "Table 4.2",
-        changes={"robot": {"controller_icr": "vinyl"}},
-        reasons={"*": _POSE},
-    ),
-    Experiment(
-        "t42_macadam",
-        "Table 4.2",
-        "vinyl lemniscate, HBZ with the macadam set",
-        "summit_vinyl_lemniscate",
-        "HBZ",
-        2.0,
-        {"mean_speed_mps": 1.41, "max_speed_mps": 1.92, "mean_abs_error_m": 0.046, "max_error_m": 0.342},
-        "Table 4.2",
-        changes={"robot": {"controller_icr": "macadam"}},
-        reasons={"*": _POSE},
-    ),
+    _t42("grass", 1.45, 1.96, 0.049, 0.448),
+    _t42("vinyl", 1.34, 1.74, 0.045, 0.156),
+    _t42("macadam", 1.41, 1.92, 0.046, 0.342),
     # -- §4.9.1 vinyl and macadam at higher speeds ----------------------------------------------------------
     Experiment(
         "vinyl_hbz_25",
@@ -176,27 +144,11 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         reasons={"*": _POSE},
         quick=False,
     ),
-    Experiment(
-        "vinyl_slp_15",
-        "§4.9.1 vinyl",
-        "vinyl lemniscate, SLP (original)",
-        "summit_vinyl_lemniscate",
-        "SLP",
-        1.5,
-        {"max_error_m": (">", 1.0)},
-        "§4.9.1, Fig. 4.12",
-        quick=False,
-    ),
-    Experiment(
-        "vinyl_pbr_15",
-        "§4.9.1 vinyl",
-        "vinyl lemniscate, PBR (original)",
-        "summit_vinyl_lemniscate",
-        "PBR",
-        1.5,
-        {"max_error_m": (">", 1.0)},
-        "§4.9.1, Fig. 4.12",
-        quick=False,
+    *(
+        Experiment(f"vinyl_{law.lower()}_15", "§4.9.1 vinyl", f"vinyl lemniscate, {law} (original)",
+                   "summit_vinyl_lemniscate", law, 1.5, {"max_error_m": (">", 1.0)}, "§4.9.1, Fig. 4.12",
+                   quick=False)
+        for law in ("SLP", "PBR")
     ),
     Experiment(
         "macadam_hbz_25",
@@ -222,51 +174,12 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         quick=False,
     ),
     # -- §4.9.2 Segway RMP 440 -------------------------------------------------------------------------------
-    Experiment(
-        "rmp_oval_slp",
-        "§4.9.2 grass/dirt oval",
-        "RMP 440 oval, SLP (original), v_n chosen",
-        "rmp440_grass_dirt_oval",
-        "SLP",
-        2.0,
-        {"mean_speed_mps": 1.53, "mean_abs_error_m": 0.384, "max_error_m": 1.3},
-        "§4.9.2, Fig. 4.18",
-        reasons={"*": _RMP_CLAMP},
-    ),
-    Experiment(
-        "rmp_oval_pbr",
-        "§4.9.2 grass/dirt oval",
-        "RMP 440 oval, PBR (original), v_n chosen",
-        "rmp440_grass_dirt_oval",
-        "PBR",
-        2.0,
-        {"mean_speed_mps": 1.98, "mean_abs_error_m": 0.394, "max_error_m": 1.29},
-        "§4.9.2, Fig. 4.18",
-        reasons={"*": _RMP_CLAMP},
-    ),
-    Experiment(
-        "rmp_oval_slp_g",
-        "§4.9.2 grass/dirt oval",
-        "RMP 440 oval, SLP (gerona's defaults), v_n chosen",
-        "rmp440_grass_dirt_oval",
-        "SLP (gerona)",
-        2.0,
-        {"mean_speed_mps": 1.53, "mean_abs_error_m": 0.384, "max_error_m": 1.3},
-        "§4.9.2, Fig. 4.18",
-    ),
-    Experiment(
-        "rmp_oval_pbr_g",
-        "§4.9.2 grass/dirt oval",
-        "RMP 440 oval, PBR (gerona's defaults), v_n chosen",
-        "rmp440_grass_dirt_oval",
-        "PBR (gerona)",
-        2.0,
-        {"mean_speed_mps": 1.98, "mean_abs_error_m": 0.394, "max_error_m": 1.29},
-        "§4.9.2, Fig. 4.18",
-        reasons={
-            "*": "gerona's PBR (curvature feed-forward, tread output) is more accurate than the original"
-        },
-    ),
+    _rmp_oval("rmp_oval_slp", "SLP (original)", "SLP", {"*": _RMP_CLAMP}),
+    _rmp_oval("rmp_oval_pbr", "PBR (original)", "PBR", {"*": _RMP_CLAMP}),
+    _rmp_oval("rmp_oval_slp_g", "SLP (gerona's defaults)", "SLP (gerona)"),
+    _rmp_oval("rmp_oval_pbr_g", "PBR (gerona's defaults)", "PBR (gerona)", {
+        "*": "gerona's PBR (curvature feed-forward, tread output) is more accurate than the original"
+    }),
     Experiment(
         "rmp_oval_hbz",
         "§4.9.2 grass/dirt oval",

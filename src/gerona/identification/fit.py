@@ -117,17 +117,7 @@ def identify_log(
         popsize=popsize,
         window_mask=exc.mask,
     )
-    residuals = fit_residuals(
-        result.params,
-        fit.t,
-        fit.x,
-        fit.y,
-        fit.yaw,
-        fit.v_left,
-        fit.v_right,
-        horizon_s=horizon_s,
-        window_mask=exc.mask,
-    )
+    residuals = fit_residuals(result.params, fit.samples, horizon_s=horizon_s, window_mask=exc.mask)
     holdout = None
     if holdout_s > 0:
         held = log.slice(log.t >= t_end - 1e-9)
@@ -136,7 +126,7 @@ def identify_log(
                 f"{log.source}: the held-out final {holdout_s:g} s have a gap in a stream; hold out less "
                 "or record without gaps"
             )
-        holdout = holdout_report(result.params, held.t, held.x, held.y, held.yaw, held.v_left, held.v_right)
+        holdout = holdout_report(result.params, held.samples)
     return LogIdentification(log, fit, result, exc, residuals, holdout)
 
 

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -174,23 +174,30 @@ def body_velocities(
 
 
 # ---------------------------------------------------------------------------------- the objective
+class DriveSamples(NamedTuple):
+    """A drive's samples (N,) each: time (s), the measured pose (m, m, rad) and the track speeds (m/s)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    v_left: np.ndarray
+    v_right: np.ndarray
+
+
 class _WindowObjective:
     """The windowed pose-prediction cost of the module docstring, for a population of parameter sets."""
 
     def __init__(
         self,
-        t: np.ndarray,
-        x: np.ndarray,
-        y: np.ndarray,
-        yaw: np.ndarray,
-        v_left: np.ndarray,
-        v_right: np.ndarray,
+        samples: DriveSamples,
         *,
         horizon_s: float,
         heading_weight_m: float,
         window_step_s: float,
         window_mask: np.ndarray | None = None,
     ) -> None:
+        t, x, y, yaw, v_left, v_right = samples
         self.nfev = 0  # parameter sets evaluated
         t = t - t[0]  # keeps absolute (e.g. Unix) time stamps precise in the comparisons below
         self.dt = np.diff(t)
@@ -349,6 +356,7 @@ __all__ = [
     "MIN_SAMPLES",
     "MIN_WINDOWS",
     "PARAM_NAMES",
+    "DriveSamples",
     "body_velocities",
     "linear_icr_estimate",
 ]

@@ -43,6 +43,7 @@ from gerona.identification.icr_objective import (
     MIN_SAMPLES,
     MIN_WINDOWS,
     PARAM_NAMES,
+    DriveSamples,
     _check_bounds,
     _check_log,
     _linear,
@@ -176,25 +177,21 @@ def identify_icr(
     maxiter = _positive_int("maxiter", maxiter)
     tol = _positive("tol", tol)
     box = _check_bounds(bounds)
-    t, x, y, yaw, vl, vr = _check_log(t, x, y, yaw, v_left, v_right)
+    samples = DriveSamples(*_check_log(t, x, y, yaw, v_left, v_right))
+    t = samples.t
     mask = None
     if window_mask is not None:
         mask = np.asarray(window_mask, dtype=bool)
         if mask.shape != t.shape:
             raise ConfigError(f"window_mask: {mask.size} values for {t.size} samples")
     objective = _WindowObjective(
-        t,
-        x,
-        y,
-        yaw,
-        vl,
-        vr,
+        samples,
         horizon_s=horizon_s,
         heading_weight_m=heading_weight_m,
         window_step_s=window_step_s,
         window_mask=mask,
     )
-    linear = _linear(t, x, y, yaw, vl, vr, span_s=min(0.2, 0.5 * horizon_s))
+    linear = _linear(*samples, span_s=min(0.2, 0.5 * horizon_s))
     lin_rms = objective.rms(linear) if linear is not None else (None, None)
 
     if method == "linear":

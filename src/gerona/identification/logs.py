@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from gerona.errors import LogError
+from gerona.identification.icr_objective import DriveSamples
 from gerona.identification.mapping import TopicMapping
 
 #: File suffixes of the logs read here (a ROS 2 bag may also be a folder).
@@ -73,6 +74,11 @@ class LogData:
     @property
     def duration_s(self) -> float:
         return float(self.t[-1] - self.t[0])
+
+    @property
+    def samples(self) -> DriveSamples:
+        """Time, pose and track speeds: what the identification fits."""
+        return DriveSamples(self.t, self.x, self.y, self.yaw, self.v_left, self.v_right)
 
     def slice(self, keep: np.ndarray) -> LogData:
         """The samples where ``keep`` (a boolean mask or index array) holds."""

@@ -19,6 +19,7 @@ from gerona.identification.icr_objective import (
     CHECKPOINTS,
     DEFAULT_HEADING_WEIGHT_M,
     DEFAULT_WINDOW_STEP_S,
+    DriveSamples,
     _WindowObjective,
     body_velocities,
 )
@@ -72,16 +73,9 @@ class Holdout:
         }
 
 
-def holdout_report(
-    params: ICRParams,
-    t: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    v_left: np.ndarray,
-    v_right: np.ndarray,
-) -> Holdout:
+def holdout_report(params: ICRParams, samples: DriveSamples) -> Holdout:
     """Predict the stretch open loop from its first measured pose and compare (module docstring)."""
+    t, x, y, yaw, v_left, v_right = samples
     yaw_u = np.unwrap(yaw)
     px, py, pyaw = predict_path(params, t, v_left, v_right, (float(x[0]), float(y[0]), float(yaw_u[0])))
     e_pos = np.hypot(px - x, py - y)
@@ -90,26 +84,12 @@ def holdout_report(
 
 
 def fit_residuals(
-    params: ICRParams,
-    t: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    v_left: np.ndarray,
-    v_right: np.ndarray,
-    *,
-    horizon_s: float,
-    window_mask: np.ndarray | None = None,
+    params: ICRParams, samples: DriveSamples, *, horizon_s: float, window_mask: np.ndarray | None = None
 ) -> dict[str, float]:
     """The residuals of the fitted windows at the horizon: RMS, 95th percentile and maximum of the
     position (m) and heading (rad) error."""
     obj = _WindowObjective(
-        t - t[0],
-        x,
-        y,
-        yaw,
-        v_left,
-        v_right,
+        samples,
         horizon_s=horizon_s,
         heading_weight_m=DEFAULT_HEADING_WEIGHT_M,
         window_step_s=DEFAULT_WINDOW_STEP_S,

@@ -223,7 +223,30 @@ def _arc(
     return complex(x, y) + e0 * s, np.full(n + 1, e0.conjugate())
 
 
-class _Grid:
+class _PointIndex:
+    """A spatial index of a cloud's points: `box` gives the candidates of a query box."""
+
+    z: np.ndarray  # the points, x + iy
+    cell: float
+
+    @overload
+    def box(
+        self, x0: float, y0: float, x1: float, y1: float, *, small: Literal[False] = ...
+    ) -> np.ndarray: ...
+    @overload
+    def box(self, x0: float, y0: float, x1: float, y1: float, *, small: bool) -> Candidates: ...
+    def box(self, x0: float, y0: float, x1: float, y1: float, *, small: bool = False) -> Candidates:
+        """The points (complex) of the index that may lie in the box [x0, x1] × [y0, y1] (m).
+
+        With ``small``, up to :data:`_SCALAR_MAX` points come back as a python list (for the scalar path).
+        """
+        return self._candidates(x0, y0, x1, y1, small)
+
+    def _candidates(self, x0: float, y0: float, x1: float, y1: float, small: bool) -> Candidates:
+        raise NotImplementedError
+
+
+class _Grid(_PointIndex):
     """Uniform grid hash: points sorted by cell (row-major), so one grid row of a box is one slice."""
 
     def __init__(self, pts: np.ndarray, cell_m: float) -> None:
@@ -264,17 +287,8 @@ class _Grid:
             self._sat = sat
         return int(sat[j1 + 1, i1 + 1] - sat[j0, i1 + 1] - sat[j1 + 1, i0] + sat[j0, i0])
 
-    @overload
-    def box(
-        self, x0: float, y0: float, x1: float, y1: float, *, small: Literal[False] = ...
-    ) -> np.ndarray: ...
-    @overload
-    def box(self, x0: float, y0: float, x1: float, y1: float, *, small: bool) -> Candidates: ...
-    def box(self, x0: float, y0: float, x1: float, y1: float, *, small: bool = False) -> Candidates:
-        """The points (complex) of every cell that meets the box [x0, x1] × [y0, y1] (m).
-
-        With ``small``, up to :data:`_SCALAR_MAX` points come back as a python list (for the scalar path).
-        """
+    def _candidates(self, x0: float, y0: float, x1: float, y1: float, small: bool) -> Candidates:
+        """The points of every cell that meets the box."""
         cells = self._cells(x0, y0, x1, y1)
         if cells is None:
             return [] if small else self.z[:0]
@@ -300,7 +314,7 @@ class _Grid:
         )
 
 
-class _KDTree:
+class _KDTree(_PointIndex):
     """``scipy.spatial.cKDTree``; a box query asks for the disc around the box."""
 
     cell = DEFAULT_CELL_M
@@ -309,13 +323,7 @@ class _KDTree:
         self.z = pts[:, 0] + 1j * pts[:, 1]
         self.tree = cKDTree(pts)
 
-    @overload
-    def box(
-        self, x0: float, y0: float, x1: float, y1: float, *, small: Literal[False] = ...
-    ) -> np.ndarray: ...
-    @overload
-    def box(self, x0: float, y0: float, x1: float, y1: float, *, small: bool) -> Candidates: ...
-    def box(self, x0: float, y0: float, x1: float, y1: float, *, small: bool = False) -> Candidates:
+    def _candidates(self, x0: float, y0: float, x1: float, y1: float, small: bool) -> Candidates:
         r = 0.5 * math.hypot(x1 - x0, y1 - y0)
         idx = self.tree.query_ball_point((0.5 * (x0 + x1), 0.5 * (y0 + y1)), r, return_sorted=False)
         if small and len(idx) <= _SCALAR_MAX:
