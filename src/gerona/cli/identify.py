@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NamedTuple
 
 import numpy as np
 import typer
@@ -114,6 +114,20 @@ def _true_icr(meta: dict[str, Any], source: str) -> dict[str, float] | None:
     return dict(zip(PARAM_NAMES, (float(v) for v in values), strict=True))
 
 
+class FitOptions(NamedTuple):
+    """The search's options of ``gerona identify``: seed, horizon (s; None: the default), generations,
+    population size multiplier and method."""
+
+    seed: int
+    horizon: float | None
+    maxiter: int
+    popsize: int
+    method: str
+
+
+_BOTH = "give either a LOG file or --simulate, not both (save the simulated log with --out)"
+
+
 def identify_command(
     log: Path | None,
     *,
@@ -146,98 +160,98 @@ def identify_command(
     log with ``simulate``, else a robot description file the set is written into under ``terrain``.
     Bad input exits with status 2 and a one-line reason.
     """
+    from gerona.cli.identify_ros import identify_ros_log
     from gerona.identification.logs import is_log_path
 
-    drive = simulate and out is not None and out.suffix.lower() in (".bag", ".mcap")
-    if drive:  # a MuJoCo drive recorded as a lab's ROS log, then identified from it
-        assert out is not None
-        if log is not None:
-            fail("give either a LOG file or --simulate, not both (save the simulated log with --out)")
-        given = [n for n, v in (("--topics", topics), ("--duration", duration)) if v is not None]
-        given += ["the topic options"] if topic_options else []
-        given += ["--pose"] if pose != "obs" else []
-        given += ["--encoder-noise"] if encoder_noise != 0.0 else []
-        if given:
-            fail(
-                f"{', '.join(given)}: not with --simulate --out {out.suffix} (the MuJoCo drive has its own "
-                "plan, topics and sensor noise)"
-            )
-        _identify_ros_log(
-            out,
-            as_json=as_json,
-            seed=seed,
-            horizon=horizon,
-            maxiter=maxiter,
-            popsize=popsize,
-            method=method,
-            terrain=None,
-            out=None,
-            topics=None,
-            topic_options={},
-            holdout_s=holdout_s,
-            plot=plot,
-            record=(robot, terrain if terrain is not None else "macadam"),
-        )
+    fit = FitOptions(seed, horizon, maxiter, popsize, method)
+    ros_files = {"holdout_s": holdout_s, "plot": plot}
+    if simulate and out is not None and out.suffix.lower() in (".bag", ".mcap"):
+        # a MuJoCo drive recorded as a lab's ROS log, then identified from it
+        _check_drive(log, out, topics, duration, topic_options, pose, encoder_noise)
+        record = (robot, terrain if terrain is not None else "macadam")
+        identify_ros_log(out, fit, as_json=as_json, terrain=None, out=None, topics=None, topic_options={},
+                         record=record, **ros_files)  # fmt: skip
         return
-    ros = log is not None and is_log_path(log)
-    if ros:
-        assert log is not None
-        if simulate:
-            fail("give either a LOG file or --simulate, not both (save the simulated log with --out)")
-        if pose != "obs":
-            fail("--pose selects the columns of a CSV/npz log; for a ROS log give --pose-topic (or --topics)")
-        if encoder_noise != 0.0:
-            fail("--encoder-noise applies to CSV/npz logs (a ROS log has its encoders' own noise)")
-        _identify_ros_log(
-            log,
-            as_json=as_json,
-            seed=seed,
-            horizon=horizon,
-            maxiter=maxiter,
-            popsize=popsize,
-            method=method,
-            terrain=terrain,
-            out=out,
-            topics=topics,
-            topic_options=topic_options or {},
-            holdout_s=holdout_s,
-            plot=plot,
-        )
+    if log is not None and is_log_path(log):
+        _check_ros_log(simulate, pose, encoder_noise)
+        identify_ros_log(log, fit, as_json=as_json, terrain=terrain, out=out, topics=topics,
+                         topic_options=topic_options or {}, **ros_files)  # fmt: skip
         return
     ros_options = (("--topics", topics), ("--holdout-s", holdout_s), ("--plot", plot))
+    _check_trajectory(log, simulate, out, terrain, fit, encoder_noise, ros_options, topic_options)
+    summary = _identify_trajectory(log, fit, pose, encoder_noise, simulate, robot, terrain, duration, out)
+    if as_json:
+        print_json(summary)
+    else:
+        print_identification(summary)
+
+
+def _check_drive(
+    log: Path | None, out: Path, topics: Path | None, duration: float | None,
+    topic_options: dict[str, Any] | None, pose: str, encoder_noise: float,
+) -> None:  # fmt: skip
+    """The options a MuJoCo drive (``--simulate --out LOG.bag|.mcap``) refuses."""
+    if log is not None:
+        fail(_BOTH)
+    given = [n for n, v in (("--topics", topics), ("--duration", duration)) if v is not None]
+    given += ["the topic options"] if topic_options else []
+    given += ["--pose"] if pose != "obs" else []
+    given += ["--encoder-noise"] if encoder_noise != 0.0 else []
+    if given:
+        fail(
+            f"{', '.join(given)}: not with --simulate --out {out.suffix} (the MuJoCo drive has its own "
+            "plan, topics and sensor noise)"
+        )
+
+
+def _check_ros_log(simulate: bool, pose: str, encoder_noise: float) -> None:
+    """The options of a CSV/npz log that a ROS log refuses."""
+    if simulate:
+        fail(_BOTH)
+    if pose != "obs":
+        fail("--pose selects the columns of a CSV/npz log; for a ROS log give --pose-topic (or --topics)")
+    if encoder_noise != 0.0:
+        fail("--encoder-noise applies to CSV/npz logs (a ROS log has its encoders' own noise)")
+
+
+def _check_trajectory(
+    log: Path | None, simulate: bool, out: Path | None, terrain: str | None, fit: FitOptions,
+    encoder_noise: float, ros_options: tuple[tuple[str, Any], ...], topic_options: dict[str, Any] | None,
+) -> None:  # fmt: skip
+    """The options of a CSV/npz log (or a simulated excitation run), in the order they are reported."""
     ros_only = [n for n, v in ros_options if v is not None]
     if topic_options:
         ros_only.append("the topic options")
     if ros_only:
         fail(f"{', '.join(ros_only)}: for ROS logs (.bag, .mcap, .db3 or a bag folder), not CSV/npz logs")
-    from gerona.identification.identify import (
-        DEFAULT_HORIZON_S,
-        PARAM_NAMES,
-        excitation_metadata,
-        identify_icr,
-        record_excitation,
-    )
-    from gerona.io.trajectory import SUFFIXES, read_trajectory, save_trajectory
-
     if simulate and log is not None:
-        fail("give either a LOG file or --simulate, not both (save the simulated log with --out)")
+        fail(_BOTH)
     if not simulate and log is None:
         fail("give a LOG file (CSV or npz trajectory), or --simulate to record an excitation run first")
     if out is not None and not simulate and terrain is None:
         raise ConfigError("--out: give --terrain NAME, the terrain the identified set is written under")
-    if seed < 0:
-        raise ConfigError(f"--seed: must be >= 0, got {seed}")
+    if fit.seed < 0:
+        raise ConfigError(f"--seed: must be >= 0, got {fit.seed}")
     if not (math.isfinite(encoder_noise) and encoder_noise >= 0.0):
         raise ConfigError(f"--encoder-noise: must be >= 0 m/s, got {encoder_noise}")
+
+
+def _identify_trajectory(
+    log: Path | None, fit: FitOptions, pose: str, encoder_noise: float, simulate: bool, robot: str,
+    terrain: str | None, duration: float | None, out: Path | None,
+) -> dict[str, Any]:  # fmt: skip
+    """Identify a CSV/npz log, or a simulated excitation run (saved to ``out``); the summary."""
+    from gerona.identification.identify import excitation_metadata, record_excitation
+    from gerona.io.trajectory import SUFFIXES, read_trajectory, save_trajectory
+
     sim_terrain = terrain if terrain is not None else "macadam"
     with Outputs() as outs:
         out_tmp = outs.file("--out", out, SUFFIXES if simulate else ROBOT_SUFFIXES)
         if log is None:
             with lazy_progress(f"excitation run ({robot}, {sim_terrain})") as progress:
-                traj = record_excitation(
-                    robot, sim_terrain, seed, 60.0 if duration is None else duration, True, progress=progress
-                )
-            meta = excitation_metadata(robot, sim_terrain, seed, True)
+                traj = record_excitation(robot, sim_terrain, fit.seed, 60.0 if duration is None else duration,
+                                         True, progress=progress)  # fmt: skip
+            meta = excitation_metadata(robot, sim_terrain, fit.seed, True)
             source = str(out) if out is not None else "(simulated)"
             if out_tmp is not None:
                 save_trajectory(traj, out_tmp, metadata=meta)
@@ -247,44 +261,44 @@ def identify_command(
             source = str(log)
         cols = _pose_columns(traj, pose, source)
         true = _true_icr(meta, source)
-        v_left, v_right = traj["wheel_left"], traj["wheel_right"]
-        if encoder_noise > 0.0:
-            rng = np.random.default_rng(np.random.SeedSequence([seed, 0xE1C]))
-            v_left = v_left + encoder_noise * rng.standard_normal(v_left.size)
-            v_right = v_right + encoder_noise * rng.standard_normal(v_right.size)
-        result = identify_icr(
-            traj["t"],
-            traj[cols[0]],
-            traj[cols[1]],
-            traj[cols[2]],
-            v_left,
-            v_right,
-            seed=seed,
-            method=method,
-            horizon_s=DEFAULT_HORIZON_S if horizon is None else horizon,
-            maxiter=maxiter,
-            popsize=popsize,
-        )
+        result = _fit_trajectory(traj, cols, fit, encoder_noise)
         if log is not None and out_tmp is not None:
             assert out is not None and terrain is not None
             _write_robot_file(out, out_tmp, terrain, result, log)
         files = outs.commit()  # the simulated log is kept only when the identification ran
     summary: dict[str, Any] = {"log": source, "pose": pose, "pose_columns": list(cols), **result.to_dict()}
-    summary["terrain"] = terrain
-    summary["files"] = [str(f) for f in files]
-    summary["true_icr"] = true
-    summary["relative_error"] = (
-        {n: (summary[n] - true[n]) / abs(true[n]) if true[n] != 0.0 else None for n in PARAM_NAMES}
-        if true is not None
-        else None
-    )
-    summary["encoder_noise_mps"] = encoder_noise
-    summary["metadata"] = meta
-    summary = {k: summary.get(k) for k in IDENTIFY_KEYS}
-    if as_json:
-        print_json(summary)
-    else:
-        _print_table(summary)
+    summary.update(terrain=terrain, files=[str(f) for f in files], true_icr=true)
+    summary["relative_error"] = _relative_errors(summary, true)
+    summary.update(encoder_noise_mps=encoder_noise, metadata=meta)
+    return {k: summary.get(k) for k in IDENTIFY_KEYS}
+
+
+def _fit_trajectory(traj: dict[str, np.ndarray], cols: tuple[str, str, str], fit: FitOptions,
+                    encoder_noise: float) -> Any:  # fmt: skip
+    """`identify_icr` of the log's pose columns ``cols`` and its track speeds (with seeded noise)."""
+    from gerona.identification.identify import DEFAULT_HORIZON_S, identify_icr
+
+    v_left, v_right = traj["wheel_left"], traj["wheel_right"]
+    if encoder_noise > 0.0:
+        rng = np.random.default_rng(np.random.SeedSequence([fit.seed, 0xE1C]))
+        v_left = v_left + encoder_noise * rng.standard_normal(v_left.size)
+        v_right = v_right + encoder_noise * rng.standard_normal(v_right.size)
+    return identify_icr(
+        traj["t"], traj[cols[0]], traj[cols[1]], traj[cols[2]], v_left, v_right,
+        seed=fit.seed, method=fit.method, horizon_s=DEFAULT_HORIZON_S if fit.horizon is None else fit.horizon,
+        maxiter=fit.maxiter, popsize=fit.popsize,
+    )  # fmt: skip
+
+
+def _relative_errors(
+    summary: dict[str, Any], true: dict[str, float] | None
+) -> dict[str, float | None] | None:
+    """The identified set's error relative to the true one (None without it; None for a true 0)."""
+    from gerona.identification.identify import PARAM_NAMES
+
+    if true is None:
+        return None
+    return {n: (summary[n] - true[n]) / abs(true[n]) if true[n] != 0.0 else None for n in PARAM_NAMES}
 
 
 def _write_robot_file(out: Path, staging: Path, terrain: str, result: Any, log: Path) -> None:
@@ -307,115 +321,8 @@ def _write_robot_file(out: Path, staging: Path, terrain: str, result: Any, log: 
     write_icr_terrain(out, terrain, result.params, provenance, staging=staging)
 
 
-def _identify_ros_log(
-    log: Path,
-    *,
-    as_json: bool,
-    seed: int,
-    horizon: float | None,
-    maxiter: int,
-    popsize: int,
-    method: str,
-    terrain: str | None,
-    out: Path | None,
-    topics: Path | None,
-    topic_options: dict[str, Any],
-    holdout_s: float | None,
-    plot: Path | None,
-    record: tuple[str, str] | None = None,
-) -> None:
-    """``gerona identify`` of a ROS log (see :func:`identify_command`); with ``record`` = (robot,
-    terrain), the log is first recorded from MuJoCo into ``log`` (`gerona.identification.synthetic`)."""
-    from gerona.identification.fit import DEFAULT_HOLDOUT_S, identify_log
-    from gerona.identification.identify import DEFAULT_HORIZON_S
-    from gerona.identification.logs import read_log
-    from gerona.identification.mapping import load_mapping
-    from gerona.identification.robot_file import write_icr_terrain
-    from gerona.io.atomic import safe_stem
-
-    if seed < 0:
-        raise ConfigError(f"--seed: must be >= 0, got {seed}")
-    if out is not None and terrain is None:
-        raise ConfigError("--out: give --terrain NAME, the terrain the identified set is written under")
-    figure = f"{safe_stem(log.stem)}_identify.png"
-    with Outputs() as outs:
-        out_tmp = outs.file("--out", out, ROBOT_SUFFIXES)
-        plot_file = plot is not None and plot.suffix.lower() == ".png"
-        plot_tmp = outs.file("--plot", plot, (".png",)) if plot_file else None
-        folder = None if plot_file else outs.folder("--plot", plot, names=(figure,))
-        if record is not None:
-            from gerona.identification.synthetic import drive_mapping, record_drive, write_log
-
-            log_tmp = outs.file("--out", log, (".bag", ".mcap"))
-            assert log_tmp is not None
-            with lazy_progress(f"MuJoCo drive ({record[0]}, {record[1]})"):
-                drive = record_drive(record[0], record[1], seed=seed)
-            mapping = drive_mapping(drive)
-            data = read_log(write_log(drive, log_tmp), mapping, name=str(log))
-        else:
-            mapping = load_mapping(topics, topic_options)
-            data = read_log(log, mapping)
-        ident = identify_log(
-            data,
-            holdout_s=DEFAULT_HOLDOUT_S if holdout_s is None else holdout_s,
-            horizon_s=DEFAULT_HORIZON_S if horizon is None else horizon,
-            seed=seed,
-            method=method,
-            maxiter=maxiter,
-            popsize=popsize,
-        )
-        if out_tmp is not None:
-            assert out is not None and terrain is not None
-            write_icr_terrain(out, terrain, ident.result.params, ident.provenance(), staging=out_tmp)
-        if plot_tmp is not None or folder is not None:
-            from gerona.viz.identify_plot import plot_identification
-
-            if plot_tmp is not None:
-                plot_identification(ident, plot_tmp)
-            elif folder is not None:
-                folder.written([plot_identification(ident, folder.dir / figure)])
-        files = outs.commit()
-    summary: dict[str, Any] = {"log": str(log), "pose": data.pose_type, "pose_columns": [mapping.pose.topic]}
-    summary.update(ident.result.to_dict())
-    summary.update(ident.to_dict())
-    summary.update(
-        true_icr=None,
-        relative_error=None,
-        encoder_noise_mps=0.0,
-        metadata={},
-        terrain=terrain,
-        files=[str(f) for f in files],
-    )
-    summary = {k: summary.get(k) for k in IDENTIFY_KEYS}
-    if as_json:
-        print_json(summary)
-        return
-    _print_table(summary)
-    _print_quality(summary)
-
-
-def _print_quality(summary: dict[str, Any]) -> None:
-    ex, res, ho = summary["excitation"], summary["residuals"], summary["holdout"]
-    print_out(
-        f"excitation: {ex['exciting_s']:.1f} s of turning windows ({ex['left_turn_s']:.1f} s left, "
-        f"{ex['right_turn_s']:.1f} s right; radii {', '.join(ex['radius_bins_m'])}; speeds "
-        f"{', '.join(ex['speed_bins_mps'])}); {ex['still_s']:.1f} s still and {ex['straight_s']:.1f} s "
-        "straight left out"
-    )
-    print_out(
-        f"fit residuals after {res['horizon_s']:g} s: {res['rms_position_m'] * 100:.2f} cm RMS, "
-        f"{res['max_position_m'] * 100:.2f} cm max; {math.degrees(res['rms_heading_rad']):.2f}° RMS, "
-        f"{math.degrees(res['max_heading_rad']):.2f}° max"
-    )
-    if ho is not None:
-        print_out(
-            f"held-out final {ho['duration_s']:.1f} s ({ho['distance_m']:.2f} m, turned "
-            f"{math.degrees(ho['turned_rad']):.0f}°), predicted open loop: max error "
-            f"{ho['max_position_m'] * 100:.2f} cm, {ho['max_heading_rad']:.4f} rad"
-        )
-
-
-def _print_table(summary: dict[str, Any]) -> None:
+def print_identification(summary: dict[str, Any]) -> None:
+    """The identified set as a table and its fit as lines of text (not with ``--json``)."""
     from gerona.identification.identify import PARAM_NAMES
 
     units = {"x_icr": "m", "y_icr_l": "m", "y_icr_r": "m", "alpha_l": "", "alpha_r": ""}
@@ -452,78 +359,107 @@ def _print_table(summary: dict[str, Any]) -> None:
     )
 
 
-def identify(
-    log: Annotated[
-        Path | None,
-        typer.Argument(
-            help="A log: CSV/npz trajectory (t, pose, wheel_left/right), or a ROS 1 .bag, ROS 2 bag (folder, "
-            ".db3) or .mcap read with --topics / the topic options."
-        ),
-    ] = None,
-    as_json: Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")] = False,
-    pose: Annotated[
-        str, typer.Option(help="Pose columns: obs (the pose source, obs_*) or true (ground truth x, y, yaw).")
-    ] = "obs",
-    seed: Annotated[int, typer.Option(help="Seed of the search, the encoder noise and --simulate.")] = 0,
-    horizon: Annotated[
-        float | None, typer.Option(help="Prediction horizon of each window in s (default 1).")
-    ] = None,
-    maxiter: Annotated[int, typer.Option(help="Maximum generations of differential evolution.")] = 200,
-    popsize: Annotated[int, typer.Option(help="Population size multiplier (× 5 parameters).")] = 10,
-    method: Annotated[str, typer.Option(help="differential_evolution or linear (least squares only).")] = (
-        "differential_evolution"
+# the options of `gerona identify`
+_LogOpt = Annotated[
+    Path | None,
+    typer.Argument(
+        help="A log: CSV/npz trajectory (t, pose, wheel_left/right), or a ROS 1 .bag, ROS 2 bag (folder, "
+        ".db3) or .mcap read with --topics / the topic options."
     ),
-    encoder_noise: Annotated[
-        float, typer.Option(help="Std (m/s) of seeded noise added to the logged track speeds.")
-    ] = 0.0,
-    simulate: Annotated[
-        bool, typer.Option("--simulate", help="Record a noisy excitation run first (instead of LOG).")
-    ] = False,
-    robot: Annotated[str, typer.Option(help="Robot preset of --simulate.")] = "summit_xl",
-    terrain: Annotated[
-        str | None,
-        typer.Option(
-            help="Terrain of --simulate (its true ICR set; default macadam), or the name the identified set "
-            "is written under with --out ROBOT.yaml."
-        ),
-    ] = None,
-    duration: Annotated[
-        float | None, typer.Option(help="Simulated time of --simulate in s (default 60).")
-    ] = None,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            help="With --simulate: save its log (.csv/.npz; .bag/.mcap: a MuJoCo drive as a ROS log); with a "
-            "LOG: the robot file to write (.yaml)."
-        ),
-    ] = None,
-    topics: Annotated[
-        Path | None, typer.Option(help="Topic mapping of a ROS log (YAML: pose, joints or wheels, rate_hz).")
-    ] = None,
-    pose_topic: Annotated[str | None, typer.Option(help="ROS log: the pose topic.")] = None,
-    pose_type: Annotated[
-        str | None, typer.Option(help="ROS log: odom, pose or tf (default: from the topic's type).")
-    ] = None,
-    pose_frames: Annotated[str | None, typer.Option(help="ROS log, pose type tf: PARENT,CHILD.")] = None,
-    joint_topic: Annotated[str | None, typer.Option(help="ROS log: the JointState topic.")] = None,
-    left_joints: Annotated[
-        str | None, typer.Option(help="ROS log: left wheel joints, comma-separated.")
-    ] = None,
-    right_joints: Annotated[
-        str | None, typer.Option(help="ROS log: right wheel joints, comma-separated.")
-    ] = None,
-    wheel_radius: Annotated[float | None, typer.Option(help="ROS log: wheel radius in m.")] = None,
-    left_topic: Annotated[str | None, typer.Option(help="ROS log: left wheel-velocity topic.")] = None,
-    right_topic: Annotated[str | None, typer.Option(help="ROS log: right wheel-velocity topic.")] = None,
-    wheel_unit: Annotated[str | None, typer.Option(help="ROS log: wheel topics in mps or radps.")] = None,
-    rate: Annotated[float | None, typer.Option(help="ROS log: resampling rate in Hz (default 50).")] = None,
-    holdout_s: Annotated[
-        float | None, typer.Option(help="ROS log: seconds at the end held out of the fit (default 5).")
-    ] = None,
-    plot: Annotated[
-        Path | None,
-        typer.Option(help="ROS log: a PNG (or a folder) of the predicted vs measured held-out path."),
-    ] = None,
+]
+_AsJsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
+_PoseOpt = Annotated[
+    str, typer.Option(help="Pose columns: obs (the pose source, obs_*) or true (ground truth x, y, yaw).")
+]
+_SeedOpt = Annotated[int, typer.Option(help="Seed of the search, the encoder noise and --simulate.")]
+_HorizonOpt = Annotated[
+    float | None, typer.Option(help="Prediction horizon of each window in s (default 1).")
+]
+_MaxiterOpt = Annotated[int, typer.Option(help="Maximum generations of differential evolution.")]
+_PopsizeOpt = Annotated[int, typer.Option(help="Population size multiplier (× 5 parameters).")]
+_MethodOpt = Annotated[str, typer.Option(help="differential_evolution or linear (least squares only).")]
+_EncoderNoiseOpt = Annotated[
+    float, typer.Option(help="Std (m/s) of seeded noise added to the logged track speeds.")
+]
+_SimulateOpt = Annotated[
+    bool, typer.Option("--simulate", help="Record a noisy excitation run first (instead of LOG).")
+]
+_RobotOpt = Annotated[str, typer.Option(help="Robot preset of --simulate.")]
+_TerrainOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="Terrain of --simulate (its true ICR set; default macadam), or the name the identified set "
+        "is written under with --out ROBOT.yaml."
+    ),
+]
+_DurationOpt = Annotated[
+    float | None, typer.Option(help="Simulated time of --simulate in s (default 60).")
+]
+_OutOpt = Annotated[
+    Path | None,
+    typer.Option(
+        help="With --simulate: save its log (.csv/.npz; .bag/.mcap: a MuJoCo drive as a ROS log); with a "
+        "LOG: the robot file to write (.yaml)."
+    ),
+]
+_TopicsOpt = Annotated[
+    Path | None, typer.Option(help="Topic mapping of a ROS log (YAML: pose, joints or wheels, rate_hz).")
+]
+_PoseTopicOpt = Annotated[str | None, typer.Option(help="ROS log: the pose topic.")]
+_PoseTypeOpt = Annotated[
+    str | None, typer.Option(help="ROS log: odom, pose or tf (default: from the topic's type).")
+]
+_PoseFramesOpt = Annotated[str | None, typer.Option(help="ROS log, pose type tf: PARENT,CHILD.")]
+_JointTopicOpt = Annotated[str | None, typer.Option(help="ROS log: the JointState topic.")]
+_LeftJointsOpt = Annotated[
+    str | None, typer.Option(help="ROS log: left wheel joints, comma-separated.")
+]
+_RightJointsOpt = Annotated[
+    str | None, typer.Option(help="ROS log: right wheel joints, comma-separated.")
+]
+_WheelRadiusOpt = Annotated[float | None, typer.Option(help="ROS log: wheel radius in m.")]
+_LeftTopicOpt = Annotated[str | None, typer.Option(help="ROS log: left wheel-velocity topic.")]
+_RightTopicOpt = Annotated[str | None, typer.Option(help="ROS log: right wheel-velocity topic.")]
+_WheelUnitOpt = Annotated[str | None, typer.Option(help="ROS log: wheel topics in mps or radps.")]
+_RateOpt = Annotated[float | None, typer.Option(help="ROS log: resampling rate in Hz (default 50).")]
+_HoldoutSOpt = Annotated[
+    float | None, typer.Option(help="ROS log: seconds at the end held out of the fit (default 5).")
+]
+_PlotOpt = Annotated[
+    Path | None,
+    typer.Option(help="ROS log: a PNG (or a folder) of the predicted vs measured held-out path."),
+]
+
+
+def identify(
+    log: _LogOpt = None,
+    as_json: _AsJsonOpt = False,
+    pose: _PoseOpt = "obs",
+    seed: _SeedOpt = 0,
+    horizon: _HorizonOpt = None,
+    maxiter: _MaxiterOpt = 200,
+    popsize: _PopsizeOpt = 10,
+    method: _MethodOpt = "differential_evolution",
+    encoder_noise: _EncoderNoiseOpt = 0.0,
+    simulate: _SimulateOpt = False,
+    robot: _RobotOpt = "summit_xl",
+    terrain: _TerrainOpt = None,
+    duration: _DurationOpt = None,
+    out: _OutOpt = None,
+    topics: _TopicsOpt = None,
+    pose_topic: _PoseTopicOpt = None,
+    pose_type: _PoseTypeOpt = None,
+    pose_frames: _PoseFramesOpt = None,
+    joint_topic: _JointTopicOpt = None,
+    left_joints: _LeftJointsOpt = None,
+    right_joints: _RightJointsOpt = None,
+    wheel_radius: _WheelRadiusOpt = None,
+    left_topic: _LeftTopicOpt = None,
+    right_topic: _RightTopicOpt = None,
+    wheel_unit: _WheelUnitOpt = None,
+    rate: _RateOpt = None,
+    holdout_s: _HoldoutSOpt = None,
+    plot: _PlotOpt = None,
 ) -> None:
     """Identify the skid-steer ICR parameters (x_icr, y_icr_l, y_icr_r, alpha_l, alpha_r) from a log."""
     from gerona.identification.mapping import mapping_overrides
