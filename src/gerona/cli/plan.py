@@ -10,6 +10,7 @@ deterministic: ``plan`` has no ``--seed``.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -31,56 +32,109 @@ PATH_SUFFIXES = (".json", ".csv")
 PLAN_DEFAULT_PLANNER = "kinematic"
 
 
+# the options of `gerona plan`
+_MapArg = Annotated[
+    Path,
+    typer.Argument(help="The map: a map_server YAML file (PGM/PNG image) or a built-in map (depot, …)."),
+]
+_StartOpt = Annotated[str, typer.Option("--start", help="Start pose X,Y,YAW (m, m, rad).")]
+_GoalOpt = Annotated[
+    str | None, typer.Option("--goal", help="Goal pose X,Y,YAW (m, m, rad); not used by 'static'.")
+]
+_PlannerOpt = Annotated[
+    str | None, typer.Option("--planner", help="kinematic (default), grid, static, course.")
+]
+_RobotOpt = Annotated[
+    str, typer.Option("--robot", help="Robot preset or robot file (footprint, wheelbase, steering).")
+]
+_ReverseOpt = Annotated[bool, typer.Option("--reverse/--no-reverse", help="Allow reverse motions.")]
+_ToleranceOpt = Annotated[float, typer.Option("--tolerance", help="Goal tolerance in m.")]
+_TimeBudgetOpt = Annotated[float, typer.Option("--time-budget", help="Search time limit in s.")]
+_SegmentsOpt = Annotated[
+    str | None,
+    typer.Option("--segments", help='Static planner items as JSON, e.g. "[[2.0], [1.57, 1.0]]".'),
+]
+_CourseOpt = Annotated[Path | None, typer.Option("--course", help="Course planner: the lane graph YAML.")]
+_CostLayerOpt = Annotated[
+    bool,
+    typer.Option(
+        "--cost-layer/--no-cost-layer",
+        help="Grid and kinematic planners: plan on the inflation cost layer (off: plain shortest path).",
+    ),
+]
+_OptimumOpt = Annotated[
+    bool, typer.Option("--optimum", help="Also report the length against the grid optimum (metrics).")
+]
+_OutOpt = Annotated[Path | None, typer.Option("--out", help="Write the path here (.json or .csv).")]
+
+
 def plan_command(
-    map_file: Annotated[
-        Path,
-        typer.Argument(help="The map: a map_server YAML file (PGM/PNG image) or a built-in map (depot, …)."),
-    ],
-    start: Annotated[str, typer.Option("--start", help="Start pose X,Y,YAW (m, m, rad).")],
-    goal: Annotated[
-        str | None, typer.Option("--goal", help="Goal pose X,Y,YAW (m, m, rad); not used by 'static'.")
-    ] = None,
-    planner: Annotated[
-        str | None, typer.Option("--planner", help="kinematic (default), grid, static, course.")
-    ] = None,
-    robot: Annotated[
-        str, typer.Option("--robot", help="Robot preset or robot file (footprint, wheelbase, steering).")
-    ] = "ackermann",
-    reverse: Annotated[bool, typer.Option("--reverse/--no-reverse", help="Allow reverse motions.")] = True,
-    tolerance: Annotated[float, typer.Option("--tolerance", help="Goal tolerance in m.")] = 0.1,
-    time_budget: Annotated[float, typer.Option("--time-budget", help="Search time limit in s.")] = 5.0,
-    segments: Annotated[
-        str | None,
-        typer.Option("--segments", help='Static planner items as JSON, e.g. "[[2.0], [1.57, 1.0]]".'),
-    ] = None,
-    course: Annotated[
-        Path | None, typer.Option("--course", help="Course planner: the lane graph YAML.")
-    ] = None,
-    cost_layer: Annotated[
-        bool,
-        typer.Option(
-            "--cost-layer/--no-cost-layer",
-            help="Grid and kinematic planners: plan on the inflation cost layer (off: plain shortest path).",
-        ),
-    ] = True,
-    optimum: Annotated[
-        bool, typer.Option("--optimum", help="Also report the length against the grid optimum (metrics).")
-    ] = False,
-    out: Annotated[Path | None, typer.Option("--out", help="Write the path here (.json or .csv).")] = None,
+    map_file: _MapArg,
+    start: _StartOpt,
+    goal: _GoalOpt = None,
+    planner: _PlannerOpt = None,
+    robot: _RobotOpt = "ackermann",
+    reverse: _ReverseOpt = True,
+    tolerance: _ToleranceOpt = 0.1,
+    time_budget: _TimeBudgetOpt = 5.0,
+    segments: _SegmentsOpt = None,
+    course: _CourseOpt = None,
+    cost_layer: _CostLayerOpt = True,
+    optimum: _OptimumOpt = False,
+    out: _OutOpt = None,
     plot: PlotOpt = None,
     as_json: JsonOpt = False,
 ) -> None:
     """Plan a path from --start to --goal on MAP.yaml and print the result."""
     from gerona.geometry import Pose2D
-    from gerona.io.atomic import safe_stem
-    from gerona.planning import PlanRequest, make_planner
+    from gerona.planning import PlanRequest
     from gerona.planning.maps import builtin_map, load_map
     from gerona.robots import load_robot
 
     start_xyz = parse_pose(start, "--start")
     goal_xyz = parse_pose(goal, "--goal") if goal is not None else None
     name = planner or PLAN_DEFAULT_PLANNER
-    if goal_xyz is None and name != "static":
+    options = _planner_options(name, goal_xyz is not None, segments, course, cost_layer, optimum)
+    builtin = builtin_map(str(map_file)) if not map_file.exists() else None
+    if builtin is not None:
+        map_file = builtin
+    grid = load_map(map_file)
+    model = load_robot(robot)
+    start_pose, goal_pose = Pose2D(*start_xyz, grid.frame), Pose2D(*(goal_xyz or start_xyz), grid.frame)
+
+    def request() -> PlanRequest:  # made once the outputs are checked (their errors are reported first)
+        return PlanRequest(start_pose, goal_pose, grid=grid, robot=model, goal_tolerance_m=tolerance,
+                           allow_reverse=reverse, time_budget_s=time_budget, options=options)  # fmt: skip
+
+    shown_goal = goal_pose if goal_xyz is not None else None
+    result, written, figure = _plan_and_write(name, request, map_file, out, plot, start_pose, shown_goal)
+    doc = result.to_dict()
+    doc["request"] = {
+        "map": str(map_file),
+        "planner": name,
+        "robot": robot,
+        "start": list(start_xyz),
+        "goal": list(goal_xyz) if goal_xyz is not None else None,
+        "allow_reverse": reverse,
+        "tolerance_m": tolerance,
+        "time_budget_s": time_budget,
+        "options": dict(options),
+    }
+    doc["out"] = written
+    doc["plot"] = figure
+    if as_json:
+        print_json(doc)
+    else:
+        _print(doc)
+    if not result.ok:
+        raise typer.Exit(1)
+
+
+def _planner_options(
+    name: str, has_goal: bool, segments: str | None, course: Path | None, cost_layer: bool, optimum: bool
+) -> dict[str, Any]:
+    """The planner's options from the command line, each refused by name where the planner takes none."""
+    if not has_goal and name != "static":
         fail(f"--goal is required for the {name!r} planner")
     if segments is not None and name != "static":
         fail("--segments is only used by --planner static")
@@ -103,28 +157,24 @@ def plan_command(
             options["cost_layer"] = False
         if optimum:
             options["report_optimum"] = True
-    builtin = builtin_map(str(map_file)) if not map_file.exists() else None
-    if builtin is not None:
-        map_file = builtin
-    grid = load_map(map_file)
-    model = load_robot(robot)
+    return options
+
+
+def _plan_and_write(
+    name: str, request: Callable[[], Any], map_file: Path, out: Path | None, plot: Path | None,
+    start: Any, goal: Any,
+) -> tuple[Any, str | None, str | None]:  # fmt: skip
+    """Plan, and write the path (``--out``) and the figure (``--plot``): the result, the path file and the
+    figure written (None: not asked for, or no path to write)."""
+    from gerona.io.atomic import safe_stem
+    from gerona.planning import make_planner
+
     figure_name = f"{safe_stem(map_file.stem, 'map')}_{safe_stem(name)}_plan.png"
     with Outputs() as outs:
         figures = outs.folder("--plot", plot, names=(figure_name,))
         path_tmp = outs.file("--out", out, PATH_SUFFIXES)
-        start_pose = Pose2D(*start_xyz, grid.frame)
-        goal_pose = Pose2D(*(goal_xyz or start_xyz), grid.frame)
-        request = PlanRequest(
-            start_pose,
-            goal_pose,
-            grid=grid,
-            robot=model,
-            goal_tolerance_m=tolerance,
-            allow_reverse=reverse,
-            time_budget_s=time_budget,
-            options=options,
-        )
-        result = make_planner(name).plan(request)
+        req = request()
+        result = make_planner(name).plan(req)
         written = None
         if path_tmp is not None and result.path is not None:
             from gerona.path import save_path
@@ -135,32 +185,11 @@ def plan_command(
         if figures is not None:
             from gerona.viz.plan_plot import plot_plan
 
-            shown_goal = goal_pose if goal_xyz is not None else None
-            staged = plot_plan(
-                result, figures.dir / figure_name, grid=grid, robot=model, start=start_pose, goal=shown_goal
-            )
+            staged = plot_plan(result, figures.dir / figure_name, grid=req.grid, robot=req.robot, start=start,
+                               goal=goal)  # fmt: skip
             figure = str(figures.written([staged])[0])
         outs.commit()
-    doc = result.to_dict()
-    doc["request"] = {
-        "map": str(map_file),
-        "planner": name,
-        "robot": robot,
-        "start": list(start_xyz),
-        "goal": list(goal_xyz) if goal_xyz is not None else None,
-        "allow_reverse": reverse,
-        "tolerance_m": tolerance,
-        "time_budget_s": time_budget,
-        "options": dict(options),
-    }
-    doc["out"] = written
-    doc["plot"] = figure
-    if as_json:
-        print_json(doc)
-    else:
-        _print(doc)
-    if not result.ok:
-        raise typer.Exit(1)
+    return result, written, figure
 
 
 def _print(doc: dict[str, Any]) -> None:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.optimize import differential_evolution
@@ -166,83 +166,103 @@ def identify_icr(
             ``method="linear"`` gives no valid ICR set.
     """
     wall0 = time.perf_counter()
+    horizon_s, heading_weight_m, window_step_s, popsize, maxiter, tol = _check_settings(
+        method, seed, horizon_s, heading_weight_m, window_step_s, popsize, maxiter, tol
+    )
+    box = _check_bounds(bounds)
+    samples = DriveSamples(*_check_log(t, x, y, yaw, v_left, v_right))
+    mask = _window_mask(window_mask, samples.t)
+    objective = _WindowObjective(samples, horizon_s=horizon_s, heading_weight_m=heading_weight_m,
+                                 window_step_s=window_step_s, window_mask=mask)  # fmt: skip
+    linear = _linear(*samples, span_s=min(0.2, 0.5 * horizon_s))
+    lin_rms = objective.rms(linear) if linear is not None else (None, None)
+    if method == "linear":
+        fit = _fit_linear(objective, linear)
+    else:
+        fit = _fit_evolution(objective, box, linear, seed, popsize, maxiter, tol, polish)
+    rms_p, rms_h = objective.rms(fit.params)
+    return IdentificationResult(
+        fit.params, linear, rms_p, rms_h, lin_rms[0], lin_rms[1], fit.cost, int(samples.t.size),
+        objective.n_windows, horizon_s, method, int(seed), fit.nfev, fit.nit, time.perf_counter() - wall0,
+        fit.success, fit.message,
+    )  # fmt: skip
+
+
+def _check_settings(
+    method: str, seed: Any, horizon_s: float, heading_weight_m: float, window_step_s: float, popsize: int,
+    maxiter: int, tol: float,
+) -> tuple[float, float, float, int, int, float]:  # fmt: skip
+    """`identify_icr`'s settings, checked (ConfigError naming the setting): the horizon, heading weight,
+    window step, population size, generations and tolerance."""
     if method not in METHODS:
         raise ConfigError(f"method: unknown {method!r}; choose one of {', '.join(METHODS)}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ConfigError(f"seed: must be an integer >= 0, got {seed!r}")
-    horizon_s = _positive("horizon_s", horizon_s)
-    heading_weight_m = _positive("heading_weight_m", heading_weight_m)
-    window_step_s = _positive("window_step_s", window_step_s)
-    popsize = _positive_int("popsize", popsize, 2)
-    maxiter = _positive_int("maxiter", maxiter)
-    tol = _positive("tol", tol)
-    box = _check_bounds(bounds)
-    samples = DriveSamples(*_check_log(t, x, y, yaw, v_left, v_right))
-    t = samples.t
-    mask = None
-    if window_mask is not None:
-        mask = np.asarray(window_mask, dtype=bool)
-        if mask.shape != t.shape:
-            raise ConfigError(f"window_mask: {mask.size} values for {t.size} samples")
-    objective = _WindowObjective(
-        samples,
-        horizon_s=horizon_s,
-        heading_weight_m=heading_weight_m,
-        window_step_s=window_step_s,
-        window_mask=mask,
+    return (
+        _positive("horizon_s", horizon_s),
+        _positive("heading_weight_m", heading_weight_m),
+        _positive("window_step_s", window_step_s),
+        _positive_int("popsize", popsize, 2),
+        _positive_int("maxiter", maxiter),
+        _positive("tol", tol),
     )
-    linear = _linear(*samples, span_s=min(0.2, 0.5 * horizon_s))
-    lin_rms = objective.rms(linear) if linear is not None else (None, None)
 
-    if method == "linear":
-        if linear is None:
-            raise ConfigError(
-                "method: the linear least-squares estimate is not a valid ICR set for this log (too noisy "
-                "or poorly excited); use method='differential_evolution'"
-            )
-        params, nfev, nit, success, message = linear, 0, 0, True, "linear least squares"
-        cost = float(objective(np.asarray(linear.as_tuple())))
-    else:
-        x0 = None
-        if linear is not None:
-            lo, hi = np.array(box).T
-            x0 = np.clip(np.asarray(linear.as_tuple()), lo, hi)
-        res = differential_evolution(
-            objective,  # type: ignore[arg-type]  # scipy-stubs: a vectorized objective returns an array
-            box,  # type: ignore[arg-type]  # scipy-stubs: no sequence of (min, max) pairs (SciPy takes one)
-            rng=int(seed),
-            popsize=popsize,
-            maxiter=maxiter,
-            tol=tol,
-            polish=polish,
-            x0=x0,
-            vectorized=True,
-            updating="deferred",
+
+def _window_mask(window_mask: Any, t: np.ndarray) -> np.ndarray | None:
+    """The windows to fit, one boolean per sample (None: all)."""
+    if window_mask is None:
+        return None
+    mask = np.asarray(window_mask, dtype=bool)
+    if mask.shape != t.shape:
+        raise ConfigError(f"window_mask: {mask.size} values for {t.size} samples")
+    return mask
+
+
+class _Search(NamedTuple):
+    """The outcome of a search: the parameters, the objective there, evaluations, generations, status."""
+
+    params: ICRParams
+    cost: float
+    nfev: int
+    nit: int
+    success: bool
+    message: str
+
+
+def _fit_linear(objective: _WindowObjective, linear: ICRParams | None) -> _Search:
+    """``method="linear"``: the least-squares estimate, which must be a valid ICR set."""
+    if linear is None:
+        raise ConfigError(
+            "method: the linear least-squares estimate is not a valid ICR set for this log (too noisy "
+            "or poorly excited); use method='differential_evolution'"
         )
-        params = ICRParams(*(float(v) for v in res.x))
-        nfev, nit, success, message = objective.nfev, int(res.nit), bool(res.success), str(res.message)
-        cost = float(res.fun)
-    rms_p, rms_h = objective.rms(params)
-    return IdentificationResult(
-        params=params,
-        linear=linear,
-        rms_position_m=rms_p,
-        rms_heading_rad=rms_h,
-        linear_rms_position_m=lin_rms[0],
-        linear_rms_heading_rad=lin_rms[1],
-        cost=cost,
-        n_samples=int(t.size),
-        n_windows=objective.n_windows,
-        horizon_s=horizon_s,
-        method=method,
-        seed=int(seed),
-        nfev=nfev,
-        nit=nit,
-        wall_time_s=time.perf_counter() - wall0,
-        success=success,
-        message=message,
-    )
+    cost = float(objective(np.asarray(linear.as_tuple())))
+    return _Search(linear, cost, 0, 0, True, "linear least squares")
 
+
+def _fit_evolution(
+    objective: _WindowObjective, box: tuple[tuple[float, float], ...], linear: ICRParams | None, seed: int,
+    popsize: int, maxiter: int, tol: float, polish: bool,
+) -> _Search:  # fmt: skip
+    """Differential evolution over ``box``, started from the linear estimate (clipped into it) if valid."""
+    x0 = None
+    if linear is not None:
+        lo, hi = np.array(box).T
+        x0 = np.clip(np.asarray(linear.as_tuple()), lo, hi)
+    res = differential_evolution(
+        objective,  # type: ignore[arg-type]  # scipy-stubs: a vectorized objective returns an array
+        box,  # type: ignore[arg-type]  # scipy-stubs: no sequence of (min, max) pairs (SciPy takes one)
+        rng=int(seed),
+        popsize=popsize,
+        maxiter=maxiter,
+        tol=tol,
+        polish=polish,
+        x0=x0,
+        vectorized=True,
+        updating="deferred",
+    )
+    params = ICRParams(*(float(v) for v in res.x))
+    return _Search(params, float(res.fun), objective.nfev, int(res.nit), bool(res.success), str(res.message))
 
 __all__ = [
     "CHECKPOINTS",
