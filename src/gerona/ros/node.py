@@ -102,25 +102,10 @@ class RosNavigationNode:
 
     def __init__(self, cfg: NodeConfig, *, map_file: str | None = None, node_name: str = "gerona") -> None:
         import rospy
-        from geometry_msgs.msg import PoseStamped, Twist
-        from nav_msgs.msg import OccupancyGrid as GridMsg
-        from nav_msgs.msg import Odometry
-        from nav_msgs.msg import Path as PathMsg
-        from sensor_msgs.msg import LaserScan, PointCloud2
-        from std_msgs.msg import Empty, Float64, String
 
         self.rospy = rospy
         self.cfg = cfg
-        transforms = None
-        if cfg.pose_source == "tf":
-            import tf2_ros
-
-            from gerona.ros.frames import Tf2Frames
-
-            self._tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(10.0))
-            self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
-            transforms = Tf2Frames(self._tf_buffer)
-        self.bridge = Bridge(cfg, transforms)
+        self.bridge = Bridge(cfg, self._tf_frames() if cfg.pose_source == "tf" else None)
         self.robot = self.bridge.robot
         self._lock = threading.Lock()
         self._inbox: list[tuple[str, Any]] = []
@@ -131,10 +116,52 @@ class RosNavigationNode:
         self._goal_seq = 0
         self._map_check = (-1e18, False)  # (wall time, a map publisher exists) of the last master query
         self._map_wait_until: float | None = None
-        top = cfg.topics
+        self._advertise()
+        map_file = map_file or cfg.map_file
+        if map_file is not None:
+            from gerona.planning import load_map
+
+            self.bridge.set_map(load_map(map_file))
+        self._subscribe(with_map=map_file is None)
+        if cfg.record is not None:
+            from gerona.ros.recording import NodeRecorder
+
+            self.recorder = NodeRecorder(
+                cfg, self.bridge, rospy.get_time(), node_name=node_name, live_topics=self.live_topics()
+            )
+            if map_file is not None:
+                self._record("map", rospy.get_time(), self.bridge.map)
+        rospy.loginfo(
+            "gerona ros-node: %s robot, controller %s, planner %s, %g Hz, pose from %s; actions %s%s",
+            self.robot.name,
+            self.bridge.stack.follower.controller.name,
+            self.bridge.stack.planner_name,
+            cfg.control_rate_hz,
+            "tf" if self.bridge.tf_mode else "odometry",
+            ", ".join(rospy.resolve_name(s.ns) for s in self._servers.values()) or "-",
+            f"; recording {self.recorder.path}" if self.recorder is not None else "",
+        )
+
+    def _tf_frames(self) -> Any:
+        """The tf2 listener the bridge looks its frames up with (``pose_source: tf``)."""
+        import tf2_ros
+
+        from gerona.ros.frames import Tf2Frames
+
+        self._tf_buffer = tf2_ros.Buffer(cache_time=self.rospy.Duration(10.0))
+        self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
+        return Tf2Frames(self._tf_buffer)
+
+    def _advertise(self) -> None:
+        """The node's publishers (a topic named empty is not published)."""
+        from geometry_msgs.msg import PoseStamped, Twist
+        from nav_msgs.msg import Path as PathMsg
+        from std_msgs.msg import String
+
+        top = self.cfg.topics
 
         def pub(name: str, typ: Any, **kw: Any) -> Any:
-            return rospy.Publisher(name, typ, **kw) if name else None
+            return self.rospy.Publisher(name, typ, **kw) if name else None
 
         self.pub_cmd = pub(top.cmd_vel, Twist, queue_size=1)
         self.pub_ack = None
@@ -148,11 +175,17 @@ class RosNavigationNode:
         self.pub_goal = pub(top.current_goal, PoseStamped, queue_size=1, latch=True)
         self.pub_status = pub(top.events, String, queue_size=20, latch=True)
         self._String = String
-        map_file = map_file or cfg.map_file
-        if map_file is not None:
-            from gerona.planning import load_map
 
-            self.bridge.set_map(load_map(map_file))
+    def _subscribe(self, *, with_map: bool) -> None:
+        """The node's subscriptions (the map's unless a map file was given) and its action servers."""
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import OccupancyGrid as GridMsg
+        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Path as PathMsg
+        from sensor_msgs.msg import LaserScan, PointCloud2
+        from std_msgs.msg import Empty, Float64
+
+        cfg, top, rospy = self.cfg, self.cfg.topics, self.rospy
         subs = [
             (top.odom, Odometry, "odom"),
             (top.obstacle_cloud, PointCloud2, "cloud"),
@@ -162,7 +195,7 @@ class RosNavigationNode:
             (top.cancel, Empty, "cancel"),
             (top.speed_limit, Float64, "speed_limit"),
         ]
-        if map_file is None:
+        if with_map:
             subs.append((top.map, GridMsg, "map"))
         self._servers: dict[str, Any] = {}
         self._relay = None
@@ -184,24 +217,6 @@ class RosNavigationNode:
             for name, typ, key in subs
             if name
         }
-        if cfg.record is not None:
-            from gerona.ros.recording import NodeRecorder
-
-            self.recorder = NodeRecorder(
-                cfg, self.bridge, rospy.get_time(), node_name=node_name, live_topics=self.live_topics()
-            )
-            if map_file is not None:
-                self._record("map", rospy.get_time(), self.bridge.map)
-        rospy.loginfo(
-            "gerona ros-node: %s robot, controller %s, planner %s, %g Hz, pose from %s; actions %s%s",
-            self.robot.name,
-            self.bridge.stack.follower.controller.name,
-            self.bridge.stack.planner_name,
-            cfg.control_rate_hz,
-            "tf" if self.bridge.tf_mode else "odometry",
-            ", ".join(rospy.resolve_name(s.ns) for s in self._servers.values()) or "-",
-            f"; recording {self.recorder.path}" if self.recorder is not None else "",
-        )
 
     def live_topics(self) -> dict[str, str]:
         """The log's topic → the resolved live name it is recorded from (remappings and namespace

@@ -256,10 +256,6 @@ class RosSimNode:
 
     def __init__(self, setup: SimSetup, cfg: SimNodeConfig) -> None:
         import rospy
-        from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
-        from nav_msgs.msg import OccupancyGrid as GridMsg
-        from nav_msgs.msg import Odometry
-        from sensor_msgs.msg import LaserScan, PointCloud2
         from std_msgs.msg import String
 
         self.rospy = rospy
@@ -280,7 +276,36 @@ class RosSimNode:
         self._clock0 = time.time()
         self._clock_s = self._clock0  # the simulator's clock (s): wall time at the start + steps × dt
         self._steps = 0
-        top = cfg.topics
+        self._advertise()
+        self._subscribe()
+        self._collided = False
+        self._last_cloud: Any = None
+        self.pub_clock = None
+        if cfg.topics.clock:
+            from rosgraph_msgs.msg import Clock
+
+            self.pub_clock = rospy.Publisher(cfg.topics.clock, Clock, queue_size=10)
+            self._Clock = Clock
+        rospy.loginfo(
+            "gerona ros-sim: scenario %s, %s robot at (%.2f, %.2f, %.2f), %g Hz, %d obstacle(s)%s",
+            setup.name,
+            self.robot.name,
+            *setup.start.as_tuple(),
+            1.0 / self.sim.control_dt,
+            len(self.sim.world.obstacles),
+            ", map published" if self.pub_map is not None else "",
+        )
+        if self.sim_time:
+            rospy.loginfo("gerona ros-sim: /use_sim_time: clock at %g × real time", cfg.real_time_factor)
+
+    def _advertise(self) -> None:
+        """The simulator's publishers (a topic named empty is not published); the map is published once."""
+        from nav_msgs.msg import OccupancyGrid as GridMsg
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import LaserScan, PointCloud2
+        from std_msgs.msg import String
+
+        rospy, cfg, setup, top = self.rospy, self.cfg, self.setup, self.cfg.topics
         self.pub_odom = rospy.Publisher(top.odom, Odometry, queue_size=5)
         self.pub_cloud = (
             rospy.Publisher(top.obstacle_cloud, PointCloud2, queue_size=2) if top.obstacle_cloud else None
@@ -304,6 +329,12 @@ class RosSimNode:
 
             self.pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=10)
             self.pub_tf_static = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+
+    def _subscribe(self) -> None:
+        """The command topics (cmd_vel, ackermann_cmd for an Ackermann robot) and initialpose."""
+        from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
+
+        rospy, top = self.rospy, self.cfg.topics
         self._subs = (
             [rospy.Subscriber(top.cmd_vel, Twist, self._on_twist, queue_size=1)] if top.cmd_vel else []
         )
@@ -322,25 +353,6 @@ class RosSimNode:
             self._subs.append(
                 rospy.Subscriber(top.initialpose, PoseWithCovarianceStamped, self._on_initialpose)
             )
-        self._collided = False
-        self._last_cloud: Any = None
-        self.pub_clock = None
-        if top.clock:
-            from rosgraph_msgs.msg import Clock
-
-            self.pub_clock = rospy.Publisher(top.clock, Clock, queue_size=10)
-            self._Clock = Clock
-        rospy.loginfo(
-            "gerona ros-sim: scenario %s, %s robot at (%.2f, %.2f, %.2f), %g Hz, %d obstacle(s)%s",
-            setup.name,
-            self.robot.name,
-            *setup.start.as_tuple(),
-            1.0 / self.sim.control_dt,
-            len(self.sim.world.obstacles),
-            ", map published" if self.pub_map is not None else "",
-        )
-        if self.sim_time:
-            rospy.loginfo("gerona ros-sim: /use_sim_time: clock at %g × real time", cfg.real_time_factor)
 
     # -- callbacks ---------------------------------------------------------------------------------
     def _on_twist(self, msg: Any) -> None:
