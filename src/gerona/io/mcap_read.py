@@ -118,57 +118,18 @@ def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
     """
     p = Path(file)
     state = ScanState()
-    schemas: dict[int, str] = {}
-    channels: dict[int, Channel] = {}
-    counts: dict[int, int] = {}
-    kept: dict[str, list[bytes]] = {t: [] for t in _KEEP}
-    path_ns: list[int] = []  # the log time of each kept /path message
-    info: dict[str, Any] = {}
-    t_lo, t_hi = math.inf, -math.inf
-    for rec in scan_file(p, state):
-        if isinstance(rec, Message):
-            ch = channels.get(rec.channel_id)
-            if ch is None:
-                continue
-            counts[ch.id] = counts.get(ch.id, 0) + 1
-            t_lo, t_hi = min(t_lo, rec.log_time), max(t_hi, rec.log_time)
-            topic = T.LEGACY.get(ch.topic, ch.topic)
-            if topic in kept and not (topic in _ODOMETRY and kept[T.TRAJECTORY]):
-                kept[topic].append(rec.data)  # odometry only while there is no exact trajectory
-                if topic == T.PLAN:
-                    path_ns.append(rec.log_time)
-        elif isinstance(rec, Channel):
-            channels.setdefault(rec.id, rec)
-        elif isinstance(rec, Schema):
-            schemas.setdefault(rec.id, rec.name)
-        elif isinstance(rec, Metadata) and rec.name == "gerona" and "run" in rec.metadata:
-            try:
-                info = json.loads(rec.metadata["run"])
-            except json.JSONDecodeError:
-                info = {}
-    if not counts:
+    sc = _scan(p, state)
+    if not sc.counts:
         why = f" ({state.error})" if state.error else ""
         raise ConfigError(f"{p}: the log holds no readable message{why}")
-    t0_s = t_lo * 1e-9
+    kept, t_lo, t_hi = sc.kept, sc.t_lo, sc.t_hi
     # rows and events hold the run's time (from start_time_s) in a simulator log, absolute time in a
     # bridge log: shift both to the log's start (exactly 0 for a simulator log that starts at t = 0)
-    shift_s = (round(_run_start_s(info) * 1e9) - int(t_lo)) * 1e-9
-    if kept[T.TRAJECTORY]:
-        traj = _trajectory_from_rows(kept[T.TRAJECTORY])
-        if "t" in traj and shift_s:
-            traj["t"] = traj["t"] + shift_s
-    elif kept[T.GROUND_TRUTH] or kept[T.ODOM]:
-        traj = _trajectory_from_odometry(kept[T.GROUND_TRUTH] or kept[T.ODOM], int(t_lo))
-    else:
-        traj = {}
-    order = sorted(range(len(path_ns)), key=path_ns.__getitem__)  # stable: file order at equal times
-    paths = [((path_ns[k] - t_lo) * 1e-9, _path_from(kept[T.PLAN][k], info)) for k in order]
+    shift_s = (round(_run_start_s(sc.info) * 1e9) - int(t_lo)) * 1e-9
+    traj = _trajectory(kept, int(t_lo), shift_s)
+    order = sorted(range(len(sc.path_ns)), key=sc.path_ns.__getitem__)  # stable: file order at equal times
+    paths = [((sc.path_ns[k] - t_lo) * 1e-9, _path_from(kept[T.PLAN][k], sc.info)) for k in order]
     events = [_relative_event(json.loads(rm.decode_string(b)), shift_s) for b in kept[T.EVENTS]]
-    metrics = json.loads(rm.decode_string(kept[T.METRICS][-1])) if kept[T.METRICS] else None
-    topics = {
-        ch.topic: {"type": schemas.get(ch.schema_id, ""), "count": counts.get(cid, 0)}
-        for cid, ch in sorted(channels.items())
-    }
     warning = None
     if not state.complete:
         warning = f"{p}: the log is cut off (no footer); read up to its last complete chunk" + (
@@ -180,11 +141,14 @@ def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
         "path": paths[0][1] if paths else None,
         "paths": [(t, ps) for t, ps in paths if ps is not None],
         "events": events,
-        "metrics": metrics,
-        "info": info,
-        "topics": topics,
-        "message_count": sum(counts.values()),
-        "t0_s": t0_s,
+        "metrics": json.loads(rm.decode_string(kept[T.METRICS][-1])) if kept[T.METRICS] else None,
+        "info": sc.info,
+        "topics": {
+            ch.topic: {"type": sc.schemas.get(ch.schema_id, ""), "count": sc.counts.get(cid, 0)}
+            for cid, ch in sorted(sc.channels.items())
+        },
+        "message_count": sum(sc.counts.values()),
+        "t0_s": t_lo * 1e-9,
         "start_s": 0.0,
         "end_s": (t_hi - t_lo) * 1e-9,
         "duration_s": (t_hi - t_lo) * 1e-9,
@@ -192,6 +156,62 @@ def read_run(file: str | os.PathLike[str]) -> dict[str, Any]:
         "truncated": not state.complete,
         "warning": warning,
     }
+
+
+@dataclass
+class _Scanned:
+    """What one pass over a log's records keeps: schema names, channels, message counts per channel, the
+    messages of the `_KEEP` topics (and the log time of each plan), the run's metadata, the time span."""
+
+    schemas: dict[int, str] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    counts: dict[int, int] = field(default_factory=dict)
+    kept: dict[str, list[bytes]] = field(default_factory=lambda: {t: [] for t in _KEEP})
+    path_ns: list[int] = field(default_factory=list)  # the log time of each kept /path message
+    info: dict[str, Any] = field(default_factory=dict)
+    t_lo: float = math.inf
+    t_hi: float = -math.inf
+
+
+def _scan(p: Path, state: ScanState) -> _Scanned:
+    """One pass over the records of the log ``p`` (what `read_run` needs of them)."""
+    sc = _Scanned()
+    kept = sc.kept
+    for rec in scan_file(p, state):
+        if isinstance(rec, Message):
+            ch = sc.channels.get(rec.channel_id)
+            if ch is None:
+                continue
+            sc.counts[ch.id] = sc.counts.get(ch.id, 0) + 1
+            sc.t_lo, sc.t_hi = min(sc.t_lo, rec.log_time), max(sc.t_hi, rec.log_time)
+            topic = T.LEGACY.get(ch.topic, ch.topic)
+            if topic in kept and not (topic in _ODOMETRY and kept[T.TRAJECTORY]):
+                kept[topic].append(rec.data)  # odometry only while there is no exact trajectory
+                if topic == T.PLAN:
+                    sc.path_ns.append(rec.log_time)
+        elif isinstance(rec, Channel):
+            sc.channels.setdefault(rec.id, rec)
+        elif isinstance(rec, Schema):
+            sc.schemas.setdefault(rec.id, rec.name)
+        elif isinstance(rec, Metadata) and rec.name == "gerona" and "run" in rec.metadata:
+            try:
+                sc.info = json.loads(rec.metadata["run"])
+            except json.JSONDecodeError:
+                sc.info = {}
+    return sc
+
+
+def _trajectory(kept: dict[str, list[bytes]], t_lo_ns: int, shift_s: float) -> dict[str, np.ndarray]:
+    """The trajectory: exact from the trajectory rows (shifted to the log's start), else from the ground
+    truth's or the odometry's messages, else empty."""
+    if kept[T.TRAJECTORY]:
+        traj = _trajectory_from_rows(kept[T.TRAJECTORY])
+        if "t" in traj and shift_s:
+            traj["t"] = traj["t"] + shift_s
+        return traj
+    if kept[T.GROUND_TRUTH] or kept[T.ODOM]:
+        return _trajectory_from_odometry(kept[T.GROUND_TRUTH] or kept[T.ODOM], t_lo_ns)
+    return {}
 
 
 class _Disc:

@@ -80,48 +80,17 @@ def plot_plan(
             corners = _draw_grid(ax, grid)
             ax.add_patch(Polygon(corners, closed=True, fill=False, ec="0.4", lw=0.8))
             extent.append(corners)
-        seq = result.path
-        if seq is not None:
-            extent.extend(np.asarray(seg.xy) for seg in seq)
-            labelled: set[bool] = set()
-            for seg in seq:
-                colour = FORWARD_COLOUR if seg.forward else REVERSE_COLOUR
-                label = None if seg.forward in labelled else ("forward" if seg.forward else "reverse")
-                labelled.add(seg.forward)
-                ax.plot(seg.x, seg.y, "-", color=colour, lw=2.0, label=label)
-            if robot is not None:
-                verts = np.asarray(robot.footprint.vertices)
-                for x, y, yaw in footprint_poses(seq, spacing_m):
-                    c, s = math.cos(yaw), math.sin(yaw)
-                    pts = np.column_stack(
-                        (x + c * verts[:, 0] - s * verts[:, 1], y + s * verts[:, 0] + c * verts[:, 1])
-                    )
-                    ax.add_patch(Polygon(pts, closed=True, fill=False, ec="tab:green", lw=0.8, alpha=0.8))
-                    extent.append(pts)
+        if result.path is not None:
+            extent.extend(_draw_path(ax, result.path, robot, spacing_m))
         metrics = getattr(result, "diagnostics", {}).get("metrics") or {}
         if "min_clearance_at" in metrics:  # where the plan comes closest to an obstacle
             cx, cy = metrics["min_clearance_at"]
             ax.plot([cx], [cy], "x", color="tab:purple", ms=9, mew=2,
                     label=f"min clearance {metrics['min_clearance_m']:.2f} m")  # fmt: skip
-        for pose, marker, name in ((start, "o", "start"), (goal, "*", "goal")):
-            if pose is not None and hasattr(pose, "yaw"):
-                ax.plot([pose.x], [pose.y], marker, color="tab:red", ms=10, label=name)
-                extent.append(np.array([[pose.x, pose.y]]))
-                ax.arrow(
-                    pose.x,
-                    pose.y,
-                    0.5 * math.cos(pose.yaw),
-                    0.5 * math.sin(pose.yaw),
-                    color="tab:red",
-                    width=0.02,
-                )
+        extent.extend(_draw_poses(ax, start, goal))
         ax.set_aspect("equal")
         if extent:
-            pts = np.vstack(extent)
-            lo, hi = pts.min(axis=0), pts.max(axis=0)
-            pad = 0.05 * max(float((hi - lo).max()), 1.0)
-            ax.set_xlim(lo[0] - pad, hi[0] + pad)
-            ax.set_ylim(lo[1] - pad, hi[1] + pad)
+            _fit_view(ax, np.vstack(extent))
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         status = getattr(result, "status", None)
@@ -134,3 +103,45 @@ def plot_plan(
     finally:
         plt.close(fig)
     return out
+
+
+def _draw_path(ax: Any, seq: Any, robot: Any, spacing_m: float) -> list[np.ndarray]:
+    """The path's segments (forward and reverse coloured apart) and, with a robot, its footprint every
+    ``spacing_m``; the points drawn (what the view must show)."""
+    drawn = [np.asarray(seg.xy) for seg in seq]
+    labelled: set[bool] = set()
+    for seg in seq:
+        colour = FORWARD_COLOUR if seg.forward else REVERSE_COLOUR
+        label = None if seg.forward in labelled else ("forward" if seg.forward else "reverse")
+        labelled.add(seg.forward)
+        ax.plot(seg.x, seg.y, "-", color=colour, lw=2.0, label=label)
+    if robot is not None:
+        verts = np.asarray(robot.footprint.vertices)
+        for x, y, yaw in footprint_poses(seq, spacing_m):
+            c, s = math.cos(yaw), math.sin(yaw)
+            pts = np.column_stack(
+                (x + c * verts[:, 0] - s * verts[:, 1], y + s * verts[:, 0] + c * verts[:, 1])
+            )
+            ax.add_patch(Polygon(pts, closed=True, fill=False, ec="tab:green", lw=0.8, alpha=0.8))
+            drawn.append(pts)
+    return drawn
+
+
+def _draw_poses(ax: Any, start: Any, goal: Any) -> list[np.ndarray]:
+    """The start and goal markers with their headings; their points."""
+    drawn = []
+    for pose, marker, name in ((start, "o", "start"), (goal, "*", "goal")):
+        if pose is not None and hasattr(pose, "yaw"):
+            ax.plot([pose.x], [pose.y], marker, color="tab:red", ms=10, label=name)
+            drawn.append(np.array([[pose.x, pose.y]]))
+            ax.arrow(pose.x, pose.y, 0.5 * math.cos(pose.yaw), 0.5 * math.sin(pose.yaw), color="tab:red",
+                     width=0.02)  # fmt: skip
+    return drawn
+
+
+def _fit_view(ax: Any, pts: np.ndarray) -> None:
+    """Axis limits about ``pts`` (N, 2) with a 5 % margin (at least 5 cm)."""
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * max(float((hi - lo).max()), 1.0)
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
