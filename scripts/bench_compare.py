@@ -43,7 +43,8 @@ TIMING_KEYS = (
     r".*cpu.*",
     r".*_ms",
     r".*_ms_.*",
-    r"(plan|step|compute|solve|build)_time.*",
+    r"(plan|step|compute|solve|build|process)_time.*",
+    r".*steps_per_s",  # a simulator's throughput
     r"seconds",
     r"duration_wall_s",
     r"workers",
@@ -67,14 +68,11 @@ def flatten(obj: Any, prefix: str = "") -> Iterator[tuple[str, Any]]:
         yield prefix, obj
 
 
-def _last_part(key: str) -> str:
-    return re.sub(r"\[\d+\]$", "", key.rsplit(".", 1)[-1])
-
-
 def is_timing_key(key: str, patterns: Sequence[str] = TIMING_KEYS) -> bool:
-    """True if the key's last dotted part (list indices dropped) matches one of ``patterns`` in full."""
-    last = _last_part(key)
-    return any(re.fullmatch(p, last) for p in patterns)
+    """True if a dotted part of the key (list indices dropped) matches one of ``patterns`` in full: a
+    timing key, or a figure inside a timing block."""
+    parts = [re.sub(r"(\[\d+\])+$", "", part) for part in key.split(".")]
+    return any(re.fullmatch(p, part) for part in parts for p in patterns)
 
 
 def _same(a: Any, b: Any) -> bool:

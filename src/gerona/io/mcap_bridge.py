@@ -123,14 +123,7 @@ class BridgeRecorder(RecorderStreams):
         Raises:
             ConfigError: a required column is missing, or `begin` was already called.
         """
-        if self._begun:
-            raise ConfigError(f"{self.path}: begin() was already called")
-        cols = list(columns)
-        missing = [c for c in REQUIRED_COLUMNS if c not in cols]
-        if missing:
-            raise ConfigError(f"{self.path}: columns {missing} are required, got {cols}")
-        self._begun = True
-        self.columns = cols
+        cols = self._begin_columns(columns)
         info: dict[str, Any] = {
             "format": FORMAT_VERSION,
             "columns": cols,

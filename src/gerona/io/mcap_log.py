@@ -98,6 +98,25 @@ class RecorderStreams:
     _file: McapFile
     _t_last: float
     _start_ns = 0
+    path: Path
+    _begun: bool
+    columns: list[str]
+
+    def _begin_columns(self, columns: Sequence[str]) -> list[str]:
+        """The first step of ``begin``: once only, with the `REQUIRED_COLUMNS`; the trajectory's columns.
+
+        Raises:
+            ConfigError: a required column is missing, or ``begin`` was already called.
+        """
+        if self._begun:
+            raise ConfigError(f"{self.path}: begin() was already called")
+        cols = list(columns)
+        missing = [c for c in REQUIRED_COLUMNS if c not in cols]
+        if missing:
+            raise ConfigError(f"{self.path}: columns {missing} are required, got {cols}")
+        self._begun = True
+        self.columns = cols
+        return cols
 
     def _stamp(self, t_s: float) -> int:
         """The log time (ns) of time ``t_s``: the log's start plus ``t_s``.
@@ -244,14 +263,7 @@ class RunRecorder(RecorderStreams):
         Raises:
             ConfigError: a required column is missing, or `begin` was already called.
         """
-        if self._begun:
-            raise ConfigError(f"{self.path}: begin() was already called")
-        cols = list(columns)
-        missing = [c for c in REQUIRED_COLUMNS if c not in cols]
-        if missing:
-            raise ConfigError(f"{self.path}: columns {missing} are required, got {cols}")
-        self._begun = True
-        self.columns = cols
+        cols = self._begin_columns(columns)
         self._ix = {c: i for i, c in enumerate(cols)}
         self._it = self._ix["t"]
         self._wheelbase = float(wheelbase_m) if wheelbase_m else math.nan

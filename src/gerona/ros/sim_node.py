@@ -55,8 +55,6 @@ from gerona.robots import Command, Kinematics, RobotModel, stop_command
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
-DEFAULT_ROBOT = "summit_xl"
-
 
 class SimTopics(StrictModel):
     """The defaults are the project's table (:mod:`gerona.io.topics`), relative names; empty: off."""

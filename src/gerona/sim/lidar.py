@@ -24,7 +24,6 @@ from gerona.sim.world import World
 __all__ = ["Lidar", "LidarConfig"]
 
 _TWO_PI = 2.0 * math.pi
-_PARALLEL_EPS = 1e-12
 _WINDOW_EPS = 1e-9  # angular windows are widened by this (in cosine), the exact test decides at rims
 
 
