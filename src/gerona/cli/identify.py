@@ -164,18 +164,17 @@ def identify_command(
     from gerona.identification.logs import is_log_path
 
     fit = FitOptions(seed, horizon, maxiter, popsize, method)
-    ros_files = {"holdout_s": holdout_s, "plot": plot}
     if simulate and out is not None and out.suffix.lower() in (".bag", ".mcap"):
         # a MuJoCo drive recorded as a lab's ROS log, then identified from it
         _check_drive(log, out, topics, duration, topic_options, pose, encoder_noise)
         record = (robot, terrain if terrain is not None else "macadam")
         identify_ros_log(out, fit, as_json=as_json, terrain=None, out=None, topics=None, topic_options={},
-                         record=record, **ros_files)  # fmt: skip
+                         holdout_s=holdout_s, plot=plot, record=record)  # fmt: skip
         return
     if log is not None and is_log_path(log):
         _check_ros_log(simulate, pose, encoder_noise)
         identify_ros_log(log, fit, as_json=as_json, terrain=terrain, out=out, topics=topics,
-                         topic_options=topic_options or {}, **ros_files)  # fmt: skip
+                         topic_options=topic_options or {}, holdout_s=holdout_s, plot=plot)  # fmt: skip
         return
     ros_options = (("--topics", topics), ("--holdout-s", holdout_s), ("--plot", plot))
     _check_trajectory(log, simulate, out, terrain, fit, encoder_noise, ros_options, topic_options)
