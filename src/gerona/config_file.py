@@ -158,3 +158,15 @@ def short_repr(value: Any, limit: int = 80) -> str:
     """``repr(value)`` cut to about ``limit`` characters (a message stays one readable line)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def deep_merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``top`` laid over it: a mapping in both is merged key by key, any other value of
+    ``top`` replaces ``base``'s (neither is changed)."""
+    out = dict(base)
+    for k, v in top.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out

@@ -24,6 +24,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
+from gerona.config_file import deep_merge
 from gerona.core import Feedback, RunStatus
 from gerona.errors import ConfigError, GeronaError
 
@@ -45,11 +46,7 @@ class Job:
     scenario_changes: dict[str, Any] = field(default_factory=dict)  # deep changes to the scenario's data
 
 
-def _merge(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
-    out = dict(a)
-    for k, v in b.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
+_merge = deep_merge  # the name gerona.bench.sweep imports
 
 
 def job_scenario(job: Job) -> Any:

@@ -28,7 +28,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationError, model_validator
 
-from gerona.config_file import format_validation_error, read_yaml_mapping
+from gerona.config_file import deep_merge, format_validation_error, read_yaml_mapping
 from gerona.errors import ConfigError
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False, strict=True)]
@@ -107,16 +107,6 @@ class TopicMapping(_Strict):
         return self
 
 
-def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for k, v in over.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = _merge(out[k], v)
-        else:
-            out[k] = v
-    return out
-
-
 def parse_mapping(data: dict[str, Any], source: str) -> TopicMapping:
     """Validate a mapping from plain data; ConfigError names ``source``, the field and the value."""
     try:
@@ -131,7 +121,7 @@ def load_mapping(file: str | Path | None = None, overrides: dict[str, Any] | Non
     data: dict[str, Any] = read_yaml_mapping(file, "topic mapping") if file is not None else {}
     source = str(file) if file is not None else "topic options"
     if overrides:
-        data = _merge(data, overrides)
+        data = deep_merge(data, overrides)
         if file is not None:
             source = f"{file} with the topic options"
     if "pose" not in data:

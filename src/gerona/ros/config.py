@@ -27,6 +27,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import Field, ValidationError, field_validator
 
+from gerona.config_file import deep_merge
 from gerona.core.models import StrictModel
 from gerona.errors import ConfigError
 from gerona.io import topics as T
@@ -260,16 +261,6 @@ class NodeConfig(StrictModel):
         if isinstance(v, RobotSpec):
             return v
         return RobotSpec.model_validate({"preset": v} if isinstance(v, str) else v)
-
-
-def deep_merge(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
-    out = dict(base)
-    for k, v in top.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = deep_merge(out[k], v)
-        else:
-            out[k] = v
-    return out
 
 
 def format_validation(exc: ValidationError, source: str) -> str:
