@@ -104,6 +104,13 @@ def _rmp_oval(row_id: str, what: str, config: str, reasons: dict[str, str] | Non
                       "§4.9.2, Fig. 4.18", reasons=reasons or {})  # fmt: skip
 
 
+
+def _rmp_lemniscate(what: str, law: str, figures: dict[str, Any]) -> Experiment:
+    """An original law's row of §4.9.2 on the RMP 440's grass/dirt lemniscate at 1.75 m/s (its clamp)."""
+    return Experiment(f"rmp_lem_{law.lower()}", "§4.9.2 grass/dirt lemniscate", f"RMP 440 lemniscate, {what}",
+                      "rmp440_grass_dirt_lemniscate", law, 1.75, figures, "§4.9.2, Fig. 4.21",
+                      reasons={"*": _RMP_CLAMP}, quick=False)  # fmt: skip
+
 EXPERIMENTS: tuple[Experiment, ...] = (
     # -- Table 4.1: the grass field -------------------------------------------------------------------------
     Experiment(
@@ -190,30 +197,10 @@ EXPERIMENTS: tuple[Experiment, ...] = (
         {"mean_speed_mps": 2.0, "mean_abs_error_m": 0.131, "max_error_m": 0.5},
         "§4.9.2, Fig. 4.18",
     ),
-    Experiment(
-        "rmp_lem_slp",
-        "§4.9.2 grass/dirt lemniscate",
-        "RMP 440 lemniscate, SLP (original)",
-        "rmp440_grass_dirt_lemniscate",
-        "SLP",
-        1.75,
-        {"mean_speed_mps": 1.36, "mean_abs_error_m": 0.421, "max_error_m": 1.1},
-        "§4.9.2, Fig. 4.21",
-        reasons={"*": _RMP_CLAMP},
-        quick=False,
-    ),
-    Experiment(
-        "rmp_lem_pbr",
-        "§4.9.2 grass/dirt lemniscate",
-        "RMP 440 lemniscate, PBR (original), v_n chosen",
-        "rmp440_grass_dirt_lemniscate",
-        "PBR",
-        1.75,
-        {"mean_speed_mps": 1.74, "mean_abs_error_m": 0.459, "max_error_m": 1.3},
-        "§4.9.2, Fig. 4.21",
-        reasons={"*": _RMP_CLAMP},
-        quick=False,
-    ),
+    _rmp_lemniscate("SLP (original)", "SLP",
+                    {"mean_speed_mps": 1.36, "mean_abs_error_m": 0.421, "max_error_m": 1.1}),
+    _rmp_lemniscate("PBR (original), v_n chosen", "PBR",
+                    {"mean_speed_mps": 1.74, "mean_abs_error_m": 0.459, "max_error_m": 1.3}),
     Experiment(
         "rmp_lem_hbz",
         "§4.9.2 grass/dirt lemniscate",
