@@ -75,6 +75,14 @@ def is_timing_key(key: str, patterns: Sequence[str] = TIMING_KEYS) -> bool:
     return any(re.fullmatch(p, part) for part in parts for p in patterns)
 
 
+#: The temporary folder a command ran in (it names the figures a command writes): compared as one name.
+_RUN_DIR = re.compile(r"bench-compare-[A-Za-z0-9_]+")
+
+
+def _normalised(value: Any) -> Any:
+    return _RUN_DIR.sub("bench-compare-*", value) if isinstance(value, str) else value
+
+
 def _same(a: Any, b: Any) -> bool:
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
         return True
@@ -94,7 +102,7 @@ def diff_figures(
         if is_timing_key(key, ignore):
             continue
         va, vb = a.get(key, "<missing>"), b.get(key, "<missing>")
-        if key not in a or key not in b or not _same(va, vb):
+        if key not in a or key not in b or not _same(_normalised(va), _normalised(vb)):
             out.append({"key": key, "base": va, "head": vb})
     return out
 

@@ -64,6 +64,13 @@ def test_missing_rows_and_keys_and_types_differ() -> None:
     }
 
 
+def test_the_folder_a_command_ran_in_is_not_a_difference() -> None:
+    base = {"plots": ["/tmp/bench-compare-55k6sz9f/plots/a.png"]}
+    head = {"plots": ["/tmp/bench-compare-l7v9okmv/plots/a.png"]}
+    assert bc.diff_figures(base, head) == []
+    assert bc.diff_figures(base, {"plots": ["/tmp/bench-compare-l7v9okmv/plots/b.png"]})
+
+
 def test_nan_equals_nan_and_empty_containers_count() -> None:
     assert bc.diff_figures({"a": math.nan, "b": []}, {"a": math.nan, "b": []}) == []
     assert bc.diff_figures({"b": []}, {"b": {}}) == [{"key": "b", "base": [], "head": {}}]
