@@ -47,6 +47,7 @@ from gerona.navigation import NavResult
 from gerona.robots import AckermannCommand, Command, Kinematics
 from gerona.ros.actions import (
     ACTION_KEYS,
+    EndedBy,
     action_task,
     follower_options_from_msg,
     move_base_goal,
@@ -63,8 +64,10 @@ from gerona.ros.bridge import (
     PLAN_MARGIN_M,
     Bridge,
     NavigationStack,
+    StatusKind,
     StepResult,
     Task,
+    TaskSource,
     build_stack,
     default_planner,
     planning_grid,
@@ -99,25 +102,10 @@ class RosNavigationNode:
 
     def __init__(self, cfg: NodeConfig, *, map_file: str | None = None, node_name: str = "gerona") -> None:
         import rospy
-        from geometry_msgs.msg import PoseStamped, Twist
-        from nav_msgs.msg import OccupancyGrid as GridMsg
-        from nav_msgs.msg import Odometry
-        from nav_msgs.msg import Path as PathMsg
-        from sensor_msgs.msg import LaserScan, PointCloud2
-        from std_msgs.msg import Empty, Float64, String
 
         self.rospy = rospy
         self.cfg = cfg
-        transforms = None
-        if cfg.pose_source == "tf":
-            import tf2_ros
-
-            from gerona.ros.frames import Tf2Frames
-
-            self._tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(10.0))
-            self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
-            transforms = Tf2Frames(self._tf_buffer)
-        self.bridge = Bridge(cfg, transforms)
+        self.bridge = Bridge(cfg, self._tf_frames() if cfg.pose_source == "tf" else None)
         self.robot = self.bridge.robot
         self._lock = threading.Lock()
         self._inbox: list[tuple[str, Any]] = []
@@ -128,56 +116,13 @@ class RosNavigationNode:
         self._goal_seq = 0
         self._map_check = (-1e18, False)  # (wall time, a map publisher exists) of the last master query
         self._map_wait_until: float | None = None
-        top = cfg.topics
-
-        def pub(name: str, typ: Any, **kw: Any) -> Any:
-            return rospy.Publisher(name, typ, **kw) if name else None
-
-        self.pub_cmd = pub(top.cmd_vel, Twist, queue_size=1)
-        self.pub_ack = None
-        if top.ackermann_cmd and self.robot.kinematics is Kinematics.ACKERMANN:
-            from gerona.ros.convert import project_messages
-
-            self.pub_ack = pub(top.ackermann_cmd, project_messages().AckermannDriveStamped, queue_size=1)
-        self.pub_global = pub(top.plan, PathMsg, queue_size=1, latch=True)
-        self.pub_navfn = pub(top.navfn_plan, PathMsg, queue_size=1, latch=True)
-        self.pub_local = pub(top.local_plan, PathMsg, queue_size=1, latch=True)
-        self.pub_goal = pub(top.current_goal, PoseStamped, queue_size=1, latch=True)
-        self.pub_status = pub(top.events, String, queue_size=20, latch=True)
-        self._String = String
+        self._advertise()
         map_file = map_file or cfg.map_file
         if map_file is not None:
             from gerona.planning import load_map
 
             self.bridge.set_map(load_map(map_file))
-        subs = [
-            (top.odom, Odometry, "odom"),
-            (top.obstacle_cloud, PointCloud2, "cloud"),
-            (top.scan, LaserScan, "scan"),
-            (top.goal, PoseStamped, "goal"),
-            (top.path, PathMsg, "path"),
-            (top.cancel, Empty, "cancel"),
-            (top.speed_limit, Float64, "speed_limit"),
-        ]
-        if map_file is None:
-            subs.append((top.map, GridMsg, "map"))
-        self._servers: dict[str, Any] = {}
-        self._relay = None
-        if cfg.actions:
-            names = {"navigate_to_goal": top.navigate_to_goal, "follow_path": top.follow_path}
-            if cfg.move_base.enabled:
-                names["move_base"] = top.move_base
-            self._servers = start_servers(names, self._enqueue)
-            if cfg.move_base.enabled and top.move_base and top.move_base_simple:
-                from move_base_msgs.msg import MoveBaseActionGoal
-
-                self._relay = rospy.Publisher(top.move_base + "/goal", MoveBaseActionGoal, queue_size=5)
-                subs.append((top.move_base_simple, PoseStamped, "simple_goal"))
-        self._subs = {
-            key: rospy.Subscriber(name, typ, self._store, callback_args=key, queue_size=5)
-            for name, typ, key in subs
-            if name
-        }
+        self._subscribe(with_map=map_file is None)
         if cfg.record is not None:
             from gerona.ros.recording import NodeRecorder
 
@@ -196,6 +141,82 @@ class RosNavigationNode:
             ", ".join(rospy.resolve_name(s.ns) for s in self._servers.values()) or "-",
             f"; recording {self.recorder.path}" if self.recorder is not None else "",
         )
+
+    def _tf_frames(self) -> Any:
+        """The tf2 listener the bridge looks its frames up with (``pose_source: tf``)."""
+        import tf2_ros
+
+        from gerona.ros.frames import Tf2Frames
+
+        self._tf_buffer = tf2_ros.Buffer(cache_time=self.rospy.Duration(10.0))
+        self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
+        return Tf2Frames(self._tf_buffer)
+
+    def _advertise(self) -> None:
+        """The node's publishers (a topic named empty is not published)."""
+        from geometry_msgs.msg import PoseStamped, Twist
+        from nav_msgs.msg import Path as PathMsg
+        from std_msgs.msg import String
+
+        top = self.cfg.topics
+
+        def pub(name: str, typ: Any, **kw: Any) -> Any:
+            return self.rospy.Publisher(name, typ, **kw) if name else None
+
+        self.pub_cmd = pub(top.cmd_vel, Twist, queue_size=1)
+        self.pub_ack = None
+        if top.ackermann_cmd and self.robot.kinematics is Kinematics.ACKERMANN:
+            from gerona.ros.convert import project_messages
+
+            self.pub_ack = pub(top.ackermann_cmd, project_messages().AckermannDriveStamped, queue_size=1)
+        self.pub_global = pub(top.plan, PathMsg, queue_size=1, latch=True)
+        self.pub_navfn = pub(top.navfn_plan, PathMsg, queue_size=1, latch=True)
+        self.pub_local = pub(top.local_plan, PathMsg, queue_size=1, latch=True)
+        self.pub_goal = pub(top.current_goal, PoseStamped, queue_size=1, latch=True)
+        self.pub_status = pub(top.events, String, queue_size=20, latch=True)
+        self._String = String
+
+    def _subscribe(self, *, with_map: bool) -> None:
+        """The node's subscriptions (the map's unless a map file was given) and its action servers."""
+        from geometry_msgs.msg import PoseStamped
+        from nav_msgs.msg import OccupancyGrid as GridMsg
+        from nav_msgs.msg import Odometry
+        from nav_msgs.msg import Path as PathMsg
+        from sensor_msgs.msg import LaserScan, PointCloud2
+        from std_msgs.msg import Empty, Float64
+
+        cfg, top, rospy = self.cfg, self.cfg.topics, self.rospy
+        subs = [
+            (top.odom, Odometry, "odom"),
+            (top.obstacle_cloud, PointCloud2, "cloud"),
+            (top.scan, LaserScan, "scan"),
+            (top.goal, PoseStamped, "goal"),
+            (top.path, PathMsg, "path"),
+            (top.cancel, Empty, "cancel"),
+            (top.speed_limit, Float64, "speed_limit"),
+        ]
+        if with_map:
+            subs.append((top.map, GridMsg, "map"))
+        self._servers: dict[str, Any] = {}
+        self._relay = None
+        if cfg.actions:
+            names = {
+                TaskSource.NAVIGATE_TO_GOAL: top.navigate_to_goal,
+                TaskSource.FOLLOW_PATH: top.follow_path,
+            }
+            if cfg.move_base.enabled:
+                names[TaskSource.MOVE_BASE] = top.move_base
+            self._servers = start_servers(names, self._enqueue)
+            if cfg.move_base.enabled and top.move_base and top.move_base_simple:
+                from move_base_msgs.msg import MoveBaseActionGoal
+
+                self._relay = rospy.Publisher(top.move_base + "/goal", MoveBaseActionGoal, queue_size=5)
+                subs.append((top.move_base_simple, PoseStamped, "simple_goal"))
+        self._subs = {
+            key: rospy.Subscriber(name, typ, self._store, callback_args=key, queue_size=5)
+            for name, typ, key in subs
+            if name
+        }
 
     def live_topics(self) -> dict[str, str]:
         """The log's topic → the resolved live name it is recorded from (remappings and namespace
@@ -294,7 +315,7 @@ class RosNavigationNode:
                 self._handle(key, item, t)
             except GeronaError as exc:
                 self.rospy.logwarn("gerona ros-node: %s refused: %s", key, exc)
-                self._status("rejected", {"input": key, "reason": str(exc)})
+                self._status(StatusKind.REJECTED, {"input": key, "reason": str(exc)})
                 if key in self._servers:
                     reject(item, str(exc), self.rospy.logdebug)
         res = self.bridge.step(t)
@@ -364,7 +385,7 @@ class RosNavigationNode:
                 b.set_speed_limit(v)
             except ValueError as exc:
                 raise ConfigError(str(exc)) from None
-            self._status("feedback", {"t": t, "type": "speed_limit", "speed_limit_mps": v})
+            self._status(StatusKind.FEEDBACK, {"t": t, "type": "speed_limit", "speed_limit_mps": v})
 
     def _handle(self, key: str, item: Any, t: float) -> None:
         from gerona.ros.convert import path_msg_to_sequence, pose_stamped_to_pose
@@ -372,29 +393,30 @@ class RosNavigationNode:
         b = self.bridge
         if key == "goal":
             goal = pose_stamped_to_pose(item, default_frame=b.working_frame())
-            task = Task("topic")
+            task = Task(TaskSource.TOPIC)
             self._preempted(b.navigate_to(goal, task), t)
-            self._accepted({"source": "topic", "goal": list(task.goal.as_tuple()) if task.goal else None})
+            goal_xy = list(task.goal.as_tuple()) if task.goal else None
+            self._accepted({"source": TaskSource.TOPIC, "goal": goal_xy})
         elif key == "path":
             if not item.poses:
-                self._end(*b.cancel(t), ended_by="cancel")
+                self._end(*b.cancel(t), ended_by=EndedBy.CANCEL)
                 return
             seq = path_msg_to_sequence(item, default_frame=b.working_frame())
-            self._preempted(b.follow_path(seq, Task("topic")), t)
-            self._accepted({"source": "topic", "path_length_m": seq.total_length})
+            self._preempted(b.follow_path(seq, Task(TaskSource.TOPIC)), t)
+            self._accepted({"source": TaskSource.TOPIC, "path_length_m": seq.total_length})
         elif key == "cancel":
-            self._end(*b.cancel(t), ended_by="cancel")
+            self._end(*b.cancel(t), ended_by=EndedBy.CANCEL)
         elif key in ACTION_KEYS:
-            old, info = action_task(key, item, b, self.cfg.init_mode)
+            old, info = action_task(TaskSource(key), item, b, self.cfg.init_mode)
             self._preempted(old, t)
             self._accepted(info)
         elif key.endswith("/cancel"):
             active = b.task
             if active is not None and active.handle is not None and active.handle == item:
-                self._end(*b.cancel(t), ended_by="cancel")
+                self._end(*b.cancel(t), ended_by=EndedBy.CANCEL)
 
     def _accepted(self, info: dict[str, Any]) -> None:
-        self._status("accepted", info)
+        self._status(StatusKind.ACCEPTED, info)
         task = self.bridge.task
         if self.pub_goal is not None and task is not None and task.goal is not None:
             from gerona.ros.convert import make_pose_stamped
@@ -404,9 +426,11 @@ class RosNavigationNode:
     def _preempted(self, old: Task | None, t: float) -> None:
         if old is None:
             return
-        self._end(old, NavResult(NavStatus.ABORTED, "preempted by a new task", t), ended_by="preempt")
+        self._end(old, NavResult(NavStatus.ABORTED, "preempted by a new task", t), ended_by=EndedBy.PREEMPT)
 
-    def _end(self, task: Task | None, result: NavResult | None, *, ended_by: str = "result") -> None:
+    def _end(
+        self, task: Task | None, result: NavResult | None, *, ended_by: EndedBy = EndedBy.RESULT
+    ) -> None:
         """A task ended (its result, a cancel or a preemption): tell its action client and the status
         topic. The robot is stopped by the next cycles (through the velocity smoother)."""
         if task is None or result is None:
@@ -415,13 +439,13 @@ class RosNavigationNode:
         payload = {"source": task.source, "pose": list(pose) if pose else None, **result.to_dict()}
         if task.goal is not None:
             payload["goal"] = list(task.goal.as_tuple())
-        if ended_by != "result":
+        if ended_by is not EndedBy.RESULT:
             payload["ended_by"] = ended_by
-        self._status("result", payload)
+        self._status(StatusKind.RESULT, payload)
         send_result(task, result, self.rospy.logwarn, ended_by)
 
     # -- outputs -----------------------------------------------------------------------------------
-    def _status(self, kind: str, payload: dict[str, Any]) -> None:
+    def _status(self, kind: StatusKind, payload: dict[str, Any]) -> None:
         if self.pub_status is not None:
             self.pub_status.publish(self._String(data=status_json(kind, payload)))
         self._record("event", self.rospy.get_time(), kind, payload)
@@ -450,15 +474,16 @@ class RosNavigationNode:
             cmd = self.bridge.stop
         if cmd is not None:
             self._send(cmd)
+        source = res.task.source if res.task else None
         for ev in out.events:
             if ev.kind is Feedback.PREEMPTED:
                 continue  # reported as the preempted task's result
-            self._status("feedback", {"source": res.task.source if res.task else None, **ev.to_dict()})
+            self._status(StatusKind.FEEDBACK, {"source": source, **ev.to_dict()})
             send_feedback(res.task, ev, self.rospy.logdebug)
         for note in res.events:
             if note["type"].endswith("stale"):
                 self.rospy.logwarn("gerona ros-node: %s: %s", note["type"], note["reason"])
-            self._status("feedback", {"source": res.task.source if res.task else None, **note})
+            self._status(StatusKind.FEEDBACK, {"source": source, **note})
         if res.new_global_path is not None:
             msg = sequence_to_path_msg(res.new_global_path, stamp)
             for p in (self.pub_global, self.pub_navfn):
