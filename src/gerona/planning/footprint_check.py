@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from array import array
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -327,16 +328,24 @@ def dense_poses(path: Any, step_m: float) -> tuple[np.ndarray, np.ndarray, np.nd
     )
 
 
-def first_collision(seq: Any, checker: FootprintChecker, origin: Pose2D) -> tuple[float, float] | None:
+def first_collision(
+    seq: Any,
+    checker: FootprintChecker,
+    origin: Pose2D,
+    yaw_offsets: Callable[[Any, np.ndarray], np.ndarray] | None = None,
+) -> tuple[float, float] | None:
     """Where the footprint, posed along ``seq`` (a `gerona.path.PathSequence` in the grid's frame; the
     heading of each segment's tangent, every half map cell, each pose grown to cover the way to the next),
     first meets an obstacle: its (x, y) in m, or None if it never does. Turns on the spot between
-    segments are not checked (the navigator checks its own turns)."""
+    segments are not checked (the navigator checks its own turns). ``yaw_offsets(segment, s)``: headings
+    (rad) added to the tangent's at arc lengths ``s`` (the heading the robot holds there, for example)."""
     free = world_poses_free(checker, origin)
     for seg in seq:
         if seg.n < 2:
             continue
         x, y, yaw, h = dense_poses(seg, 0.5 * checker.res)
+        if yaw_offsets is not None:
+            yaw = yaw + yaw_offsets(seg, np.linspace(0.0, seg.length, len(x)))
         if free(x, y, yaw, 0.5 * h):
             continue
         lo, hi = 0, len(x)  # bisect for the first pose (with its neighbours) that collides

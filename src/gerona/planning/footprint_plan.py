@@ -41,7 +41,7 @@ from gerona.geometry import Pose2D
 from gerona.path import Path, PathSequence
 from gerona.planning.base import PlanRequest, PlanResult, PlanStatus
 from gerona.planning.cost_options import CostOptions
-from gerona.planning.footprint_check import FootprintChecker, dense_poses, world_poses_free
+from gerona.planning.footprint_check import FootprintChecker, first_collision
 from gerona.planning.grid import OccupancyGrid
 from gerona.robots.footprint import Footprint
 
@@ -94,24 +94,7 @@ def first_collision_held(
     :func:`held_heading_offsets`; every half map cell, each pose grown to cover the way to the next),
     first meets an obstacle: its (x, y) in m, or None. With ``pivot_x_m`` 0 the tangent's heading, as
     `gerona.planning.footprint_check.first_collision`."""
-    free = world_poses_free(checker, origin)
-    for seg in seq:
-        if seg.n < 2:
-            continue
-        x, y, yaw, h = dense_poses(seg, 0.5 * checker.res)
-        yaw = yaw + held_heading_offsets(seg, np.linspace(0.0, seg.length, len(x)), pivot_x_m)
-        if free(x, y, yaw, 0.5 * h):
-            continue
-        lo, hi = 0, len(x)  # bisect for the first pose (with its neighbours) that collides
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if free(x[: mid + 1], y[: mid + 1], yaw[: mid + 1], 0.5 * h):
-                lo = mid
-            else:
-                hi = mid
-        k = min(hi, len(x) - 1)
-        return float(x[k]), float(y[k])
-    return None
+    return first_collision(seq, checker, origin, lambda seg, s: held_heading_offsets(seg, s, pivot_x_m))
 
 
 def to_pivot(pose: Pose2D, pivot_x_m: float) -> Pose2D:
