@@ -24,10 +24,9 @@ import math
 from pathlib import Path as FsPath
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import Field, ValidationError, field_validator
 
-from gerona.config_file import deep_merge
+from gerona.config_file import deep_merge, read_yaml_mapping
 from gerona.core.models import StrictModel
 from gerona.errors import ConfigError
 from gerona.io import topics as T
@@ -272,20 +271,6 @@ def format_validation(exc: ValidationError, source: str) -> str:
         shown = "" if isinstance(val, dict | list) or e["type"] == "missing" else f" (got {val!r})"
         parts.append(f"{loc}: {msg}{shown}")
     return f"{source}: invalid ros-node configuration: " + "; ".join(parts)
-
-
-def read_yaml_mapping(file: str | FsPath, what: str) -> dict[str, Any]:
-    """A YAML file that must hold a mapping; ConfigError naming the file otherwise."""
-    p = FsPath(file)
-    if not p.is_file():
-        raise ConfigError(f"{p}: {what} file not found")
-    try:
-        data = yaml.safe_load(p.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{p}: not valid YAML: {exc}".splitlines()[0]) from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{p}: a {what} must be a YAML mapping, got {type(data).__name__}")
-    return data
 
 
 def _robot_file_relative_to(data: dict[str, Any], config_file: str | FsPath) -> dict[str, Any]:

@@ -51,9 +51,7 @@ from gerona.geometry import Pose2D
 from gerona.io import topics as T
 from gerona.planning import OCCUPIED, OccupancyGrid
 from gerona.robots import Command, Kinematics, RobotModel, stop_command
-
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+from gerona.sim.scenario_types import NonNeg, Positive
 
 
 class SimTopics(StrictModel):
