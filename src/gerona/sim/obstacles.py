@@ -65,8 +65,30 @@ def make_box_polygon(x: float, y: float, length: float, width: float, yaw: float
     return np.array([(x + c * lx - s * ly, y + s * lx + c * ly) for lx, ly in local])
 
 
+class _CentredAtXY:
+    """The broad-phase centre of a shape centred at its ``x``, ``y`` fields (m)."""
+
+    x: float
+    y: float
+
+    @property
+    def cx(self) -> float:
+        """Broad-phase centre x (m): the shape's centre."""
+        return self.x
+
+    @property
+    def cy(self) -> float:
+        """Broad-phase centre y (m): the shape's centre."""
+        return self.y
+
+    @property
+    def center(self) -> tuple[float, float]:
+        """Broad-phase centre ``(cx, cy)`` (m)."""
+        return (self.x, self.y)
+
+
 @dataclass(frozen=True)
-class CircleObstacle:
+class CircleObstacle(_CentredAtXY):
     """A disc of ``radius`` (m) centred at ``(x, y)`` (m, world frame).
 
     Raises:
@@ -83,21 +105,6 @@ class CircleObstacle:
         object.__setattr__(self, "radius", _as_positive("CircleObstacle", "radius", self.radius))
 
     @property
-    def cx(self) -> float:
-        """Broad-phase centre x (m): the disc's centre."""
-        return self.x
-
-    @property
-    def cy(self) -> float:
-        """Broad-phase centre y (m): the disc's centre."""
-        return self.y
-
-    @property
-    def center(self) -> tuple[float, float]:
-        """Broad-phase centre ``(cx, cy)`` (m)."""
-        return (self.x, self.y)
-
-    @property
     def bounding_radius(self) -> float:
         """Radius (m) of a circle about :attr:`center` that contains the obstacle (here exact)."""
         return self.radius
@@ -111,7 +118,7 @@ class CircleObstacle:
 
 
 @dataclass(frozen=True)
-class BoxObstacle:
+class BoxObstacle(_CentredAtXY):
     """A rectangle centred at ``(x, y)`` (m), ``length`` (m) along its heading ``yaw`` (rad), ``width`` (m)
     across it.
 
@@ -131,21 +138,6 @@ class BoxObstacle:
         object.__setattr__(self, "length", _as_positive("BoxObstacle", "length", self.length))
         object.__setattr__(self, "width", _as_positive("BoxObstacle", "width", self.width))
         object.__setattr__(self, "yaw", _as_float("BoxObstacle", "yaw", self.yaw))
-
-    @property
-    def cx(self) -> float:
-        """Broad-phase centre x (m): the box's centre."""
-        return self.x
-
-    @property
-    def cy(self) -> float:
-        """Broad-phase centre y (m): the box's centre."""
-        return self.y
-
-    @property
-    def center(self) -> tuple[float, float]:
-        """Broad-phase centre ``(cx, cy)`` (m)."""
-        return (self.x, self.y)
 
     @property
     def bounding_radius(self) -> float:
