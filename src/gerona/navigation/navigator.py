@@ -340,19 +340,19 @@ class Navigator:
         self._manoeuvre_plan = bool(extra)
         opts = {**self._planner_options, **extra}
         res = self._plan(obs.pose, self._goal, opts, self._planning_obs(obs, t))
-        if extra and not (getattr(res, "ok", False) and res.path is not None) and self._path is not None:
+        if extra and not (res.ok and res.path is not None) and self._path is not None:
             # no manoeuvre found: follow the path the robot had (the old behaviour)
-            events.append(NavEvent(t, Feedback.ROTATING, f"no manoeuvre: {getattr(res, 'reason', '')}"))
+            events.append(NavEvent(t, Feedback.ROTATING, f"no manoeuvre: {res.reason}"))
             self._follow(self._path, t, restart=True)
             return NavOutput(hold, events)
         index = len(self._attempts)
-        if getattr(res, "ok", False) and res.path is None:  # the planner's goal test holds at the start
-            reason = getattr(res, "reason", "") or "already at the goal"
+        if res.ok and res.path is None:  # the planner's goal test holds at the start
+            reason = res.reason or "already at the goal"
             self._attempts.append(Attempt(index, "success", NavStatus.SUCCESS, f"planning: {reason}", 0.0))
             return self._arrived(obs, t, events, f"already at the goal ({reason})")
-        if not getattr(res, "ok", False) or res.path is None:
-            reason = getattr(res, "reason", "") or "planning failed"
-            status = getattr(getattr(res, "status", None), "value", "failed")
+        if not res.ok or res.path is None:
+            reason = res.reason or "planning failed"
+            status = res.status.value
             self._attempts.append(Attempt(index, status, None, f"planning: {reason}"))
             if self._episode_t0 is not None:  # planning again after a recovery: still blocked
                 return self._blocked(t, f"no path around the obstacle: {reason}", events, after_plan=True)

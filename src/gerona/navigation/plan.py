@@ -22,11 +22,11 @@ import numpy as np
 
 from gerona.geometry import Pose2D
 from gerona.observation import Observation
-from gerona.planning.base import PlanRequest, PlanStatus
+from gerona.planning.base import PlanRequest, PlanResult, PlanStatus
 from gerona.planning.footprint_plan import FALLBACK_MARGINS_M, plan_at_pivot, with_footprint
 from gerona.robots import RobotModel
 
-PlanFn = Callable[[Pose2D, Pose2D, dict[str, Any], Observation], Any]
+PlanFn = Callable[[Pose2D, Pose2D, dict[str, Any], Observation], PlanResult]
 #: The option of a `navigation_planner` call that asks for a manoeuvre (the kinematic planner's plan).
 MANOEUVRE_OPTION = "manoeuvre"
 #: Sensed points nearer than this (m, beyond half a cell) to an occupied map cell are the map's walls.
