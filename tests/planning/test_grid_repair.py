@@ -145,6 +145,27 @@ def test_a_moved_start_and_a_far_change_cost_little(landmarks_everywhere: None) 
     assert again.expansions < first.expansions / 20
 
 
+def test_a_start_by_a_wall_keeps_the_landmark_bound_tight(landmarks_everywhere: None) -> None:
+    """A start whose pad disc reaches the lethal zone of a wall: the landmark bound is taken towards the
+    start's exits at their exact costs, so with a landmark behind the start (the corner) the search
+    follows the path. Bounded towards every cell round the disc at a lower bound of its cost, the bound
+    lost the pads' width on every cell and the search expanded the whole band of equally short ways of
+    the open room."""
+    occ = np.zeros((200, 240), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    grid = OccupancyGrid.from_array(occ, 0.05)
+    ga.clear_caches()
+    planner = GridPlanner({"inscribed_radius_m": 0.3, "smooth": False})
+    req = PlanRequest(Pose2D(0.55, 0.55), Pose2D(11.0, 8.0), grid=grid, goal_tolerance_m=0.01)
+    layer = planner.cost_layer(req)
+    assert bool(np.asarray(layer.lethal)[10, 3])  # the pads (r + 1 cell: 7 cells) meet the lethal zone
+    got = planner.plan(req)
+    assert got.ok and "landmark heuristic" in got.diagnostics["search"]
+    assert got.expansions < 3 * got.diagnostics["cells"]
+    ref = reference(planner, req, pytest.MonkeyPatch())
+    assert got.cost == pytest.approx(ref.cost, abs=1e-9)
+
+
 def test_sibling_layers_differ_only_in_their_windows() -> None:
     """`InflationLayer.changed_boxes`: two updates of one layer differ only within their two windows."""
     rng = np.random.default_rng(2)
@@ -180,3 +201,12 @@ def test_the_navigators_replans_go_through_the_repair() -> None:
     ga.clear_caches()
     fresh = fn(Pose2D(1.0, 4.0), goal, {}, obs)
     assert runs[1].cost == pytest.approx(fresh.cost, abs=1e-9) and not math.isclose(runs[0].cost, 0.0)
+
+
+def test_landmark_count_follows_the_memory_budget() -> None:
+    """As many landmarks as fit in the fields' budget (16 bytes per cell and landmark), 4 to 8."""
+    assert grid_cells.landmark_count(1_000_000) == 8
+    assert grid_cells.landmark_count(4_000_000) == 4
+    for n in (250_000, 1_684_044, 2_500_000, 5_000_000):
+        k = grid_cells.landmark_count(n)
+        assert 4 <= k <= 8 and (k == 4 or 16 * n * k <= grid_cells.LANDMARK_BYTES)

@@ -61,6 +61,7 @@ from gerona.planning.grid_cells import (
     _alt_bounds,
     _Cells,
     _disc_cells,
+    _exit_bounds,
     _flat_graph,
     _landmarks,
     _passable,
@@ -367,7 +368,7 @@ class GridPlanner(Planner):
         params = q.params
         graph = _flat_graph(q.layer, params, q.free, q.obstacles, q.factor)
         res = q.layer.grid.resolution
-        alt = _alt_bounds(marks, q.discs[0], np.array([q.start_cell]), q.factor, res, False)
+        alt = _exit_bounds(marks, q.discs[0], q.start_cell, q.factor, res)
         out = grid_repair.field_search(q.layer, graph, q.goals, q.discs, q.start_cell, alt,
                                        params.corner_cutting, params.cost_weight, q.late,
                                        SEARCH_CHUNK)  # fmt: skip

@@ -29,8 +29,18 @@ def octile(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
 #: and up to the largest (their fields take 16 bytes per cell and landmark).
 LANDMARK_MIN_CELLS = 250_000
 LANDMARK_MAX_CELLS = 5_000_000
-#: Landmarks per layer: each costs two Dijkstras over the map when the layer is first planned on.
-LANDMARK_COUNT = 4
+#: Landmarks per layer: as many as fit in ``LANDMARK_BYTES`` (16 bytes per cell and landmark), within
+#: these bounds; each costs two Dijkstras over the map when the layer is first planned on. More landmarks
+#: bound more queries tightly (a landmark behind the start, seen from the cells the search crosses, makes
+#: the bound exact there): on the warehouse (1.68 M cells) 8 instead of 4 cut the median mid-distance
+#: search from 33 k to 13 k expansions.
+LANDMARK_MIN_COUNT, LANDMARK_MAX_COUNT = 4, 8
+LANDMARK_BYTES = 256 * 2**20
+
+
+def landmark_count(cells: int) -> int:
+    """The number of landmarks of a grid of ``cells`` cells (`LANDMARK_BYTES`)."""
+    return max(LANDMARK_MIN_COUNT, min(LANDMARK_MAX_COUNT, LANDMARK_BYTES // (16 * max(cells, 1))))
 _LANDMARKS: weakref.WeakKeyDictionary[InflationLayer, dict[tuple, tuple]] = weakref.WeakKeyDictionary()
 
 
@@ -49,7 +59,7 @@ def _landmarks(layer: InflationLayer, params: Any) -> tuple[np.ndarray, Landmark
         factor = None
         if params.cost_weight > 0 and float(np.max(root.cost, where=free, initial=0.0)) > 0:
             factor = 1.0 + params.cost_weight * np.asarray(root.cost)
-        marks = Landmarks(free, factor, params.corner_cutting, root.resolution, LANDMARK_COUNT)
+        marks = Landmarks(free, factor, params.corner_cutting, root.resolution, landmark_count(n))
         per_root[key] = (free, marks)
     return per_root[key]
 
@@ -62,6 +72,27 @@ def _alt_bounds(
         return None
     cells, offsets = _entry_cells(marks[0], disc, np.asarray(mask, dtype=np.int64), factor, res)
     return marks[1].bounds(cells, to, offsets)
+
+
+def _exit_bounds(
+    marks: tuple[np.ndarray, Landmarks] | None, disc: Any, start: int, factor: Any, res: float
+) -> Any:
+    """A function of the start's exits (flat cells, the exact cost of the way from the start to each over
+    its pads, `gerona.planning.grid_repair.RepairField.query`) that gives the landmark bounds of the cost
+    from the start: towards the exits at those costs (d(start → v) = min over exits e of cost(e) + d(e → v)),
+    or where an exit is not a cell of the landmarks' graph (or there is none) the bounds of `_alt_bounds`
+    towards the start and its disc; None without landmarks."""
+    if marks is None:
+        return None
+    free = marks[0].reshape(-1)
+
+    def bounds(cells: np.ndarray, costs: np.ndarray) -> Any:
+        cells = np.asarray(cells, dtype=np.int64)
+        if len(cells) and bool(free[cells].all()):
+            return marks[1].bounds(cells, False, np.asarray(costs, dtype=np.float64))
+        return _alt_bounds(marks, disc, np.array([start]), factor, res, False)
+
+    return bounds
 
 
 def _entry_cells(

@@ -339,15 +339,39 @@ def _renew(
 
 
 @njit(cache=True, nogil=True)
+def _rhs_kept(
+    a: Any, w: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any, cost1: Any,
+    sdisc1: Any, fab: Any, gdisc: Any, cc: Any, res: Any, rhs: Any, came: Any, mark: Any,
+) -> Any:  # fmt: skip
+    """On a change where no move got cheaper, cell a's rhs (min over its moves of move cost + g of the cell
+    entered) stays what it is: a was not invalidated (its g stands, so its place in the open list too) and
+    either its rhs is inf (no term can fall) or the move it was set through costs the same and enters a
+    cell that was not invalidated (that term stands, the others only rose)."""
+    if mark[a] & _DROP:
+        return False
+    if rhs[a] == np.inf:
+        return True
+    k = came[a]
+    if k < 0:
+        return False
+    b = a + DY[k] * w + DX[k]
+    if mark[b] & _DROP:
+        return False
+    c0 = _move_cost(a, b, k, w, free0, obst0, cost0, fab, sdisc0, gdisc, -1, cc, res)
+    return c0 < np.inf and _move_cost(a, b, k, w, free1, obst1, cost1, fab, sdisc1, gdisc, -1, cc, res) == c0
+
+
+@njit(cache=True, nogil=True)
 def _update(
     w: Any, h: Any, changed: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any,
     cost1: Any, sdisc1: Any, fab: Any, gdisc: Any, cc: Any, res: Any, hc: Any, lm: Any, lo: Any, hi: Any,
     g: Any, rhs: Any, gref: Any, came: Any, gcame: Any, pos: Any, hf: Any, hg: Any, hn: Any, mark: Any,
-    touched: Any, queue: Any, state: Any,
+    touched: Any, queue: Any, state: Any, rose: Any,
 ) -> Any:  # fmt: skip
     """Brings the field from graph 0 to graph 1, which differ at most at the ``changed`` cells (see the
     module doc); returns the heap arrays and the tails, and fills state[0] (heap size), state[3]
-    (touched), state[8] (cells invalidated)."""
+    (touched), state[8] (cells invalidated). With ``rose`` (no move is cheaper on graph 1) a cell keeps
+    its rhs, and is not renewed, where `_rhs_kept` shows it."""
     size, nt = state[0], state[3]
     tails = _tails(changed, w, h, mark)
     nq = _invalidate(tails, w, h, free0, obst0, cost0, sdisc0, free1, obst1, cost1, sdisc1, fab, gdisc, cc,
@@ -355,6 +379,9 @@ def _update(
     # rhs anew at the tails and round the invalidated cells (each once: ``_SEEN``, cleared by the caller)
     for j in range(tails.shape[0]):
         a = tails[j]
+        if rose and _rhs_kept(a, w, free0, obst0, cost0, sdisc0, free1, obst1, cost1, sdisc1, fab, gdisc, cc,
+                              res, rhs, came, mark):  # fmt: skip
+            continue
         if not mark[a] & _GOAL:
             if size >= hf.shape[0]:
                 hf, hg, hn = _grow(hf, hg, hn, size)
@@ -370,6 +397,9 @@ def _update(
             if mark[a] & _SEEN:
                 continue
             mark[a] |= _SEEN
+            if rose and _rhs_kept(a, w, free0, obst0, cost0, sdisc0, free1, obst1, cost1, sdisc1, fab, gdisc,
+                                  cc, res, rhs, came, mark):  # fmt: skip
+                continue
             if not mark[a] & _GOAL:
                 if size >= hf.shape[0]:
                     hf, hg, hn = _grow(hf, hg, hn, size)

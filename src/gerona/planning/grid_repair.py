@@ -72,6 +72,10 @@ class RepairResult:
     clash: bool = False
 
 
+#: The landmark bounds of the kernels: (fields, signs, constants) of `Landmarks.bounds`.
+AltBounds = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
 def _no_layer() -> None:
     return None
 
@@ -192,10 +196,13 @@ class RepairField:
         if not rose:  # a cost went down: the heuristic's C no longer bounds
             self.cref = None
             self.need_rekey = self.need_rekey or self.keys_h2
-        return self._apply(graph, self.sdisc, c)
+        return self._apply(graph, self.sdisc, c, rose)
 
-    def _apply(self, graph: tuple[np.ndarray, ...], sdisc: np.ndarray, changed: np.ndarray) -> int:
-        """`update` to ``graph`` with the start's pads in ``sdisc`` (they let diagonal moves pass)."""
+    def _apply(
+        self, graph: tuple[np.ndarray, ...], sdisc: np.ndarray, changed: np.ndarray, rose: bool = False
+    ) -> int:
+        """`update` to ``graph`` with the start's pads in ``sdisc`` (they let diagonal moves pass); ``rose``:
+        no move got cheaper (the kernel then skips the cells whose rhs cannot change)."""
         if self._pending_goals or not len(changed):
             self.free, self.obst, self.cost, self.fab = graph
             self.sdisc = sdisc
@@ -212,6 +219,7 @@ class RepairField:
             self.w, self.h, changed, self.free, self.obst, self.cost, self.sdisc, free1, obst1, cost1, sdisc,
             self.fab, self.gdisc, self.cc, self.res, hc, *alt, self.g, self.rhs, self.gref, self.came,
             self.gcame, self.pos, self.hf, self.hg, self.hn, self.mark, self.touched, self.queue, self.state,
+            bool(rose),
         )  # fmt: skip
         nq = int(self.state[8])
         _clear_marks(self.mark, tails, self.w, self.h, _SEEN, False)
@@ -238,7 +246,7 @@ class RepairField:
         self,
         start: int,
         start_disc: tuple[float, float, float] | None,
-        alt: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+        alt: AltBounds | Callable[[np.ndarray, np.ndarray], AltBounds | None] | None,
         *,
         budget: int,
         deadline: Any = None,
@@ -246,10 +254,13 @@ class RepairField:
         """The optimal way from flat cell ``start`` (its pads in ``start_disc``) to the goal; ``alt``: the
         landmark bounds of the cost from the start (`Landmarks.bounds`) or None. ``deadline()`` (True when
         the time is up) is asked every ``budget`` expansions: then the status is RUNNING (the field stays
-        valid for the next query)."""
+        valid for the next query). ``alt`` may also be a function of the start's exits (flat cells, the cost
+        of the way from the start to each over its pads) that gives those bounds: every way from the start
+        leaves its pads by an exit, so bounds towards the exits at their exact costs are as tight as bounds
+        towards the start itself (bounds towards every cell round the pads, at a lower bound of their
+        costs, lose up to the pads' width on every cell)."""
         sx, sy = start % self.w, start // self.w
         hc = np.array([float(sx), float(sy), self.res, -math.inf])
-        alt_args: tuple[Any, Any, Any] = alt if alt is not None else (np.zeros((0, 1)), _EMPTY_F8, _EMPTY_F8)
         sdisc, box = self._start_box(start, start_disc)
         xcells, xoff, xprev, prev, clash = _exits(
             self.w, self.h, self.free, self.obst, self.cost, self.fab, sdisc, self.gdisc, start, self.cc,
@@ -257,6 +268,9 @@ class RepairField:
         )  # fmt: skip
         if clash:
             return RepairResult(EXHAUSTED, np.zeros(0, np.int64), math.inf, 0, 0, False, clash=True)
+        if callable(alt):  # bounds towards the exits at their exact costs
+            alt = alt(xcells, xoff)
+        alt_args: tuple[Any, Any, Any] = alt if alt is not None else (np.zeros((0, 1)), _EMPTY_F8, _EMPTY_F8)
         rekeyed = self._prepare(start, sdisc, hc, alt_args, xcells)
         e0 = int(self.state[1])
         status = self._expand_until(hc, alt_args, xcells, xoff, budget, deadline)
@@ -392,6 +406,8 @@ def changed_cells(
             diff |= a != b
         yy, xx = np.nonzero(diff)
         out.append((yy + y0) * w + (xx + x0))
+    if len(out) == 1:  # one box: its cells in row-major order, each once
+        return out[0].astype(np.int64, copy=False)
     return np.unique(np.concatenate(out)) if out else np.zeros(0, dtype=np.int64)
 
 
@@ -417,7 +433,7 @@ def field_search(
     goals: np.ndarray,
     discs: list[tuple[float, float, float] | None],
     start: int,
-    alt: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+    alt: AltBounds | Callable[[np.ndarray, np.ndarray], AltBounds | None] | None,
     corner_cutting: bool,
     cost_weight: float,
     late: Any,
@@ -427,7 +443,8 @@ def field_search(
     `InflationLayer`; ``graph`` its flat cells, `gerona.planning.grid_cells._flat_graph`): the field of the
     last plan to them on the layer's lineage brought to this layer where the two differ, or a new one,
     then queried from flat cell ``start`` (``discs``: the start's and the goal's pads; ``alt``: landmark
-    bounds of the cost from the start). Returns (a `PlanStatus`: SUCCESS, TIMEOUT or NO_PATH_FOUND; the
+    bounds of the cost from the start, or a function of the start's exits that gives them,
+    `RepairField.query`). Returns (a `PlanStatus`: SUCCESS, TIMEOUT or NO_PATH_FOUND; the
     path's cells; diagnostics), or None where the field does not apply (a grid above `FIELD_MAX_CELLS`,
     goal cells among the start's pads, the start's pads touching the goal's)."""
     grid = layer.grid
