@@ -371,7 +371,8 @@ def summary(doc: dict[str, Any]) -> dict[str, Any]:
 
 def checks(summary: dict[str, Any]) -> dict[str, Any]:
     """Each target of ``TARGETS`` beside what was measured (process time, wall time) and whether it holds:
-    every planner and robot on the warehouse, corner to corner and the median of the mid-distance queries;
+    every planner and robot on the warehouse, corner to corner and the median of the mid-distance queries
+    (and the grid planner alone, ``grid_plan_ms``);
     the 2000² grid corner to corner in both corner modes with the exact cost; the median replan; the peak
     memory at 4000²."""
     out: dict[str, Any] = {}
@@ -381,6 +382,13 @@ def checks(summary: dict[str, Any]) -> dict[str, Any]:
         out["real_map_plan_ms"] = {"target": TARGETS["real_map_plan_ms"], "worst_median_ms": worst,
                                    "worst_median_wall_ms": worst_wall,
                                    "ok": worst <= TARGETS["real_map_plan_ms"]}  # fmt: skip
+        grid = summary["warehouse_median_ms"].get("grid/summit_xl")
+        if grid is not None:  # the grid planner alone, corner to corner and the mid-distance median
+            grid_wall = summary["warehouse_median_wall_ms"]["grid/summit_xl"]
+            out["grid_plan_ms"] = {"target": TARGETS["real_map_plan_ms"], "corner_ms": grid["corner"],
+                                   "mid_median_ms": grid["mid"], "corner_wall_ms": grid_wall["corner"],
+                                   "mid_median_wall_ms": grid_wall["mid"],
+                                   "ok": max(grid.values()) <= TARGETS["real_map_plan_ms"]}  # fmt: skip
     if "random2000_corner_s" in summary:
         worst = max(summary["random2000_corner_s"].values())
         worst_wall = max(summary["random2000_corner_wall_s"].values())
@@ -392,6 +400,8 @@ def checks(summary: dict[str, Any]) -> dict[str, Any]:
         med = summary["warehouse_replan_median_ms"]
         out["replan_ms"] = {"target": TARGETS["replan_ms"], "median_ms": med,
                             "median_wall_ms": summary["warehouse_replan_median_wall_ms"],
+                            "mid_median_ms": summary["warehouse_replan_mid_median_ms"],
+                            "corner_ms": summary["warehouse_replan_corner_ms"],
                             "exact": summary["replans_exact"],
                             "ok": med <= TARGETS["replan_ms"] and summary["replans_exact"]}  # fmt: skip
     if "memory4000_mib" in summary:
