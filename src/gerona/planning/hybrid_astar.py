@@ -23,6 +23,7 @@ from gerona.planning import reeds_shepp as rs
 from gerona.planning.base import PlanRequest
 from gerona.planning.footprint_check import FootprintChecker
 from gerona.planning.heuristics import curve_cost, nonholonomic_lower_bound
+from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
 from gerona.planning.motion_models import LineShot, MotionSet, _rotation_probe, rotation_cost
 
@@ -87,7 +88,7 @@ class _Nodes:
         """The start node alone, in the open list."""
         sx, sy, sth = search.start
         hinv = 1.0 / search.h_res_m
-        h2 = search.hfield[int(sy * hinv) * search.h_field.shape[1] + int(sx * hinv)]
+        h2 = search.h_field.at(int(sy * hinv) * search.h_field.width + int(sx * hinv))
         steer = search.p.steer_samples // 2 if not search.unicycle else 0
         w = search.p.heuristic_weight
         return cls([sx], [sy], [sth], [0.0], [-1], [-1], [0], [steer], [-1], [h2], [False], {-1: 0.0},
@@ -113,7 +114,7 @@ class _HybridAStar:
         cell_m: float,
         coll_step_m: float,
         shot_distance_m: float,
-        h_field: np.ndarray,
+        h_field: LazyGoalField | FixedField,
         h_res_m: float,
         goal_values: np.ndarray | None,
         deadline: float,
@@ -140,7 +141,8 @@ class _HybridAStar:
             "penalty_backward": p.penalty_backward,
             "switch_min_m": (p.penalty_turn - 1.0) * step_m,
         }
-        self.hfield: list[float] = h_field.ravel().tolist()
+        #: the field's values as Python floats (UNSETTLED until `h_field.at` settles a cell)
+        self.hfield: memoryview = h_field.values
 
     def _goal_heading_ok(self, x: float, y: float, th: float) -> bool:
         """A pose at the goal position meets the goal heading: within the tolerance, or (a unicycle) after a
@@ -314,7 +316,7 @@ class _HybridAStar:
         """Push the successors of node ``nid`` that are new or cheaper in their bin and collision-free."""
         ch = self.checker
         clear, cinv, cw, chh = ch.clear, ch.clear_inv_res, ch.clear_w, ch.clear_h
-        hfield, hinv, hw = self.hfield, 1.0 / self.h_res_m, self.h_field.shape[1]
+        hfield, h_at, hinv, hw = self.hfield, self.h_field.at, 1.0 / self.h_res_m, self.h_field.width
         binv, nh, two_pi = 1.0 / self.cell_m, self.p.heading_bins, 2.0 * math.pi
         nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, self.p.heuristic_weight
         size_x, size_y = ch.size_x, ch.size_y
@@ -357,7 +359,10 @@ class _HybridAStar:
                         continue
                 elif not ch.arc_free(x, y, th, probe):
                     continue
-            h2n = hfield[int(ny * hinv) * hw + int(nx * hinv)]
+            hcell = int(ny * hinv) * hw + int(nx * hinv)
+            h2n = hfield[hcell]
+            if h2n < 0.0:  # not settled yet: the field settles (or bounds) it now
+                h2n = h_at(hcell)
             if h2n == math.inf:
                 continue
             best_g[key] = g2

@@ -42,6 +42,7 @@ import math
 import time
 import weakref
 from array import array
+from collections import OrderedDict
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
 
@@ -52,6 +53,7 @@ from gerona.core import PlanStatus, make_params
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, wrap_angle
 from gerona.path import Path, PathSequence
+from gerona.planning import kinematic_field
 from gerona.planning.base import GoalMap, Planner, PlanRequest, PlanResult, register_planner
 from gerona.planning.cost_options import (
     centre_clearance_m,
@@ -73,14 +75,17 @@ from gerona.planning.heuristics import (
 )
 from gerona.planning.hybrid_astar import Samples, _HybridAStar
 from gerona.planning.inflation import InflationLayer
+from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
 from gerona.planning.metrics import plan_metrics
 from gerona.planning.motion_models import car_primitives, unicycle_primitives
 from gerona.planning.smoother import SmootherParams, SmoothingTask, drivable_sequence
 
-#: The 2-D heuristic field is exact where g + octile to the start ≤ α·d(start) + β (m), a lower bound beyond
-#: (`goal_distance_field`).
+#: The 2-D heuristic field is settled at most where g + octile to the start ≤ α·d(start) + β (m), a lower
+#: bound beyond (`LazyGoalField`).
 FIELD_REACH = (1.5, 5.0)
+#: Heuristic fields kept per grid for replans to the same goal (the latest ones; each ≈ 44 bytes per cell).
+FIELD_CACHE = 4
 #: Data derived from a grid (distance field, heuristic free space and graph, cost arrays), shared by all
 #: planner instances and requests on the same grid object (grids are immutable); entries go with the grid.
 _GRID_CACHE: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, Any]] = weakref.WeakKeyDictionary()
@@ -164,19 +169,25 @@ class KinematicPlanner(Planner):
     def _goal_field(
         grid: OccupancyGrid, free_h: np.ndarray, h_res: float, src: np.ndarray, graph: Any,
         start: tuple[int, int], goal_pose: tuple | None,
-    ) -> np.ndarray:  # fmt: skip
-        """The 2-D heuristic field to ``src`` (`goal_distance_field`, bounded by the start's distance for a
-        goal pose), reused by a later plan from the same start cell to the same goal cell (the field of
-        another start is exact elsewhere)."""
+    ) -> LazyGoalField | FixedField:  # fmt: skip
+        """The 2-D heuristic field to ``src``: for a goal pose settled lazily towards the start
+        (`LazyGoalField`, at most to the bound of :data:`FIELD_REACH`), and kept for a later plan from the
+        same start cell to the same goal cell (the :data:`FIELD_CACHE` latest); a goal map's in full."""
         if goal_pose is None:  # a goal map needs all of it
-            return goal_distance_field(free_h, h_res, src, graph)
+            return FixedField(goal_distance_field(free_h, h_res, src, graph))
         per_grid = _GRID_CACHE.setdefault(grid, {})
-        key = ("field", id(graph), np.flatnonzero(src.ravel()).tobytes())
-        entry = per_grid.get(key)
-        if entry is not None and entry[0] is graph and entry[2] == start:
-            return entry[1]
-        field = goal_distance_field(free_h, h_res, src, graph, start, FIELD_REACH)
-        per_grid[key] = (graph, field, start)
+        sources = np.flatnonzero((src & free_h).ravel())
+        kept = per_grid.setdefault("fields", OrderedDict())
+        key = (id(graph), sources.tobytes(), start)
+        entry = kept.get(key)
+        if entry is not None and entry.graph is graph:
+            kept.move_to_end(key)
+            return entry
+        field = LazyGoalField(graph, free_h.shape[1], h_res, sources, start[0] * free_h.shape[1] + start[1],
+                              FIELD_REACH)  # fmt: skip
+        kept[key] = field
+        while len(kept) > FIELD_CACHE:
+            kept.popitem(last=False)
         return field
 
     @staticmethod
@@ -221,6 +232,8 @@ class KinematicPlanner(Planner):
             return result(*ends)
         out = self._search(request, ctx, ends).run()
         ctx.diag.update(out.diagnostics)
+        if isinstance(ends.h_field, LazyGoalField):
+            ctx.diag["heuristic_cells_settled"] = ends.h_field.settled
         if out.samples is None:
             return result(out.status, out.reason, expansions=out.expansions)
         raw = _to_sequence(out.samples, ctx.grid.origin, ctx.grid.frame)
@@ -234,6 +247,7 @@ class KinematicPlanner(Planner):
         """The request's settings, layer, lattice and cached checker and heuristic graph."""
         p = self._effective_params(request)
         grid = request_grid(request, "kinematic planner")
+        kinematic_field.ready()  # the field's kernel loaded before the time budget runs
         robot, diag = request.robot, dict[str, Any]()
         if robot is None:
             from gerona.robots.presets import get_preset
@@ -287,12 +301,12 @@ class KinematicPlanner(Planner):
             src = np.zeros(ctx.free_h.shape, dtype=bool)
             src[_cell(src, ctx.h_res, goal_pose)] = True
         t1 = time.perf_counter()
-        # the field is exact in an ellipse round start and goal (FIELD_REACH: the search, weighted towards the
-        # goal, seldom leaves it) and a lower bound beyond; cached per goal cell (replans to the same goal)
+        # the field is settled from the goal towards the start, then as the search asks for cells (at most
+        # to the bound of FIELD_REACH, a lower bound beyond); kept for replans from the same start cell
         start_cell = _cell(ctx.free_h, ctx.h_res, start)
         h_field = self._goal_field(grid, ctx.free_h, ctx.h_res, src, ctx.h_graph, start_cell, goal_pose)
         ctx.diag["time_prepare_s"], ctx.diag["time_heuristic_s"] = t1 - t0, time.perf_counter() - t1
-        if not math.isfinite(h_field[_cell(h_field, ctx.h_res, start)]):
+        if not math.isfinite(h_field.at(start_cell[0] * ctx.free_h.shape[1] + start_cell[1])):
             why = "the goal cannot be reached even by a disc of the footprint's inscribed radius (2-D field)"
             return PlanStatus.NO_PATH_FOUND, why
         if goal_pose is not None and _disc_cannot_pass(grid, ctx.layer, checker, ctx.p, start, goal_pose,
@@ -395,7 +409,7 @@ class _Ends:
     start: tuple[float, float, float]
     goal_pose: tuple[float, float, float] | None
     goal_values: np.ndarray | None
-    h_field: np.ndarray
+    h_field: LazyGoalField | FixedField
 
 
 def _fit_cells(grid: OccupancyGrid, robot: Any, p: KinematicParams, checker: FootprintChecker) -> np.ndarray:

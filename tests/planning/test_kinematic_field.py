@@ -1,0 +1,75 @@
+"""The kinematic planner's lazily settled 2-D heuristic field (`gerona.planning.kinematic_field`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gerona.geometry import Pose2D
+from gerona.planning import OccupancyGrid, PlanRequest, make_planner
+from gerona.planning.heuristics import distance_graph, goal_distance_field
+from gerona.planning.kinematic_field import UNSETTLED, LazyGoalField
+from gerona.robots.presets import get_preset
+
+
+def _maze(seed: int = 7) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    free = rng.random((150, 200)) > 0.15
+    free[75, 20] = free[75, 60] = True
+    return free
+
+
+def test_lazy_field_equals_the_eager_bounded_field_cell_by_cell() -> None:
+    free = _maze()
+    graph = distance_graph(free, 0.1)
+    goal = np.zeros_like(free)
+    goal[75, 20] = True
+    eager = goal_distance_field(free, 0.1, goal, graph, (75, 60), (1.5, 1.0))
+    lazy = LazyGoalField(graph, free.shape[1], 0.1, np.flatnonzero(goal.ravel()), 75 * 200 + 60, (1.5, 1.0))
+    # each cell asked for on its own (settled on demand, or bounded past the reach) as the eager field has it
+    rng = np.random.default_rng(1)
+    for cell in rng.permutation(free.size)[:3000]:
+        assert lazy.at(int(cell)) == pytest.approx(eager.ravel()[cell], abs=1e-9)
+    np.testing.assert_allclose(lazy.full(free.shape), eager, atol=1e-9)
+
+
+def test_lazy_field_settles_only_what_is_asked_for() -> None:
+    free = np.ones((300, 300), dtype=bool)
+    graph = distance_graph(free, 0.1)
+    start, goal = 150 * 300 + 150, 150 * 300 + 100
+    lazy = LazyGoalField(graph, 300, 0.1, np.array([goal]), start, (1.5, 5.0))
+    # the first run stops at the start: about the cells of one straight way (ties go to the deeper cell)
+    assert lazy.settled <= 2 * 51
+    assert lazy.values[start] == pytest.approx(max(5.0 - 0.1 * math.sqrt(2.0), 0.0) / 1.0823922, rel=1e-6)
+    assert lazy.values[0] == UNSETTLED
+    near = 152 * 300 + 140  # a cell beside the way: settled on demand, exact
+    assert lazy.at(near) == pytest.approx((math.hypot(4.0, 0.2) * 0 + 4.0 + 0.2 * (math.sqrt(2) - 1)
+                                           - 0.1 * math.sqrt(2.0)) / 1.0823922, rel=1e-6)  # fmt: skip
+    assert lazy.settled < 0.05 * free.size  # the eager field settled its whole ellipse (≈ 30 % of the grid)
+
+
+def test_unreachable_goal_reads_inf() -> None:
+    free = np.ones((40, 40), dtype=bool)
+    free[:, 20] = False
+    graph = distance_graph(free, 0.1)
+    lazy = LazyGoalField(graph, 40, 0.1, np.array([20 * 40 + 5]), 20 * 40 + 30, (1.5, 1.0))
+    assert lazy.at(20 * 40 + 30) == math.inf
+    assert lazy.at(20 * 40 + 6) < 1.0
+
+
+def test_planner_settles_a_small_part_of_a_large_map() -> None:
+    """A short query on a large open map: the field the plan needs, not an ellipse nor the map."""
+    occ = np.zeros((600, 600), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[250:350, 300] = True
+    grid = OccupancyGrid.from_array(occ, 0.05)
+    req = PlanRequest(Pose2D(12.0, 15.0, 0.0), Pose2D(18.0, 15.0, 0.0), grid=grid,
+                      robot=get_preset("ackermann"), time_budget_s=10.0)  # fmt: skip
+    res = make_planner("kinematic").plan(req)
+    assert res.ok
+    settled = res.diagnostics["heuristic_cells_settled"]
+    cells = (30.0 / res.diagnostics["heuristic_cell_m"]) ** 2
+    # the eager field settled its ellipse round start and goal (F = 1.5·d + 5 m): 23 k of these 90 k cells
+    assert settled < 0.08 * cells
