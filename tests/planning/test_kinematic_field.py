@@ -9,7 +9,7 @@ import pytest
 
 from gerona.geometry import Pose2D
 from gerona.planning import OccupancyGrid, PlanRequest, make_planner
-from gerona.planning.heuristics import distance_graph, goal_distance_field
+from gerona.planning.heuristics import OCTILE_RATIO, distance_graph, goal_distance_field
 from gerona.planning.kinematic_field import UNSETTLED, LazyGoalField
 from gerona.robots.presets import get_preset
 
@@ -42,11 +42,11 @@ def test_lazy_field_settles_only_what_is_asked_for() -> None:
     lazy = LazyGoalField(graph, 300, 0.1, np.array([goal]), start, (1.5, 5.0))
     # the first run stops at the start: about the cells of one straight way (ties go to the deeper cell)
     assert lazy.settled <= 2 * 51
-    assert lazy.values[start] == pytest.approx(max(5.0 - 0.1 * math.sqrt(2.0), 0.0) / 1.0823922, rel=1e-6)
+    assert lazy.values[start] == pytest.approx((5.0 - 0.1 * math.sqrt(2.0)) / OCTILE_RATIO, rel=1e-9)
     assert lazy.values[0] == UNSETTLED
     near = 152 * 300 + 140  # a cell beside the way: settled on demand, exact
-    assert lazy.at(near) == pytest.approx((math.hypot(4.0, 0.2) * 0 + 4.0 + 0.2 * (math.sqrt(2) - 1)
-                                           - 0.1 * math.sqrt(2.0)) / 1.0823922, rel=1e-6)  # fmt: skip
+    octile_m = 0.1 * (40 + 2 * (math.sqrt(2.0) - 1.0))  # 40 × 2 cells from the goal
+    assert lazy.at(near) == pytest.approx((octile_m - 0.1 * math.sqrt(2.0)) / OCTILE_RATIO, rel=1e-9)
     assert lazy.settled < 0.05 * free.size  # the eager field settled its whole ellipse (≈ 30 % of the grid)
 
 

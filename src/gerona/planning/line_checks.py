@@ -77,6 +77,50 @@ def _line(
     return dmin, csum / (n - 1)
 
 
+@njit(cache=True, nogil=True)
+def cross_section_picks(
+    dist: np.ndarray, obst: np.ndarray, ox: float, oy: float, c: float, s: float, res: float,
+    p: np.ndarray, normal: np.ndarray, h: float, m: int, low_m: float, high_m: float, out: np.ndarray,
+) -> None:  # fmt: skip
+    """For each point i of ``p`` (N, 2) the offset index in 0 … 2m (m: the point itself) of
+    `gerona.planning.smoother.centred` on its cross-section of samples p_i + (j − m)·h·n_i: the free
+    samples are the run round the point whose clearance exceeds h (none if the point's own does not: it
+    stays); in a cross-section whose best clearance is below ``high_m`` the first best, else the nearest
+    (the lower index on a tie) with a clearance ≥ ``low_m``, else the first best. Only the samples up to
+    the first blocked one each side are looked at (the numpy version looked at all 2m + 1)."""
+    buf = np.empty(2 * m + 1)
+    for i in range(p.shape[0]):
+        px, py, nx, ny = p[i, 0], p[i, 1], normal[i, 0], normal[i, 1]
+        buf[m] = _clearance(dist, obst, ox, oy, c, s, res, px, py)
+        out[i] = m
+        if not buf[m] > h:
+            continue
+        lo = m
+        while lo > 0:
+            t = float(lo - 1 - m) * h
+            d = _clearance(dist, obst, ox, oy, c, s, res, px + t * nx, py + t * ny)
+            if not d > h:
+                break
+            lo -= 1
+            buf[lo] = d
+        hi = m
+        while hi < 2 * m:
+            t = float(hi + 1 - m) * h
+            d = _clearance(dist, obst, ox, oy, c, s, res, px + t * nx, py + t * ny)
+            if not d > h:
+                break
+            hi += 1
+            buf[hi] = d
+        best, best_j, near_j, near = -np.inf, lo, -1, 2 * m + 1
+        for j in range(lo, hi + 1):
+            d = buf[j]
+            if d > best:
+                best, best_j = d, j
+            if d >= low_m and abs(j - m) < near:
+                near, near_j = abs(j - m), j
+        out[i] = near_j if best >= high_m and near_j >= 0 else best_j
+
+
 def line_clearance_cost(
     layer: InflationLayer, a: np.ndarray, b: np.ndarray, step_m: float
 ) -> tuple[float, float]:

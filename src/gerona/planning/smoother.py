@@ -47,7 +47,7 @@ from gerona.planning.car_smoothing import (
     weave_count,
 )
 from gerona.planning.inflation import InflationLayer
-from gerona.planning.line_checks import line_clearance_cost
+from gerona.planning.line_checks import cross_section_picks, line_clearance_cost
 from gerona.planning.smoothing_task import (
     FloatArray,
     SmootherParams,
@@ -148,32 +148,30 @@ def prune(
     return xy[out]
 
 
-def centred(p: FloatArray, layer: InflationLayer, low_m: float, high_m: float) -> FloatArray:
+def centred(
+    p: FloatArray, layer: InflationLayer, low_m: float, high_m: float, only: NDArray[np.bool_] | None = None
+) -> FloatArray:
     """Where each point of a polyline should be across the path (on its normal, within the free
     cross-section up to ``high_m`` each side): in a cross-section narrower than 2 × ``high_m`` (a door, a
     corridor) its middle (the clearance maximum); in a wider one the nearest point with a clearance of
-    ``low_m`` (the point itself if it has that)."""
+    ``low_m`` (the point itself if it has that). ``only``: the points to look at (the others stay where
+    they are). Compiled (`gerona.planning.line_checks.cross_section_picks`)."""
     tang = np.gradient(p, axis=0)
     tang /= np.maximum(np.hypot(tang[:, 0], tang[:, 1]), 1e-12)[:, None]
     normal = np.column_stack((-tang[:, 1], tang[:, 0]))
     h = 0.5 * layer.resolution
     m = max(1, math.ceil(high_m / h))
-    offs = np.arange(-m, m + 1) * h  # column m is the point itself
-    pts = p[:, None, :] + offs[None, :, None] * normal[:, None, :]
-    d = layer.clearance_at(pts.reshape(-1, 2)).reshape(len(p), -1)
-    open_ = d > h  # the free cross-section: from the point outwards until an obstacle
-    right = np.cumprod(open_[:, m::-1], axis=1)[:, ::-1].astype(bool)
-    left = np.cumprod(open_[:, m:], axis=1).astype(bool)
-    free = np.concatenate((right[:, :-1], left), axis=1)
-    best = np.where(free, d, -np.inf)
-    narrow = best.max(axis=1) < high_m
-    ok = free & (d >= low_m)
-    pick = np.where(
-        ~narrow & ok.any(axis=1),
-        np.argmin(np.where(ok, np.abs(offs)[None, :], np.inf), axis=1),
-        np.argmax(best, axis=1),
-    )
-    pick = np.where(free[:, m], pick, m)  # a point already in an obstacle stays (its floor pushes it)
+    offs = np.arange(-m, m + 1) * h  # index m is the point itself
+    pick = np.full(len(p), m, dtype=np.int64)
+    at = np.flatnonzero(only) if only is not None else np.arange(len(p))
+    if len(at):
+        sub = np.empty(len(at), dtype=np.int64)
+        o = layer.grid.origin
+        cross_section_picks(layer.dist_m, layer.obstacles, o.x, o.y, math.cos(o.yaw), math.sin(o.yaw),
+                            layer.resolution, np.ascontiguousarray(p[at], dtype=np.float64),
+                            np.ascontiguousarray(normal[at]), h, m, float(low_m), float(high_m),
+                            sub)  # fmt: skip
+        pick[at] = sub
     return p + offs[pick][:, None] * normal
 
 
@@ -225,7 +223,7 @@ def _rounds(
             t[back] = p[back] + (floor[back] + 2.0 * tol - d[back])[:, None] * g
             beta[back] = strength[back]
         if pull.any():
-            aim = centred(p, layer, task.clearance_target_m, centre)
+            aim = centred(p, layer, task.clearance_target_m, centre, only=pull)
             pull &= np.hypot(*(aim - p).T) > tol
             t[pull] = aim[pull]
             beta[pull] = 6.0 * reach[pull]
