@@ -190,6 +190,12 @@ def _solve(q: FloatArray, t: FloatArray, alpha: FloatArray, beta: FloatArray, la
     return solveh_banded(ab, rhs, check_finite=False)
 
 
+#: Solve rounds in a row with some point below its floor after which a fit is given up (it loses clearance).
+#: Measured on the depot, warehouse and tb3_sandbox (31 + 11 + 31 queries, four robots): every fit with 15 or
+#: more such rounds in a row (up to 60, the rounds of a car's fit) ended with a point below its floor.
+STUCK_ROUNDS = 20
+
+
 def _rounds(
     q: FloatArray, fixed: NDArray[np.bool_], floor: FloatArray, task: SmoothingTask, params: SmootherParams,
     lam: float,
@@ -201,7 +207,9 @@ def _rounds(
     the nearest place with the clearance target if it has less (the pull fades out over the first and
     last metre of a segment, where the start or goal pose may be close to an obstacle); a point that came
     closer than its floor is pushed back along the distance gradient, 4× harder each round it stays there.
-    Pulls are forces spread by the bending term, so the result stays smooth (no point is pinned)."""
+    Pulls are forces spread by the bending term, so the result stays smooth (no point is pinned). After
+    :data:`STUCK_ROUNDS` rounds in a row with a point below its floor the rounds stop (the caller refuses
+    the fit for the lost clearance)."""
     layer, n, tol = task.layer, len(q), clearance_tolerance_m(task.layer)
     big = 1e6 * max(1.0, lam)
     idx = np.arange(n)
@@ -212,6 +220,7 @@ def _rounds(
     lam_r = np.full(n - 2, lam)
     centre = task.centre_clearance_m if task.centre_clearance_m is not None else task.clearance_target_m
     p = q.copy()
+    stuck = 0
     for _ in range(params.max_rounds):
         d = layer.clearance_at(p)
         back = (d < floor + tol) & ~fixed
@@ -233,6 +242,9 @@ def _rounds(
         moved = float(np.abs(new - p).max())
         p = new
         sharp = _stiffen(p, lam_r, task.kappa_max, params.spacing_m)
+        stuck = stuck + 1 if bad.any() else 0
+        if stuck >= STUCK_ROUNDS:  # the fit will lose clearance: no more rounds for it
+            break
         if not bad.any() and not sharp and moved < 1e-4:
             break
     return p
