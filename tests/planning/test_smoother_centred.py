@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from gerona.geometry import Pose2D
 from gerona.planning.grid import OccupancyGrid
@@ -52,3 +53,23 @@ def test_centred_equals_the_array_formulation() -> None:
         got = centred(p, layer, low, high, only=only)
         np.testing.assert_array_equal(got[only], _reference(p, layer, low, high)[only])
         np.testing.assert_array_equal(got[~only], p[~only])
+
+
+def test_a_fit_that_keeps_losing_clearance_stops_early(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A floor no point can keep (every point below it, every round): the rounds stop after
+    `STUCK_ROUNDS` instead of running the fit's 60 (a car's refused fit took 54 ms on the warehouse)."""
+    from gerona.planning import smoother
+    from gerona.planning.smoother import STUCK_ROUNDS, SmootherParams, SmoothingTask, _rounds
+
+    occ = np.zeros((80, 80), dtype=bool)
+    occ[38:42, 20:60] = True
+    layer = inflation_layer(OccupancyGrid.from_array(occ, 0.05), InflationParams(inscribed_radius_m=0.1))
+    q = np.column_stack((np.linspace(0.5, 3.5, 61), np.full(61, 1.5)))
+    fixed = np.zeros(len(q), dtype=bool)
+    fixed[0] = fixed[-1] = True
+    rounds = []
+    real = smoother._stiffen
+    monkeypatch.setattr(smoother, "_stiffen", lambda *a: rounds.append(1) or real(*a))  # once per round
+    task = SmoothingTask(layer, 0.3, kappa_max=2.0)
+    _rounds(q, fixed, np.full(len(q), 5.0), task, SmootherParams(0.05, 0.5, 4.0, 60), 1e3)
+    assert len(rounds) == STUCK_ROUNDS < 60
