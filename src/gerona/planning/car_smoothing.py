@@ -58,6 +58,13 @@ def heading_smoothed(
     close). ``narrow_at``: arc lengths (fractions of the total) where the window is halved (each repeated
     entry within a quarter window halves it again) and from where it grows by half the distance: a corner
     there is cut less, and the curvature stays continuous."""
+    return _smoothed(heading_samples(xy, spacing_m), window_m, passes, hold_at, narrow_at)
+
+
+def heading_samples(xy: FloatArray, spacing_m: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The plan's heading θ(u) at the fine arc lengths u of :func:`heading_smoothed` (four per output
+    point), and the plan's end points: what every fit of one plan shares (its repair rounds differ only
+    in the window)."""
     d = np.diff(xy, axis=0)
     lengths = np.hypot(d[:, 0], d[:, 1])
     ok = lengths > 1e-9
@@ -73,7 +80,16 @@ def heading_smoothed(
     n_out = max(2, math.ceil(total / spacing_m - 1e-9) + 1)
     fine = 4 * (n_out - 1) + 1
     u = np.linspace(0.0, total, fine)
-    theta = np.interp(u, knots, heads)
+    return u, np.interp(u, knots, heads), np.vstack((xy[:1], xy[-1:]))
+
+
+def _smoothed(
+    samples: tuple[FloatArray, FloatArray, FloatArray], window_m: float, passes: int,
+    hold_at: FloatArray | None, narrow_at: FloatArray | None,
+) -> FloatArray:  # fmt: skip
+    """:func:`heading_smoothed` from the plan's :func:`heading_samples`."""
+    u, theta, ends = samples
+    total = float(u[-1])
     half = np.minimum(0.5 * window_m, np.minimum(u, total - u))
     if narrow_at is not None and len(narrow_at):
         at = np.asarray(narrow_at) * total
@@ -89,9 +105,9 @@ def heading_smoothed(
     mid = 0.5 * (theta[1:] + theta[:-1])
     step = np.diff(u)
     moves = np.column_stack((step * np.cos(mid), step * np.sin(mid)))
-    p = np.vstack((xy[:1], xy[0] + np.cumsum(moves, axis=0)))
+    p = np.vstack((ends[:1], ends[0] + np.cumsum(moves, axis=0)))
     t = u / total
-    p += (t * t * t * (10.0 - 15.0 * t + 6.0 * t * t))[:, None] * (xy[-1] - p[-1])
+    p += (t * t * t * (10.0 - 15.0 * t + 6.0 * t * t))[:, None] * (ends[1] - p[-1])
     return p[::4]
 
 
@@ -170,8 +186,9 @@ def _heading_fit(
     hold: list[float] = []
     narrow: list[float] = []
     lost = np.zeros(0, dtype=np.int64)
+    samples = heading_samples(plan, ds)
     for _ in range(CAR_REPAIR_ROUNDS if pruned else 4):
-        p = heading_smoothed(plan, window_m, ds, hold_at=np.asarray(hold), narrow_at=np.asarray(narrow))
+        p = _smoothed(samples, window_m, 3, np.asarray(hold), np.asarray(narrow))
         frac = arc_lengths(p) / max(float(arc_lengths(p)[-1]), 1e-9)
         floor = run[np.clip(np.round(frac * (len(even) - 1)).astype(np.int64), 0, len(even) - 1)]
         short = floor - layer.clearance_at(p)
