@@ -73,3 +73,45 @@ def test_planner_settles_a_small_part_of_a_large_map() -> None:
     cells = (30.0 / res.diagnostics["heuristic_cell_m"]) ** 2
     # the eager field settled its ellipse round start and goal (F = 1.5·d + 5 m): 23 k of these 90 k cells
     assert settled < 0.08 * cells
+
+
+def test_retargeted_field_is_exact_where_settled_and_a_lower_bound_elsewhere() -> None:
+    free = _maze(11)
+    graph = distance_graph(free, 0.1)
+    goal = np.zeros_like(free)
+    goal[75, 20] = True
+    full = goal_distance_field(free, 0.1, goal, graph)
+    src = np.flatnonzero(goal.ravel())
+    lazy = LazyGoalField(graph, 200, 0.1, src, 75 * 200 + 60, (1.5, 1.0))
+    for start in (75 * 200 + 60, 30 * 200 + 150, 120 * 200 + 40, 75 * 200 + 190):
+        if not free.ravel()[start]:
+            continue
+        lazy.retarget(start, (1.5, 1.0))
+        fresh = LazyGoalField(graph, 200, 0.1, src, start, (1.5, 1.0))
+        assert lazy.at(start) == pytest.approx(full.ravel()[start], abs=1e-9)
+        assert fresh.at(start) == pytest.approx(full.ravel()[start], abs=1e-9)
+        values = lazy.full(free.shape)
+        ok = np.isfinite(full)
+        assert (values[ok] <= full[ok] + 1e-9).all()
+        settled = np.asarray(lazy.h).reshape(free.shape) >= 0
+        np.testing.assert_allclose(values[settled], full[settled], atol=1e-9)
+
+
+def test_replan_to_the_same_goal_reuses_the_field() -> None:
+    """A second plan to the same goal from a start on the first plan's way settles little more."""
+    occ = np.zeros((400, 400), dtype=bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[100:300, 200] = True
+    grid = OccupancyGrid.from_array(occ, 0.05)
+    planner = make_planner("kinematic")
+    robot = get_preset("ackermann")
+    goal = Pose2D(16.0, 10.0, 0.0)
+    first = planner.plan(PlanRequest(Pose2D(4.0, 10.0, 0.0), goal, grid=grid, robot=robot,
+                                     time_budget_s=10.0))  # fmt: skip
+    seg = first.path.segments[0]
+    k = len(seg.xy) // 3
+    start = Pose2D(float(seg.xy[k][0]), float(seg.xy[k][1]), float(seg.theta[k]))
+    again = planner.plan(PlanRequest(start, goal, grid=grid, robot=robot, time_budget_s=10.0))
+    assert first.ok and again.ok
+    n1, n2 = first.diagnostics["heuristic_cells_settled"], again.diagnostics["heuristic_cells_settled"]
+    assert n1 <= n2 < 1.5 * n1  # the first plan's cells and a few more (a new field: fewer than n1)

@@ -171,20 +171,22 @@ class KinematicPlanner(Planner):
         start: tuple[int, int], goal_pose: tuple | None,
     ) -> LazyGoalField | FixedField:  # fmt: skip
         """The 2-D heuristic field to ``src``: for a goal pose settled lazily towards the start
-        (`LazyGoalField`, at most to the bound of :data:`FIELD_REACH`), and kept for a later plan from the
-        same start cell to the same goal cell (the :data:`FIELD_CACHE` latest); a goal map's in full."""
+        (`LazyGoalField`, at most to the bound of :data:`FIELD_REACH`), and kept for later plans to the same
+        goal cell (the :data:`FIELD_CACHE` latest goals), which settle on from what earlier plans settled,
+        towards their own start; a goal map's in full."""
         if goal_pose is None:  # a goal map needs all of it
             return FixedField(goal_distance_field(free_h, h_res, src, graph))
         per_grid = _GRID_CACHE.setdefault(grid, {})
         sources = np.flatnonzero((src & free_h).ravel())
         kept = per_grid.setdefault("fields", OrderedDict())
-        key = (id(graph), sources.tobytes(), start)
+        key = (id(graph), sources.tobytes())
+        cell = start[0] * free_h.shape[1] + start[1]
         entry = kept.get(key)
         if entry is not None and entry.graph is graph:
             kept.move_to_end(key)
+            entry.retarget(cell, FIELD_REACH)
             return entry
-        field = LazyGoalField(graph, free_h.shape[1], h_res, sources, start[0] * free_h.shape[1] + start[1],
-                              FIELD_REACH)  # fmt: skip
+        field = LazyGoalField(graph, free_h.shape[1], h_res, sources, cell, FIELD_REACH)
         kept[key] = field
         while len(kept) > FIELD_CACHE:
             kept.popitem(last=False)
@@ -302,7 +304,7 @@ class KinematicPlanner(Planner):
             src[_cell(src, ctx.h_res, goal_pose)] = True
         t1 = time.perf_counter()
         # the field is settled from the goal towards the start, then as the search asks for cells (at most
-        # to the bound of FIELD_REACH, a lower bound beyond); kept for replans from the same start cell
+        # to the bound of FIELD_REACH, a lower bound beyond); kept for replans to the same goal
         start_cell = _cell(ctx.free_h, ctx.h_res, start)
         h_field = self._goal_field(grid, ctx.free_h, ctx.h_res, src, ctx.h_graph, start_cell, goal_pose)
         ctx.diag["time_prepare_s"], ctx.diag["time_heuristic_s"] = t1 - t0, time.perf_counter() - t1

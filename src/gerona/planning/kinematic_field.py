@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from gerona.planning.grid_heap import _pop_root, _sift_up
+from gerona.planning.grid_heap import _pop_root, _sift_down, _sift_up
 from gerona.planning.grid_search import _octile
 from gerona.planning.heuristics import OCTILE_RATIO
 
@@ -72,6 +72,17 @@ def _settle(
     state[1] += settled
 
 
+@njit(cache=True, nogil=True)
+def _rekey(width: int, cell_m: float, target: int, hf: Arr, hg: Arr, hn: Arr, pos: Arr, size: int) -> None:
+    """The open entries' f for a new ``target`` (g + octile to it), the heap rebuilt."""
+    tx, ty = target % width, target // width
+    for i in range(size):
+        v = hn[i]
+        hf[i] = hg[i] + _octile(v % width - tx, v // width - ty) * cell_m
+    for i in range(size // 2 - 1, -1, -1):
+        _sift_down(hf, hg, hn, pos, i, size)
+
+
 class LazyGoalField:
     """The 2-D heuristic to the ``sources`` cells of a symmetric CSR ``graph`` (cells of ``cell_m``, node
     row·``width`` + column; :func:`~gerona.planning.heuristics.distance_graph` or
@@ -112,6 +123,18 @@ class LazyGoalField:
     def _run(self, until: int) -> None:
         _settle(*self._csr, self.width, self.cell_m, self.start, self.g, self.h, self.pos, self.hf, self.hg,
                 self.hn, self.state, int(until), self.cap)  # fmt: skip
+
+    def retarget(self, start: int, reach: tuple[float, float]) -> None:
+        """Settle towards another ``start`` (a replan to the same goal from elsewhere): the settled cells
+        stay (their costs are exact whatever the target), the open list is keyed to the new start, and the
+        bound F is that start's: α·d(start) + β."""
+        if start == self.start:
+            return
+        self.start = int(start)
+        _rekey(self.width, self.cell_m, self.start, self.hf, self.hg, self.hn, self.pos, int(self.state[0]))
+        self.cap = math.inf
+        self._run(self.start)
+        self.cap = reach[0] * float(self.g[self.start]) + reach[1] if self.h[self.start] >= 0.0 else math.inf
 
     @property
     def settled(self) -> int:
@@ -179,7 +202,9 @@ def ready() -> None:
     for itype in (np.int32, np.int64):
         graph = csr_matrix((np.ones(2), np.array([1, 0], itype), np.array([0, 1, 2], itype)), shape=(2, 2))
         graph.indices, graph.indptr = graph.indices.astype(itype), graph.indptr.astype(itype)
-        LazyGoalField(graph, 2, 1.0, np.array([0]), 1, (1.5, 1.0)).at(0)
+        field = LazyGoalField(graph, 2, 1.0, np.array([0]), 1, (1.5, 1.0))
+        field.at(0)
+        field.retarget(0, (1.5, 1.0))
     _READY.append(True)
 
 
