@@ -189,7 +189,8 @@ def _heading_fit(
     samples = heading_samples(plan, ds)
     for _ in range(CAR_REPAIR_ROUNDS if pruned else 4):
         p = _smoothed(samples, window_m, 3, np.asarray(hold), np.asarray(narrow))
-        frac = arc_lengths(p) / max(float(arc_lengths(p)[-1]), 1e-9)
+        s = arc_lengths(p)
+        frac = s / max(float(s[-1]), 1e-9)
         floor = run[np.clip(np.round(frac * (len(even) - 1)).astype(np.int64), 0, len(even) - 1)]
         short = floor - layer.clearance_at(p)
         lost = np.flatnonzero(short > 0)

@@ -260,9 +260,10 @@ def _stiffen(p: FloatArray, lam_r: FloatArray, kappa_max: float | None, spacing_
     if not len(over):
         return False
     w = max(1, round(0.3 / spacing_m))
-    hit = np.zeros(len(lam_r) + 2, dtype=bool)
-    for i in over:
-        hit[max(0, i - w) : i + w + 1] = True
+    mark = np.zeros(len(lam_r) + 3, dtype=np.int64)  # +1 where a window of 2w + 1 points opens, −1 past it
+    np.add.at(mark, np.maximum(over - w, 0), 1)
+    np.add.at(mark, np.minimum(over + w + 1, len(mark) - 1), -1)
+    hit = np.cumsum(mark)[:-1] > 0
     lam_r[hit[1:-1]] *= 3.0
     return True
 
