@@ -20,6 +20,7 @@ The values read by the search are already the heuristic (the field lowered by th
 from __future__ import annotations
 
 import math
+import threading
 from typing import Any
 
 import numpy as np
@@ -105,6 +106,7 @@ class LazyGoalField:
         self.hf, self.hg, self.hn = np.empty(n), np.empty(n), np.empty(n, dtype=np.int64)
         #: (open entries, settled cells so far)
         self.state = np.zeros(2, dtype=np.int64)
+        self._lock = threading.Lock()  # plans in two threads may share a kept field
         tx, ty = self.start % self.width, self.start // self.width
         size = 0
         for c in np.unique(np.asarray(sources, dtype=np.int64)):
@@ -128,13 +130,16 @@ class LazyGoalField:
         """Settle towards another ``start`` (a replan to the same goal from elsewhere): the settled cells
         stay (their costs are exact whatever the target), the open list is keyed to the new start, and the
         bound F is that start's: α·d(start) + β."""
-        if start == self.start:
-            return
-        self.start = int(start)
-        _rekey(self.width, self.cell_m, self.start, self.hf, self.hg, self.hn, self.pos, int(self.state[0]))
-        self.cap = math.inf
-        self._run(self.start)
-        self.cap = reach[0] * float(self.g[self.start]) + reach[1] if self.h[self.start] >= 0.0 else math.inf
+        with self._lock:
+            if start == self.start:
+                return
+            self.start = int(start)
+            _rekey(self.width, self.cell_m, self.start, self.hf, self.hg, self.hn, self.pos,
+                   int(self.state[0]))  # fmt: skip
+            self.cap = math.inf
+            self._run(self.start)
+            if self.h[self.start] >= 0.0:
+                self.cap = reach[0] * float(self.g[self.start]) + reach[1]
 
     @property
     def settled(self) -> int:
@@ -144,6 +149,13 @@ class LazyGoalField:
     def at(self, cell: int) -> float:
         """The heuristic value of ``cell``: exact once settled (resuming the run up to the bound F), the
         lower bound beyond F, inf where the goal cannot be reached."""
+        v = self.h[cell]
+        if v >= 0.0:
+            return float(v)
+        with self._lock:
+            return self._settled_or_bound(cell)
+
+    def _settled_or_bound(self, cell: int) -> float:
         v = self.h[cell]
         if v >= 0.0:
             return float(v)
@@ -162,7 +174,8 @@ class LazyGoalField:
 
     def full(self, shape: tuple[int, int]) -> np.ndarray:
         """Every cell's value as an array of ``shape`` (settling up to F first): the eager field."""
-        self._run(-1)
+        with self._lock:
+            self._run(-1)
         out = self.h.copy()
         todo = out < 0.0
         if self.state[0] == 0:
