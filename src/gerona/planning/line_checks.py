@@ -130,3 +130,19 @@ def line_clearance_cost(
         layer.dist_m, layer.obstacles, layer.cost, o.x, o.y, math.cos(o.yaw), math.sin(o.yaw),
         layer.resolution, float(a[0]), float(a[1]), float(b[0]), float(b[1]), float(step_m),
     )  # fmt: skip
+
+
+_READY: list[bool] = []
+
+
+def ready() -> None:
+    """Load (or compile) :func:`cross_section_picks` once per process for the layers' array types (read-only
+    and writable), before a plan's time runs (see `gerona.planning.grid_search.ready`)."""
+    if _READY:
+        return
+    pts, out = np.zeros((1, 2)), np.zeros(1, dtype=np.int64)
+    for writable in (False, True):
+        dist, obst = np.ones((2, 2)), np.zeros((2, 2), dtype=bool)
+        dist.flags.writeable = obst.flags.writeable = writable
+        cross_section_picks(dist, obst, 0.0, 0.0, 1.0, 0.0, 1.0, pts, pts, 0.5, 1, 0.1, 0.2, out)
+    _READY.append(True)
