@@ -142,7 +142,7 @@ class _HybridAStar:
             "switch_min_m": (p.penalty_turn - 1.0) * step_m,
         }
         #: the field's values as Python floats (UNSETTLED until `h_field.at` settles a cell)
-        self.hfield: memoryview = h_field.values
+        self.hfield: Any = h_field.values  # a memoryview (indexing gives Python floats)
 
     def _goal_heading_ok(self, x: float, y: float, th: float) -> bool:
         """A pose at the goal position meets the goal heading: within the tolerance, or (a unicycle) after a

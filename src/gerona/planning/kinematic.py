@@ -178,7 +178,7 @@ class KinematicPlanner(Planner):
             return FixedField(goal_distance_field(free_h, h_res, src, graph))
         per_grid = _GRID_CACHE.setdefault(grid, {})
         sources = np.flatnonzero((src & free_h).ravel())
-        kept = per_grid.setdefault("fields", OrderedDict())
+        kept = per_grid.setdefault(("fields",), OrderedDict())
         key = (id(graph), sources.tobytes())
         cell = start[0] * free_h.shape[1] + start[1]
         entry = kept.get(key)

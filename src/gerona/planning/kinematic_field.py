@@ -90,8 +90,8 @@ class LazyGoalField:
     :func:`~gerona.planning.heuristics.coarse_graph`), settled on demand towards ``start`` (a node index),
     at most to F = α·d(start) + β for ``reach`` = (α, β) (see the module doc).
 
-    ``values`` is a memoryview of the values (Python floats on indexing: the search's inner loop reads it
-    as a list); :meth:`at` settles or bounds a cell that reads :data:`UNSETTLED`."""
+    ``values`` is a memoryview of the values (``ndarray.data``: Python floats on indexing, the search's
+    inner loop reads it as a list); :meth:`at` settles or bounds a cell that reads :data:`UNSETTLED`."""
 
     def __init__(
         self, graph: Any, width: int, cell_m: float, sources: np.ndarray, start: int,
@@ -120,7 +120,7 @@ class LazyGoalField:
         self._run(self.start)
         if self.h[self.start] >= 0.0:
             self.cap = reach[0] * float(self.g[self.start]) + reach[1]
-        self.values = memoryview(self.h)
+        self.values = self.h.data
 
     def _run(self, until: int) -> None:
         _settle(*self._csr, self.width, self.cell_m, self.start, self.g, self.h, self.pos, self.hf, self.hg,
@@ -196,7 +196,7 @@ class FixedField:
     def __init__(self, field: np.ndarray) -> None:
         self.h = np.ascontiguousarray(field, dtype=np.float64).reshape(-1)
         self.width = int(field.shape[1])
-        self.values = memoryview(self.h)
+        self.values = self.h.data
 
     def at(self, cell: int) -> float:
         return float(self.h[cell])
