@@ -38,6 +38,7 @@ from scipy.linalg import solveh_banded
 
 from gerona.errors import ConfigError
 from gerona.path import Path, PathSequence
+from gerona.planning import line_checks
 from gerona.planning.car_smoothing import (
     CAR_FIT_ROUNDS,
     WIDER_WINDOWS,
@@ -47,7 +48,7 @@ from gerona.planning.car_smoothing import (
     weave_count,
 )
 from gerona.planning.inflation import InflationLayer
-from gerona.planning.line_checks import line_clearance_cost
+from gerona.planning.line_checks import cross_section_picks, line_clearance_cost
 from gerona.planning.smoothing_task import (
     FloatArray,
     SmootherParams,
@@ -148,32 +149,30 @@ def prune(
     return xy[out]
 
 
-def centred(p: FloatArray, layer: InflationLayer, low_m: float, high_m: float) -> FloatArray:
+def centred(
+    p: FloatArray, layer: InflationLayer, low_m: float, high_m: float, only: NDArray[np.bool_] | None = None
+) -> FloatArray:
     """Where each point of a polyline should be across the path (on its normal, within the free
     cross-section up to ``high_m`` each side): in a cross-section narrower than 2 × ``high_m`` (a door, a
     corridor) its middle (the clearance maximum); in a wider one the nearest point with a clearance of
-    ``low_m`` (the point itself if it has that)."""
+    ``low_m`` (the point itself if it has that). ``only``: the points to look at (the others stay where
+    they are). Compiled (`gerona.planning.line_checks.cross_section_picks`)."""
     tang = np.gradient(p, axis=0)
     tang /= np.maximum(np.hypot(tang[:, 0], tang[:, 1]), 1e-12)[:, None]
     normal = np.column_stack((-tang[:, 1], tang[:, 0]))
     h = 0.5 * layer.resolution
     m = max(1, math.ceil(high_m / h))
-    offs = np.arange(-m, m + 1) * h  # column m is the point itself
-    pts = p[:, None, :] + offs[None, :, None] * normal[:, None, :]
-    d = layer.clearance_at(pts.reshape(-1, 2)).reshape(len(p), -1)
-    open_ = d > h  # the free cross-section: from the point outwards until an obstacle
-    right = np.cumprod(open_[:, m::-1], axis=1)[:, ::-1].astype(bool)
-    left = np.cumprod(open_[:, m:], axis=1).astype(bool)
-    free = np.concatenate((right[:, :-1], left), axis=1)
-    best = np.where(free, d, -np.inf)
-    narrow = best.max(axis=1) < high_m
-    ok = free & (d >= low_m)
-    pick = np.where(
-        ~narrow & ok.any(axis=1),
-        np.argmin(np.where(ok, np.abs(offs)[None, :], np.inf), axis=1),
-        np.argmax(best, axis=1),
-    )
-    pick = np.where(free[:, m], pick, m)  # a point already in an obstacle stays (its floor pushes it)
+    offs = np.arange(-m, m + 1) * h  # index m is the point itself
+    pick = np.full(len(p), m, dtype=np.int64)
+    at = np.flatnonzero(only) if only is not None else np.arange(len(p))
+    if len(at):
+        sub = np.empty(len(at), dtype=np.int64)
+        o = layer.grid.origin
+        cross_section_picks(layer.dist_m, layer.obstacles, o.x, o.y, math.cos(o.yaw), math.sin(o.yaw),
+                            layer.resolution, np.ascontiguousarray(p[at], dtype=np.float64),
+                            np.ascontiguousarray(normal[at]), h, m, float(low_m), float(high_m),
+                            sub)  # fmt: skip
+        pick[at] = sub
     return p + offs[pick][:, None] * normal
 
 
@@ -192,6 +191,12 @@ def _solve(q: FloatArray, t: FloatArray, alpha: FloatArray, beta: FloatArray, la
     return solveh_banded(ab, rhs, check_finite=False)
 
 
+#: Solve rounds in a row with some point below its floor after which a fit is given up (it loses clearance).
+#: Measured on the depot, warehouse and tb3_sandbox (31 + 11 + 31 queries, four robots): every fit with 15 or
+#: more such rounds in a row (up to 60, the rounds of a car's fit) ended with a point below its floor.
+STUCK_ROUNDS = 20
+
+
 def _rounds(
     q: FloatArray, fixed: NDArray[np.bool_], floor: FloatArray, task: SmoothingTask, params: SmootherParams,
     lam: float,
@@ -203,7 +208,9 @@ def _rounds(
     the nearest place with the clearance target if it has less (the pull fades out over the first and
     last metre of a segment, where the start or goal pose may be close to an obstacle); a point that came
     closer than its floor is pushed back along the distance gradient, 4× harder each round it stays there.
-    Pulls are forces spread by the bending term, so the result stays smooth (no point is pinned)."""
+    Pulls are forces spread by the bending term, so the result stays smooth (no point is pinned). After
+    :data:`STUCK_ROUNDS` rounds in a row with a point below its floor the rounds stop (the caller refuses
+    the fit for the lost clearance)."""
     layer, n, tol = task.layer, len(q), clearance_tolerance_m(task.layer)
     big = 1e6 * max(1.0, lam)
     idx = np.arange(n)
@@ -214,6 +221,7 @@ def _rounds(
     lam_r = np.full(n - 2, lam)
     centre = task.centre_clearance_m if task.centre_clearance_m is not None else task.clearance_target_m
     p = q.copy()
+    stuck = 0
     for _ in range(params.max_rounds):
         d = layer.clearance_at(p)
         back = (d < floor + tol) & ~fixed
@@ -225,7 +233,7 @@ def _rounds(
             t[back] = p[back] + (floor[back] + 2.0 * tol - d[back])[:, None] * g
             beta[back] = strength[back]
         if pull.any():
-            aim = centred(p, layer, task.clearance_target_m, centre)
+            aim = centred(p, layer, task.clearance_target_m, centre, only=pull)
             pull &= np.hypot(*(aim - p).T) > tol
             t[pull] = aim[pull]
             beta[pull] = 6.0 * reach[pull]
@@ -235,6 +243,9 @@ def _rounds(
         moved = float(np.abs(new - p).max())
         p = new
         sharp = _stiffen(p, lam_r, task.kappa_max, params.spacing_m)
+        stuck = stuck + 1 if bad.any() else 0
+        if stuck >= STUCK_ROUNDS:  # the fit will lose clearance: no more rounds for it
+            break
         if not bad.any() and not sharp and moved < 1e-4:
             break
     return p
@@ -250,9 +261,10 @@ def _stiffen(p: FloatArray, lam_r: FloatArray, kappa_max: float | None, spacing_
     if not len(over):
         return False
     w = max(1, round(0.3 / spacing_m))
-    hit = np.zeros(len(lam_r) + 2, dtype=bool)
-    for i in over:
-        hit[max(0, i - w) : i + w + 1] = True
+    mark = np.zeros(len(lam_r) + 3, dtype=np.int64)  # +1 where a window of 2w + 1 points opens, −1 past it
+    np.add.at(mark, np.maximum(over - w, 0), 1)
+    np.add.at(mark, np.minimum(over + w + 1, len(mark) - 1), -1)
+    hit = np.cumsum(mark)[:-1] > 0
     lam_r[hit[1:-1]] *= 3.0
     return True
 
@@ -349,6 +361,7 @@ def drivable_sequence(
     """
     if not isinstance(seq, PathSequence):
         raise ConfigError(f"drivable_sequence expects a PathSequence, got {type(seq).__name__}")
+    line_checks.ready()  # the cross-sections' kernel loaded once (a planner's `ready` plans reach it here)
     params = params or SmootherParams()
     layer = task.layer
     raw_all = np.vstack([np.asarray(s.xy) for s in seq])
