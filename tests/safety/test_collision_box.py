@@ -242,7 +242,7 @@ def test_empty_cloud_never_stops_and_last_box_is_recorded() -> None:
     assert a.last_box is None
     cmd = VelocityCommand(2.0, 0.5)
     assert a.filter(cmd, _obs(v=2.0), robot) == (cmd, ControlStatus.OKAY)
-    assert a.last_box is not None and a.last_box.shape == (4, 2)
+    assert a.last_box is not None and a.last_box.shape[1] == 2 and len(a.last_box) >= 3
 
 
 def test_points_in_convex_polygon_either_orientation() -> None:

@@ -137,8 +137,9 @@ def test_the_collision_box_stops_exactly_for_points_inside(
     avoider = CollisionAvoider({"growth": growth})
     out, status = avoider.filter(cmd, obs, robot, goal_distance_m=goal)
     box = avoider.last_box
-    assert box.shape == (4, 2) and np.all(np.isfinite(box)) and out.is_finite()
-    inside = bool(len(cloud)) and bool(points_in_convex_polygon(cloud, box).any())
+    assert box.shape[1] == 2 and len(box) >= 3 and np.all(np.isfinite(box)) and out.is_finite()
+    pieces = avoider.last_pieces  # the braking box: the footprint's sweep, one convex piece per step
+    inside = bool(len(cloud)) and any(bool(points_in_convex_polygon(cloud, b).any()) for b in pieces)
     assert (status is ControlStatus.OBSTACLE) == inside
     if inside:
         assert command_motion(out, robot)[0] == 0.0  # a stop (a steered robot keeps its steering)

@@ -40,6 +40,12 @@ MIN_YAW_RATE_RPS = 0.1
 YAW_GAIN = 3.0
 #: Smallest margin (m) of a motion check (a robot closer than this to a point does not move).
 MIN_MARGIN_M = 0.005
+#: Margin (m) of the tight check (``exact_map``): the map cells as squares, the sensed points the map
+#: explains left to the map (the planners check their plans with the footprint's own outline, margin 0).
+TIGHT_CLEARANCE_M = 0.02
+#: A sensed point within this distance (m, + half a cell diagonal) of an occupied cell is the map's
+#: (the lidar's noise about a wall) in the tight check.
+EXPLAINED_POINT_M = 0.05
 
 
 def can_turn_in_place(robot: RobotModel) -> bool:
@@ -122,6 +128,11 @@ class Surroundings:
     points; ``grid``: an `OccupancyGrid` (None: no map); ``reach_m``: only points within this distance of
     the robot matter; ``clearance_m``: the margin kept from every point (with ``adapt``, less where the
     robot is closer already: 80 % of its clearance). `min_margin_m` is the smallest margin applied.
+    ``exact_map``: the tight check — the map's cells as their squares (corners and edge midpoints, with at
+    least a quarter cell of margin: a footprint corner between two samples reaches at most that far into a
+    cell), and the sensed and remembered points within `EXPLAINED_POINT_M` of an occupied cell left to the
+    map; ``explained_by`` (a grid) filters the points so without checking the cells (the checks while a
+    motion runs).
     """
 
     def __init__(
@@ -134,6 +145,8 @@ class Surroundings:
         memory_xy: np.ndarray | None = None,
         grid: OccupancyGrid | None = None,
         adapt: bool = True,
+        exact_map: bool = False,
+        explained_by: OccupancyGrid | None = None,
     ) -> None:
         self.robot = robot
         self.margin_m = clearance_m
@@ -142,11 +155,15 @@ class Surroundings:
             pts.append(inverse_transform_points(np.asarray(memory_xy, dtype=float), obs.pose))
         cloud = np.concatenate(pts) if len(pts) > 1 else pts[0]
         cloud = cloud[np.hypot(cloud[:, 0], cloud[:, 1]) <= reach_m] if len(cloud) else cloud
+        explainer = explained_by if explained_by is not None else (grid if exact_map else None)
+        if explainer is not None and len(cloud):
+            cloud = unexplained_points(cloud, obs.pose, explainer)
         self._checkers = [(CloudChecker(cloud), clearance_m)]
         if grid is not None:
-            cells, res = map_cells_near(grid, obs.pose, reach_m)
+            cells, res = map_cells_near(grid, obs.pose, reach_m, outline=exact_map)
             if len(cells):
-                self._checkers.append((CloudChecker(cells), clearance_m + res * math.sqrt(0.5)))
+                m = max(clearance_m, 0.25 * res) if exact_map else clearance_m + res * math.sqrt(0.5)
+                self._checkers.append((CloudChecker(cells), m))
 
         if adapt:  # a robot closer than the margin to something (it stopped there) may still move, as long
             fp = robot.footprint  # as it keeps 80 % of the clearance it has now
@@ -192,8 +209,27 @@ class Surroundings:
         return min(m for _, m in self._checkers)
 
 
-def map_cells_near(grid: OccupancyGrid, pose: Pose2D, reach_m: float) -> tuple[np.ndarray, float]:
-    """Centres (robot frame, N×2) of the occupied cells of ``grid`` within ``reach_m`` of ``pose``, and the
+def unexplained_points(local_xy: np.ndarray, pose: Pose2D, grid: OccupancyGrid) -> np.ndarray:
+    """The points (robot frame, N×2) of ``local_xy`` farther than `EXPLAINED_POINT_M` (+ half a cell
+    diagonal) from every occupied or unknown cell of ``grid`` (points off the grid kept)."""
+    from gerona.geometry import transform_points
+    from gerona.navigation.plan import unmapped_points
+
+    world = transform_points(local_xy, pose)
+    keep = unmapped_points(world, grid, unknown_is_occupied=True, near_m=EXPLAINED_POINT_M)
+    return inverse_transform_points(keep, pose) if len(keep) else np.zeros((0, 2))
+
+
+#: Samples of a cell's outline (corners and edge midpoints), in cells from its centre.
+_OUTLINE = np.array([[-0.5, -0.5], [0.0, -0.5], [0.5, -0.5], [0.5, 0.0], [0.5, 0.5], [0.0, 0.5],
+                     [-0.5, 0.5], [-0.5, 0.0]])  # fmt: skip
+
+
+def map_cells_near(
+    grid: OccupancyGrid, pose: Pose2D, reach_m: float, *, outline: bool = False
+) -> tuple[np.ndarray, float]:
+    """Centres (robot frame, N×2) of the occupied cells of ``grid`` within ``reach_m`` of ``pose`` (with
+    ``outline``: each cell's corners and edge midpoints instead, unknown cells counted as occupied), and the
     grid's resolution."""
     res = float(grid.resolution)
     ix, iy = grid.world_to_cell(pose.x, pose.y)
@@ -202,12 +238,16 @@ def map_cells_near(grid: OccupancyGrid, pose: Pose2D, reach_m: float) -> tuple[n
     y0, y1 = max(0, iy - n), min(grid.height, iy + n + 1)
     if x0 >= x1 or y0 >= y1:
         return np.zeros((0, 2)), res
-    occ = np.asarray(grid.data)[y0:y1, x0:x1] >= OCCUPIED_THRESHOLD
+    window = np.asarray(grid.data)[y0:y1, x0:x1]
+    occ = (window >= OCCUPIED_THRESHOLD) | (window < 0) if outline else window >= OCCUPIED_THRESHOLD
     cy, cx = np.nonzero(occ)
     if not len(cx):
         return np.zeros((0, 2)), res
     o = grid.origin
     lx, ly = (cx + x0 + 0.5) * res, (cy + y0 + 0.5) * res
+    if outline:
+        lx = (lx[:, None] + _OUTLINE[:, 0] * res).ravel()
+        ly = (ly[:, None] + _OUTLINE[:, 1] * res).ravel()
     c, s = math.cos(o.yaw), math.sin(o.yaw)
     world = np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
     local = inverse_transform_points(world, pose)
@@ -223,5 +263,6 @@ __all__ = [
     "rotation_reach_m",
     "spin_command",
     "straight_command",
+    "unexplained_points",
     "yaw_rate_towards",
 ]

@@ -91,6 +91,15 @@ from gerona.observation import Observation
 from gerona.path import PathSequence
 from gerona.robots import Command, RobotModel, stop_command
 
+#: A pose within this distance (m) and heading (rad) of one from which a manoeuvre plan found none does not
+#: ask for another.
+NO_MANOEUVRE_SAME_M = 0.05
+NO_MANOEUVRE_SAME_RAD = 0.1
+#: Heading error (rad) up to which a robot with no room for its start turn follows the path unturned (the
+#: depot's Summit XL beside a pillar, 1.67 rad off, drove off safely; at 2.26 rad off, in tb3_sandbox, the
+#: converging turn swung it into the wall 0.56 s in).
+FOLLOW_UNTURNED_MAX_RAD = 2.0 * math.pi / 3.0
+
 
 class Navigator:
     """Plan + follow + supervise + replan + recover (module docstring).
@@ -168,6 +177,7 @@ class Navigator:
         self._approaches = 0  # goal approaches made
         self._turned_for_plan = False  # the start rotation moved the robot off its path: planned again
         self._manoeuvre = 0  # manoeuvre plans asked for (no room to turn at the start): at most one a plan
+        self._no_manoeuvre_at: Pose2D | None = None  # where the last manoeuvre plan found none
         self._plan_extra: dict[str, Any] = {}  # options of the next plan only (the manoeuvre request)
         self._legs: list[PathSequence] = []  # the legs of the plan still to follow after the current one
         self._manoeuvre_plan = False  # the current plan is a manoeuvre
@@ -341,10 +351,10 @@ class Navigator:
         opts = {**self._planner_options, **extra}
         res = self._plan(obs.pose, self._goal, opts, self._planning_obs(obs, t))
         if extra and not (res.ok and res.path is not None) and self._path is not None:
-            # no manoeuvre found: follow the path the robot had (the old behaviour)
+            # no manoeuvre found: the turn the path needs does not fit, so the path is not followed either
             events.append(NavEvent(t, Feedback.ROTATING, f"no manoeuvre: {res.reason}"))
-            self._follow(self._path, t, restart=True)
-            return NavOutput(hold, events)
+            self._no_manoeuvre_at = obs.pose
+            return self._unturned(obs, t, events, f"no manoeuvre: {res.reason}")
         index = len(self._attempts)
         if res.ok and res.path is None:  # the planner's goal test holds at the start
             reason = res.reason or "already at the goal"
@@ -423,7 +433,7 @@ class Navigator:
                 self._run(
                     _State.ROTATING_START,
                     Rotate(self._context(), target_yaw=heading, tolerance_rad=o.start_rotation_tolerance_rad,
-                           timeout_s=o.recovery.rotate_timeout_s),
+                           timeout_s=o.recovery.rotate_timeout_s, tight=True),
                     t,
                 )  # fmt: skip
                 reason = f"turning on the spot by {err:.2f} rad to the path's heading"
@@ -595,11 +605,15 @@ class Navigator:
             details = {"outcome": out.status.value}
             events.append(NavEvent(t, Feedback.ROTATING, f"start rotation {what}: {out.reason}", details))
             assert self._path is not None
-            if out.reason == NO_ROOM_REASON and self._goal is not None and self._manoeuvre < MAX_MANOEUVRES:
+            if out.reason == NO_ROOM_REASON and self._goal is not None and self._manoeuvre < MAX_MANOEUVRES \
+                    and not self._manoeuvre_failed_here(obs.pose):  # fmt: skip
                 self._manoeuvre += 1  # plan a manoeuvre from this pose
                 self._plan_extra = {MANOEUVRE_OPTION: True}
                 self._state, self._last_plan_t = _State.PLANNING, -math.inf
                 return NavOutput(self._stop, events)
+            if out.reason == NO_ROOM_REASON:
+                why = "no manoeuvre from this pose" if self._goal is not None else "a path to follow, no goal"
+                return self._unturned(obs, t, events, why)
             off = self._path[0].distance_to(obs.pose.x, obs.pose.y)
             if self._goal is not None and off > START_REPLAN_M and not self._turned_for_plan:
                 # a skid-steered robot turned about its ICR and left the path's start: plan from here
@@ -619,6 +633,28 @@ class Navigator:
         self._state = _State.PLANNING
         self._last_plan_t = -math.inf
         return NavOutput(self._stop, events)
+
+    def _manoeuvre_failed_here(self, pose: Pose2D) -> bool:
+        """A manoeuvre plan found none from (nearly) this pose already: asking again only spends the
+        planner's time budget."""
+        p = self._no_manoeuvre_at
+        if p is None:
+            return False
+        return math.hypot(pose.x - p.x, pose.y - p.y) < NO_MANOEUVRE_SAME_M and abs(
+            wrap_angle(pose.yaw - p.yaw)) < NO_MANOEUVRE_SAME_RAD  # fmt: skip
+
+    def _unturned(self, obs: Observation, t: float, events: list[NavEvent], why: str) -> NavOutput:
+        """The turn to the path's heading does not fit, not even with the tight check. Within
+        `FOLLOW_UNTURNED_MAX_RAD` of it the path is followed (the controller converges, the collision box
+        watches); farther off, following would swing the body round through what the turn was refused for:
+        blocked progress (recovery, or a named failure), never the path."""
+        assert self._path is not None
+        heading = path_heading(self._path, obs.pose, self.options.heading_lookahead_m)
+        err = wrap_angle(heading - obs.pose.yaw)
+        if abs(err) <= FOLLOW_UNTURNED_MAX_RAD:
+            self._follow(self._path, t, restart=True)
+            return NavOutput(self._stop, events)
+        return self._blocked(t, f"{NO_ROOM_REASON} to the path's heading, {err:.2f} rad off ({why})", events)
 
     # -- the goal ------------------------------------------------------------------------------------
     def _goal_errors(self, pose: Pose2D) -> tuple[float, float]:

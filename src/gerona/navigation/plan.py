@@ -45,10 +45,12 @@ RETRY_STATUSES = (
 )
 
 
-def unmapped_points(points_xy: np.ndarray, grid: Any, *, unknown_is_occupied: bool = False) -> np.ndarray:
-    """The world points (N×2) of ``points_xy`` farther than `MAPPED_POINT_M` (+ half a cell diagonal) from
-    every occupied cell of ``grid`` (unknown cells too if ``unknown_is_occupied``); points off the grid
-    are kept."""
+def unmapped_points(
+    points_xy: np.ndarray, grid: Any, *, unknown_is_occupied: bool = False, near_m: float = MAPPED_POINT_M
+) -> np.ndarray:
+    """The world points (N×2) of ``points_xy`` farther than ``near_m`` (+ half a cell diagonal) from every
+    occupied cell of ``grid`` (unknown cells too if ``unknown_is_occupied``); points off the grid are
+    kept."""
     pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     if not len(pts):
         return pts
@@ -61,8 +63,7 @@ def unmapped_points(points_xy: np.ndarray, grid: Any, *, unknown_is_occupied: bo
     ix, iy = cells[:, 0], cells[:, 1]
     inside = (ix >= 0) & (ix < grid.width) & (iy >= 0) & (iy < grid.height)
     far = np.ones(len(pts), dtype=bool)
-    near_m = MAPPED_POINT_M + 0.71 * grid.resolution
-    far[inside] = layer.dist_m[iy[inside], ix[inside]] > near_m
+    far[inside] = layer.dist_m[iy[inside], ix[inside]] > near_m + 0.71 * grid.resolution
     return pts[far]
 
 

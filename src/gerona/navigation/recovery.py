@@ -28,6 +28,7 @@ from gerona.errors import ConfigError
 from gerona.geometry import wrap_angle
 from gerona.navigation.motion import (
     MIN_MARGIN_M,
+    TIGHT_CLEARANCE_M,
     Surroundings,
     can_turn_in_place,
     is_still,
@@ -85,11 +86,23 @@ class RecoveryContext:
             grid=self.grid,
         )
 
-    def watch(self, obs: Observation, reach_m: float, planned_margin_m: float) -> Surroundings:
+    def tight_surroundings(self, obs: Observation, reach_m: float) -> Surroundings:
+        """The tight check (`TIGHT_CLEARANCE_M`, the map's cells as squares, the points the map explains
+        left to it): for a turn the usual margin refuses where the plan was checked with the footprint's own
+        outline; None without a map."""
+        return Surroundings(self.robot, obs, clearance_m=TIGHT_CLEARANCE_M, reach_m=reach_m,
+                            memory_xy=self.memory_xy, grid=self.grid, exact_map=True)  # fmt: skip
+
+    def watch(
+        self, obs: Observation, reach_m: float, planned_margin_m: float, *, exact: bool = False
+    ) -> Surroundings:
         """The check of each new cloud while a motion runs: 0.4 × the margin it was planned with (it keeps
-        half of that between its checked poses), so only a new obstacle stops it."""
+        half of that between its checked poses), so only a new obstacle stops it; ``exact``: a motion
+        checked tightly, so the points the map explains are left out (the map was checked at the start)."""
         m = max(0.4 * planned_margin_m, MIN_MARGIN_M)
-        return Surroundings(self.robot, obs, clearance_m=m, reach_m=reach_m, adapt=False)
+        explained = self.grid if exact else None
+        return Surroundings(self.robot, obs, clearance_m=m, reach_m=reach_m, adapt=False,
+                            explained_by=explained)  # fmt: skip
 
 
 class Behaviour(ABC):
@@ -139,9 +152,9 @@ class StraightMotion:
     it arrived; ``blocked`` says why it stopped early."""
 
     def __init__(self, robot: RobotModel, ctx: RecoveryContext, obs: Observation, distance_m: float,
-                 speed_mps: float, margin_m: float) -> None:  # fmt: skip
+                 speed_mps: float, margin_m: float, *, exact: bool = False) -> None:  # fmt: skip
         self.robot, self.ctx, self.distance_m, self.speed_mps = robot, ctx, distance_m, speed_mps
-        self.margin_m = margin_m  # the margin the way was checked with
+        self.margin_m, self.exact = margin_m, exact  # the margin the way was checked with, and how
         self.x0, self.y0 = obs.pose.x, obs.pose.y
         self.moved = 0.0
         self.blocked = ""
@@ -155,7 +168,7 @@ class StraightMotion:
         if obs.obstacles is not self._last_cloud:
             self._last_cloud = obs.obstacles
             reach = left + self.robot.footprint.radius + self.ctx.options.clearance_m + 0.2
-            around = self.ctx.watch(obs, reach, self.margin_m)
+            around = self.ctx.watch(obs, reach, self.margin_m, exact=self.exact)
             if around.free_length(math.copysign(left, self.distance_m)) < left - 0.02:
                 where = "behind" if self.distance_m < 0 else "ahead"
                 self.blocked = f"an obstacle {where} after {self.moved:.2f} m"
@@ -170,7 +183,9 @@ class Rotate(Behaviour):
 
     Where there is no room to turn, the robot first drives straight back or ahead by the least distance
     (0.1 m steps, up to ``options.rotate_make_room_m``) from where the turn is free — a skid-steered
-    robot turns about its ICR, |x_icr| ahead of its centre, and needs room ahead for it."""
+    robot turns about its ICR, |x_icr| ahead of its centre, and needs room ahead for it. ``tight``: where
+    that finds none, the same search with the tight check (`RecoveryContext.tight_surroundings`; the
+    start turn of a plan that was checked with the footprint's outline)."""
 
     name = "rotate"
 
@@ -182,8 +197,11 @@ class Rotate(Behaviour):
         target_yaw: float | None = None,
         tolerance_rad: float = 0.1,
         timeout_s: float = 20.0,
+        tight: bool = False,
     ) -> None:
         super().__init__(ctx)
+        self.tight = tight
+        self.exact = False  # the turn was found with the tight check
         if (angle_rad is None) == (target_yaw is None):
             raise ConfigError("Rotate needs exactly one of angle_rad and target_yaw")
         self.angle_rad, self.target_yaw = angle_rad, target_yaw
@@ -206,7 +224,14 @@ class Rotate(Behaviour):
             angles = (self.angle_rad, -self.angle_rad)
         o = self.ctx.options
         reach = rotation_reach_m(self.robot) + o.clearance_m + 0.2 + o.rotate_make_room_m
-        around = self.ctx.surroundings(obs, reach)
+        found = self._search(self.ctx.surroundings(obs, reach), angles)
+        if found is None and self.tight and self.ctx.grid is not None:
+            found = self._search(self.ctx.tight_surroundings(obs, reach), angles)
+            self.exact = found is not None
+        return found
+
+    def _search(self, around: Surroundings, angles: tuple[float, ...]) -> tuple[float, float] | None:
+        o = self.ctx.options
         self._margin = around.min_margin_m
         n = math.floor(o.rotate_make_room_m / 0.1 + 1e-9)
         shifts = [0.0] + [d for k in range(1, n + 1) for d in (-0.1 * k, 0.1 * k)]
@@ -236,7 +261,9 @@ class Rotate(Behaviour):
         shift, self._total = plan
         if shift != 0.0:
             speed = self.ctx.options.recovery.backup_speed_mps
-            self._shift = StraightMotion(self.robot, self.ctx, obs, shift, speed, self._margin)
+            self._shift = StraightMotion(
+                self.robot, self.ctx, obs, shift, speed, self._margin, exact=self.exact
+            )
         self._last_yaw = obs.pose.yaw
         return None
 
@@ -261,7 +288,7 @@ class Rotate(Behaviour):
             self._last_cloud = obs.obstacles
             ahead = math.copysign(min(abs(remaining), ROTATION_CHECK_AHEAD_RAD), remaining)
             reach = rotation_reach_m(self.robot) + self.ctx.options.clearance_m + 0.2
-            if not self.ctx.watch(obs, reach, self._margin).rotation_free(ahead):
+            if not self.ctx.watch(obs, reach, self._margin, exact=self.exact).rotation_free(ahead):
                 why = f"an obstacle came close after turning {self._turned:.2f} rad"
                 return self._end(Outcome.FAILED, why)
         o = self.ctx.options

@@ -70,6 +70,7 @@ from gerona.robots.kinematics import (
     stop_command,
 )
 from gerona.robots.model import RobotModel
+from gerona.safety.swept_box import command_twist, convex_hull, swept_pieces
 
 __all__ = ["GROWTHS", "SHAPES", "CollisionAvoider", "CollisionBoxParams", "points_in_convex_polygon"]
 
@@ -220,7 +221,10 @@ class CollisionAvoider:
         params: :class:`CollisionBoxParams`, a dict of its fields, or None for the defaults.
 
     Attributes:
-        last_box: robot-frame polygon (4×2, m) of the last :meth:`filter` call, None before.
+        last_pieces: the convex pieces (robot frame, M×2 each, m) of the box of the last :meth:`filter`
+            call (`box_pieces`), empty before.
+        last_box: robot-frame convex polygon (M×2, m; the pieces' outline) of the last :meth:`filter`
+            call, None before.
     """
 
     def __init__(self, params: CollisionBoxParams | dict[str, Any] | None = None) -> None:
@@ -234,6 +238,7 @@ class CollisionAvoider:
             )
         self.params: CollisionBoxParams = params
         self.last_box: np.ndarray | None = None
+        self.last_pieces: list[np.ndarray] = []
 
     def shape_for(self, robot: RobotModel) -> str:
         """The box shape used for ``robot`` (``"omnidrive"`` or ``"ackermann"``)."""
@@ -269,7 +274,22 @@ class CollisionAvoider:
     def box(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
     ) -> np.ndarray:
-        """The collision box (4×2 polygon, robot frame, m) for ``command`` given the measured speed."""
+        """The collision box (convex M×2 polygon, robot frame, m) for ``command`` given the measured speed:
+        the outline of `box_pieces`."""
+        pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
+        return pieces[0] if len(pieces) == 1 else convex_hull(np.vstack(pieces))
+
+    @staticmethod
+    def _clip_direction(shape: str, direction: float, c: float, s: float) -> tuple[float, float]:
+        """Where the box starts: the line through the reference point across the body axis (a car's box
+        and a unicycle's), across the course (omnidrive shape: the course already turned for reverse)."""
+        return (c, s) if shape == "omnidrive" else (direction, 0.0)
+
+    def box_pieces(
+        self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
+    ) -> list[np.ndarray]:
+        """The collision box for ``command`` as convex polygons (robot frame, m): with the braking growth
+        the footprint's sweep along the commanded arc (`gerona.safety.swept_box`), else one polygon."""
         p = self.params
         v, course = command_motion(command, robot)
         shape = self.shape_for(robot)
@@ -287,30 +307,36 @@ class CollisionAvoider:
             width = max(width, 2.0 * float(np.max(np.abs(side))))
             speed = max(abs(v), obs.twist.speed)
             length = max(length, max(front, 0.0) + self.stopping_distance(speed, robot) + p.stop_margin_m)
+            pieces = swept_pieces(verts, command_twist(command, robot), length, self._clip_direction(
+                shape, direction, c, s))  # fmt: skip
+            if pieces is not None:  # the footprint's own sweep along the commanded arc (`swept_box`)
+                return pieces
         hw = 0.5 * width
         if shape == "omnidrive":
             local = np.array([[0.0, -hw], [length, -hw], [length, hw], [0.0, hw]])
-            return local @ np.array([[c, s], [-s, c]])
+            return [local @ np.array([[c, s], [-s, c]])]
         py, qy = hw, -hw
         if course > 0.0:
             py += p.enlarge_m * s
         elif course < 0.0:
             qy += p.enlarge_m * s
         dx, dy = direction * length * c, direction * length * s
-        return np.array([[0.0, py], [0.0, qy], [dx, qy + dy], [dx, py + dy]])
+        return [np.array([[0.0, py], [0.0, qy], [dx, qy + dy], [dx, py + dy]])]
 
     def filter(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
     ) -> tuple[Command, ControlStatus]:
-        """``(stop, OBSTACLE)`` if a cloud point is strictly inside the box, else ``(command, OKAY)``.
+        """``(stop, OBSTACLE)`` if a cloud point is strictly inside the box (one of its pieces), else
+        ``(command, OKAY)``.
 
         ``goal_distance_m``: straight distance (m) from the robot to the end of the current path segment,
         which shortens the original length near the goal; None = no clipping.
         """
         cloud = obs.obstacles
-        box = self.box(command, obs, robot, goal_distance_m=goal_distance_m)
-        self.last_box = box
-        if len(cloud) == 0 or not points_in_convex_polygon(cloud, box).any():
+        pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
+        self.last_pieces = pieces
+        self.last_box = pieces[0] if len(pieces) == 1 else convex_hull(np.vstack(pieces))
+        if len(cloud) == 0 or not any(points_in_convex_polygon(cloud, b).any() for b in pieces):
             return command, ControlStatus.OKAY
         return self._stop(command, robot), ControlStatus.OBSTACLE
 

@@ -1,0 +1,165 @@
+"""The collision box of the braking growth as the area the footprint sweeps along the commanded motion.
+
+A box that is wider than the robot, or that points straight ahead while the robot drives a curve, or whose
+inner side swings out with the steering angle (the original's Ackermann ``enlarge``), stops the robot
+beside obstacles it would pass: on a plan checked collision-free with the robot's own footprint it is a
+block the map does not justify. Here the box is the convex hull of the footprint at poses along the arc of
+the command's constant body twist (v_x, v_y, ω), from where the robot stands until its front has moved
+the box length, ahead of the reference point (as the original's box): the footprint's own width,
+curving with the motion, and no wider — as convex pieces, the hull of each two consecutive poses (one
+hull of the whole sweep would add the chord side of the arc, L²/(8R) for a sweep of length L on radius R:
+0.2 m for the Ackermann preset's 1.3 m box on its tightest turn). The filter stops the robot when a point
+lies inside a piece; the hull of all pieces is the box's outline for figures.
+
+The body twist of a command: unicycle commands (v, 0, ω), and for a skid-steered robot the sideways slip
+of its centre, v_y = −x_ICR·ω (thesis eq. 4.3); tread speeds through the ICR model (eq. 4.3); Ackermann
+(v, 0, v·tan δ / l); bi-steer with the centre's course β = atan((tan δ_f + tan δ_r)/2),
+ω = v·cos β·(tan δ_f − tan δ_r)/l; omni (v_x, v_y, ω).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gerona.errors import ConfigError
+from gerona.robots.kinematics import (
+    AckermannCommand,
+    BiSteerCommand,
+    Command,
+    Kinematics,
+    OmniCommand,
+    TrackCommand,
+    VelocityCommand,
+)
+from gerona.robots.model import RobotModel
+
+#: Largest turn (rad) of the footprint between two swept poses.
+SWEEP_STEP_RAD = 0.1
+#: Largest distance (m) between two swept poses.
+SWEEP_STEP_M = 0.25
+#: Below this translational speed (m/s) a command has no direction to sweep along.
+MIN_SWEEP_SPEED_MPS = 1e-6
+
+
+def command_twist(command: Command, robot: RobotModel) -> tuple[float, float, float]:
+    """The body twist (v_x m/s, v_y m/s, ω rad/s) a command asks for (module docstring)."""
+    if isinstance(command, VelocityCommand):
+        vy = 0.0
+        if robot.kinematics is Kinematics.SKID_STEER and robot.icr is not None:
+            vy = -robot.icr.x_icr * command.omega
+        return command.v, vy, command.omega
+    if isinstance(command, TrackCommand):
+        if robot.icr is None:
+            raise ConfigError("collision avoider: a track command needs the robot's ICR model")
+        return robot.icr.body_velocity(command.v_left, command.v_right)
+    if isinstance(command, AckermannCommand):
+        return command.v, 0.0, command.v * math.tan(command.steer) / robot.wheelbase_m
+    if isinstance(command, BiSteerCommand):
+        tf, tr = math.tan(command.steer_front), math.tan(command.steer_rear)
+        beta = math.atan(0.5 * (tf + tr))
+        v = command.v
+        return v * math.cos(beta), v * math.sin(beta), v * math.cos(beta) * (tf - tr) / robot.wheelbase_m
+    if isinstance(command, OmniCommand):
+        return command.vx, command.vy, command.omega
+    raise ConfigError(f"collision avoider: unsupported command type {type(command).__name__}")
+
+
+def twist_poses(twist: tuple[float, float, float], times_s: np.ndarray) -> np.ndarray:
+    """Poses (N×3: x, y, yaw; start frame) after ``times_s`` of the constant body twist."""
+    vx, vy, w = twist
+    t = np.asarray(times_s, dtype=float)
+    th = w * t
+    if abs(w) < 1e-9:
+        return np.column_stack((vx * t, vy * t, th))
+    s, c = np.sin(th), np.cos(th)
+    return np.column_stack(((vx * s + vy * (c - 1.0)) / w, (vx * (1.0 - c) + vy * s) / w, th))
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull (counter-clockwise, M×2) of N×2 points (Andrew's monotone chain)."""
+    pts = sorted(set(map(tuple, np.round(np.asarray(points, dtype=float), 12))))
+    if len(pts) <= 2:
+        return np.asarray(pts, dtype=float)
+
+    def cross(o: tuple[float, ...], a: tuple[float, ...], b: tuple[float, ...]) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple[float, ...]] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0.0:
+            lower.pop()
+        lower.append(p)
+    upper: list[tuple[float, ...]] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0.0:
+            upper.pop()
+        upper.append(p)
+    return np.asarray(lower[:-1] + upper[:-1], dtype=float)
+
+
+def swept_box(
+    vertices: np.ndarray,
+    twist: tuple[float, float, float],
+    length_m: float,
+    ahead: tuple[float, float] | None = None,
+) -> np.ndarray | None:
+    """The hull (M×2, robot frame) of `swept_pieces` (the box's outline, for figures); None when the twist
+    does not translate."""
+    pieces = swept_pieces(vertices, twist, length_m, ahead)
+    return None if pieces is None else convex_hull(np.vstack(pieces))
+
+
+def swept_pieces(
+    vertices: np.ndarray,
+    twist: tuple[float, float, float],
+    length_m: float,
+    ahead: tuple[float, float] | None = None,
+) -> list[np.ndarray] | None:
+    """The area the footprint ``vertices`` sweeps along ``twist`` until its front (its extent along the
+    direction of motion) has reached ``length_m`` from the reference point, as convex pieces (M×2, robot
+    frame; the hull of two consecutive poses each, so the inside of a tight turn is not filled as one
+    hull's chord would), each cut to the part ahead of the reference point along ``ahead`` (a unit vector;
+    None: the twist's direction); None when the twist does not translate (a turn on the spot, a stop)."""
+    vx, vy, w = twist
+    speed = math.hypot(vx, vy)
+    if speed < MIN_SWEEP_SPEED_MPS:
+        return None
+    verts = np.asarray(vertices, dtype=float)
+    front = float(np.max(verts @ np.array([vx / speed, vy / speed])))
+    dist = max(length_m - max(front, 0.0), 0.0)
+    dur = dist / speed
+    n = max(1, math.ceil(abs(w) * dur / SWEEP_STEP_RAD), math.ceil(dist / SWEEP_STEP_M))
+    poses = twist_poses(twist, np.linspace(0.0, dur, n + 1))
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
+    ys = poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
+    u = ahead if ahead is not None else (vx / speed, vy / speed)
+    pieces = []
+    for k in range(n):
+        pair = np.column_stack((xs[k : k + 2].ravel(), ys[k : k + 2].ravel()))
+        piece = clip_ahead(convex_hull(pair), u)
+        if len(piece) >= 3:
+            pieces.append(piece)
+    return pieces or None
+
+
+def clip_ahead(polygon: np.ndarray, direction: tuple[float, float]) -> np.ndarray:
+    """The part of a convex polygon (M×2) ahead of the reference point along ``direction`` (a unit
+    vector): p·u ≥ 0, as the original's box starts at the reference point (one Sutherland–Hodgman pass)."""
+    u = np.asarray(direction, dtype=float)
+    d = polygon @ u
+    out: list[np.ndarray] = []
+    for i in range(len(polygon)):
+        a, b, da, db = polygon[i], polygon[(i + 1) % len(polygon)], d[i], d[(i + 1) % len(polygon)]
+        if da >= 0.0:
+            out.append(a)
+        if (da >= 0.0) != (db >= 0.0):
+            out.append(a + (b - a) * (da / (da - db)))
+    poly = np.asarray(out, dtype=float).reshape(-1, 2)
+    keep = np.hypot(*(poly - np.roll(poly, 1, axis=0)).T) > 1e-9  # no zero-length edges (the inside test)
+    return poly[keep] if keep.any() else poly[:1]
+
+
+__all__ = ["clip_ahead", "command_twist", "convex_hull", "swept_box", "swept_pieces", "twist_poses"]

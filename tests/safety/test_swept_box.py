@@ -1,0 +1,86 @@
+"""The braking box as the footprint's sweep along the commanded arc: a car on a curve is not stopped by
+posts its footprint passes (the original's box, 0.1 m wider than the car each side and swung to the inside
+of the turn by enlarge·sin δ, stopped it beside them), and is stopped by one on its way."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gerona.core import ControlStatus
+from gerona.geometry import Pose2D, Twist2D
+from gerona.observation import Observation
+from gerona.robots import AckermannCommand, OmniCommand, VelocityCommand, get_preset
+from gerona.safety.collision_box import CollisionAvoider, points_in_convex_polygon
+from gerona.safety.swept_box import clip_ahead, swept_box, swept_pieces, twist_poses
+
+CAR = get_preset("ackermann")  # 0.5 m × 0.3 m, rear axle 0.08 m from its back, wheelbase 0.34 m
+R = 1.0  # the arc's radius (m) about the ICR (0, R)
+
+
+def _obs(points: np.ndarray, v: float) -> Observation:
+    return Observation(0.0, Pose2D(), Twist2D(v, 0.0, 0.0), obstacles=np.asarray(points, dtype=float))
+
+
+def _on_circle(radius_m: float, angles: np.ndarray) -> np.ndarray:
+    return np.column_stack((radius_m * np.sin(angles), R - radius_m * np.cos(angles)))
+
+
+def test_a_car_on_a_curve_passes_posts_beside_its_sweep_and_stops_for_one_on_it() -> None:
+    cmd = AckermannCommand(1.0, math.atan(CAR.wheelbase_m / R))
+    a = CollisionAvoider()
+    angles = np.linspace(0.05, 0.8, 16)
+    # the footprint sweeps radii 0.85 (the rear axle's inner end) .. 1.22 m (the outer front corner)
+    inner, outer = _on_circle(0.80, angles), _on_circle(1.27, angles)
+    for posts in (inner, outer):
+        assert a.filter(cmd, _obs(posts, 1.0), CAR)[1] is ControlStatus.OKAY
+    assert a.filter(cmd, _obs(_on_circle(1.0, np.array([0.6])), 1.0), CAR)[1] is ControlStatus.OBSTACLE
+    old = CollisionAvoider({"enlarge_m": 0.5, "width_m": 0.5, "growth": "original"})
+    assert old.filter(cmd, _obs(inner, 1.0), CAR)[1] is ControlStatus.OBSTACLE  # what stopped the car
+
+
+def test_the_box_reaches_the_stopping_distance_along_the_arc_and_not_behind_the_axle() -> None:
+    cmd = AckermannCommand(1.0, 0.4)
+    a = CollisionAvoider()
+    box = a.box(cmd, _obs(np.zeros((0, 2)), 1.0), CAR)
+    reach = float(np.max(np.hypot(box[:, 0], box[:, 1])))
+    front = float(np.max(CAR.footprint.vertices[:, 0]))
+    assert reach >= front + a.stopping_distance(1.0, CAR) * 0.9  # a chord of the arc, not the arc itself
+    assert box[:, 0].min() >= -1e-9  # ahead of the reference point, as the original's box
+
+
+@pytest.mark.parametrize("twist", [(1.0, 0.0, 0.0), (0.8, 0.0, 1.5), (0.5, 0.3, -0.7), (-0.6, 0.0, 0.9)])
+def test_the_pieces_hold_every_swept_footprint_point_ahead_of_the_reference(
+    twist: tuple[float, float, float],
+) -> None:
+    verts = get_preset("summit_xl").footprint.vertices
+    pieces = swept_pieces(verts, twist, 1.2)
+    assert pieces is not None
+    speed = math.hypot(twist[0], twist[1])
+    u = np.array(twist[:2]) / speed
+    g = np.linspace(0.02, 0.98, 7)  # points inside the footprint (a rectangle), off its outline
+    lo, hi = verts.min(axis=0), verts.max(axis=0)
+    body = np.array([[lo[0] + a * (hi[0] - lo[0]), lo[1] + b * (hi[1] - lo[1])] for a in g for b in g])
+    duration = (1.2 - float(np.max(verts @ u))) / speed  # until the front has moved the box's length
+    for p in twist_poses(twist, np.linspace(0.0, duration, 60)):
+        c, s = math.cos(p[2]), math.sin(p[2])
+        rot = np.array([[c, s], [-s, c]])
+        pts = p[:2] + body @ rot
+        pts = pts[pts @ u > 1e-6]
+        inside = np.zeros(len(pts), dtype=bool)
+        for piece in pieces:
+            inside |= points_in_convex_polygon(pts, piece)
+        assert inside.all()
+
+
+def test_clip_ahead_and_commands_without_translation() -> None:
+    square = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    clipped = clip_ahead(square, (1.0, 0.0))
+    assert clipped[:, 0].min() == pytest.approx(0.0) and len(clipped) == 4
+    verts = CAR.footprint.vertices
+    assert swept_box(verts, (0.0, 0.0, 1.0), 1.0) is None  # a turn on the spot: the straight box
+    robot = get_preset("omni")
+    a = CollisionAvoider()
+    assert a.box(OmniCommand(0.0, 0.0, 1.0), _obs(np.zeros((0, 2)), 0.0), robot)[:, 0].max() > 0.26
+    diff = get_preset("differential")
+    assert a.box(VelocityCommand(0.0, 1.0), _obs(np.zeros((0, 2)), 0.0), diff).shape == (4, 2)
