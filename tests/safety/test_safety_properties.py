@@ -39,6 +39,7 @@ from gerona.safety import collision as collision_module
 from gerona.safety import moving_obstacles as mo_module
 from gerona.safety.collision_box import command_motion, points_in_convex_polygon
 from gerona.safety.moving_obstacles import MovingObstacleTracker
+from gerona.safety.swept_box import command_twist
 from gerona.testing import degenerate_clouds
 
 CLOUDS = degenerate_clouds(  # degenerate robot-frame clouds (gerona.testing)
@@ -146,7 +147,7 @@ def test_the_collision_box_stops_exactly_for_points_inside(
     else:
         assert out is cmd
     speed, course = command_motion(cmd, robot)
-    if growth == "braking" and speed > 0.0 and course == 0.0:
+    if growth == "braking" and speed > 0.0 and course == 0.0 and command_twist(cmd, robot)[2] == 0.0:
         # straight ahead the box reaches at least the stopping distance beyond the front (module doc)
         reach = float(box[:, 0].max())
         front = float(robot.footprint.vertices[:, 0].max())

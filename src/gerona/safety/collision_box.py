@@ -38,8 +38,12 @@ by default ``2·control_period + actuator_time_constant``: the box is checked on
 can be up to one cycle's travel inside it when it is first seen; the stop takes effect one cycle later;
 and a first-order actuator lag τ stops at most v·τ later than an ideal deceleration. The box is also at
 least as wide as the footprint (the original's 0.5 m is narrower than the Summit XL and the RMP 440).
-The near-goal clipping applies to the original length only, never to the braking floor. The original
-box, unchanged, is ``growth="original"``.
+The near-goal clipping applies to the original length only, never to the braking floor. With the braking
+growth the box of that length is the footprint's own sweep along the commanded arc (`gerona.safety.swept_box`:
+no wider than the robot, curving with it, as convex pieces), so a plan checked collision-free with the same
+footprint is not stopped beside the obstacles it passes; a command that does not translate (a turn on the
+spot, a stop) keeps the rectangle at least as wide as the footprint. The original box, unchanged, is
+``growth="original"``.
 
 Fixes of the original: reversing unicycle / bi-steer / omni commands get a box behind the robot (the
 original's omnidrive detector always pointed along the course of a forward command); out-of-range

@@ -11,9 +11,11 @@ hull of the whole sweep would add the chord side of the arc, L²/(8R) for a swee
 0.2 m for the Ackermann preset's 1.3 m box on its tightest turn). The filter stops the robot when a point
 lies inside a piece; the hull of all pieces is the box's outline for figures.
 
-The body twist of a command: unicycle commands (v, 0, ω), and for a skid-steered robot the sideways slip
-of its centre, v_y = −x_ICR·ω (thesis eq. 4.3); tread speeds through the ICR model (eq. 4.3); Ackermann
-(v, 0, v·tan δ / l); bi-steer with the centre's course β = atan((tan δ_f + tan δ_r)/2),
+The body twist of a command: unicycle commands (v, 0, ω); tread speeds through the ICR model (eq. 4.3)
+without the sideways slip of the centre (v_y = −x_ICR·ω: with it the body's side swept into the pillars
+beside a turn the Summit XL then made without touching them — depot, pure pursuit, query 22 of seed 0:
+blocked after 8 recoveries; without it reached, driven/planned 1.046); Ackermann (v, 0, v·tan δ / l);
+bi-steer with the centre's course β = atan((tan δ_f + tan δ_r)/2),
 ω = v·cos β·(tan δ_f − tan δ_r)/l; omni (v_x, v_y, ω).
 """
 
@@ -28,7 +30,6 @@ from gerona.robots.kinematics import (
     AckermannCommand,
     BiSteerCommand,
     Command,
-    Kinematics,
     OmniCommand,
     TrackCommand,
     VelocityCommand,
@@ -39,6 +40,9 @@ from gerona.robots.model import RobotModel
 SWEEP_STEP_RAD = 0.1
 #: Largest distance (m) between two swept poses.
 SWEEP_STEP_M = 0.25
+#: At most this many pieces (a longer sweep gets coarser ones: each the hull of its two end poses, which
+#: holds the sweep between them where it turns by less than π).
+MAX_PIECES = 64
 #: Below this translational speed (m/s) a command has no direction to sweep along.
 MIN_SWEEP_SPEED_MPS = 1e-6
 
@@ -46,14 +50,12 @@ MIN_SWEEP_SPEED_MPS = 1e-6
 def command_twist(command: Command, robot: RobotModel) -> tuple[float, float, float]:
     """The body twist (v_x m/s, v_y m/s, ω rad/s) a command asks for (module docstring)."""
     if isinstance(command, VelocityCommand):
-        vy = 0.0
-        if robot.kinematics is Kinematics.SKID_STEER and robot.icr is not None:
-            vy = -robot.icr.x_icr * command.omega
-        return command.v, vy, command.omega
+        return command.v, 0.0, command.omega
     if isinstance(command, TrackCommand):
         if robot.icr is None:
             raise ConfigError("collision avoider: a track command needs the robot's ICR model")
-        return robot.icr.body_velocity(command.v_left, command.v_right)
+        vx, _slip, w = robot.icr.body_velocity(command.v_left, command.v_right)
+        return vx, 0.0, w
     if isinstance(command, AckermannCommand):
         return command.v, 0.0, command.v * math.tan(command.steer) / robot.wheelbase_m
     if isinstance(command, BiSteerCommand):
@@ -124,13 +126,13 @@ def swept_pieces(
     None: the twist's direction); None when the twist does not translate (a turn on the spot, a stop)."""
     vx, vy, w = twist
     speed = math.hypot(vx, vy)
-    if speed < MIN_SWEEP_SPEED_MPS:
+    if speed < MIN_SWEEP_SPEED_MPS or not math.isfinite(length_m):
         return None
     verts = np.asarray(vertices, dtype=float)
     front = float(np.max(verts @ np.array([vx / speed, vy / speed])))
     dist = max(length_m - max(front, 0.0), 0.0)
     dur = dist / speed
-    n = max(1, math.ceil(abs(w) * dur / SWEEP_STEP_RAD), math.ceil(dist / SWEEP_STEP_M))
+    n = min(MAX_PIECES, max(1, math.ceil(abs(w) * dur / SWEEP_STEP_RAD), math.ceil(dist / SWEEP_STEP_M)))
     poses = twist_poses(twist, np.linspace(0.0, dur, n + 1))
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
     xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
