@@ -95,10 +95,10 @@ from gerona.robots import Command, RobotModel, stop_command
 #: ask for another.
 NO_MANOEUVRE_SAME_M = 0.05
 NO_MANOEUVRE_SAME_RAD = 0.1
-#: Heading error (rad) up to which a robot with no room for its start turn follows the path unturned (the
-#: depot's Summit XL beside a pillar, 1.67 rad off, drove off safely; at 2.26 rad off, in tb3_sandbox, the
-#: converging turn swung it into the wall 0.56 s in).
-FOLLOW_UNTURNED_MAX_RAD = 2.0 * math.pi / 3.0
+#: Heading error (rad) up to which a robot with no room for its start turn follows the path unturned (in
+#: tb3_sandbox the Summit XL, 2.26 and 2.01 rad off, followed anyway and its converging turn swung it into
+#: the wall within 0.6 s).
+FOLLOW_UNTURNED_MAX_RAD = 0.5 * math.pi
 
 
 class Navigator:
