@@ -39,6 +39,7 @@ from gerona.safety import collision as collision_module
 from gerona.safety import moving_obstacles as mo_module
 from gerona.safety.collision_box import command_motion, points_in_convex_polygon
 from gerona.safety.moving_obstacles import MovingObstacleTracker
+from gerona.safety.swept_box import command_twist
 from gerona.testing import degenerate_clouds
 
 CLOUDS = degenerate_clouds(  # degenerate robot-frame clouds (gerona.testing)
@@ -137,15 +138,16 @@ def test_the_collision_box_stops_exactly_for_points_inside(
     avoider = CollisionAvoider({"growth": growth})
     out, status = avoider.filter(cmd, obs, robot, goal_distance_m=goal)
     box = avoider.last_box
-    assert box.shape == (4, 2) and np.all(np.isfinite(box)) and out.is_finite()
-    inside = bool(len(cloud)) and bool(points_in_convex_polygon(cloud, box).any())
+    assert box.shape[1] == 2 and len(box) >= 3 and np.all(np.isfinite(box)) and out.is_finite()
+    pieces = avoider.last_pieces  # the braking box: the footprint's sweep, one convex piece per step
+    inside = bool(len(cloud)) and any(bool(points_in_convex_polygon(cloud, b).any()) for b in pieces)
     assert (status is ControlStatus.OBSTACLE) == inside
     if inside:
         assert command_motion(out, robot)[0] == 0.0  # a stop (a steered robot keeps its steering)
     else:
         assert out is cmd
     speed, course = command_motion(cmd, robot)
-    if growth == "braking" and speed > 0.0 and course == 0.0:
+    if growth == "braking" and speed > 0.0 and course == 0.0 and command_twist(cmd, robot)[2] == 0.0:
         # straight ahead the box reaches at least the stopping distance beyond the front (module doc)
         reach = float(box[:, 0].max())
         front = float(robot.footprint.vertices[:, 0].max())
