@@ -63,6 +63,7 @@ from gerona.control.speed import goal_factor, hbz_speed
 from gerona.errors import ConfigError, ModelError
 from gerona.observation import Observation
 from gerona.path import Path, Projection
+from gerona.path.pivot import preview_curvature, preview_rate
 from gerona.robots import ICRParams, Kinematics, RobotModel, TrackCommand, VelocityCommand
 
 _ICR_FIELDS = ("x_icr", "y_icr_l", "y_icr_r", "alpha_l", "alpha_r")
@@ -82,6 +83,9 @@ class HBZParams:
       (eqs. 4.1–4.3); None takes the robot's (``RobotModel.icr``).
     - ``slip_feedforward``: the side-slip feed-forward in ψ (equations §3.3, REC); False = thesis / original.
     - ``slip_ff_max`` (–): clamp on x_ICR·c inside its asin (equations §3.3: 0.9).
+    - ``slip_preview``: the feed-forward holds asin(x_ICR·K) with K the preview curvature of
+      `gerona.path.pivot` (the curvature ahead averaged over the lever x_ICR: the exact offset where κ
+      changes, not in the thesis); False: the local curvature asin(x_ICR·κ) (equations §3.3, REC).
     - ``cos_min`` (c_min, –): positive floor on cos u in K(u) (equations §7.2: ≈ 0.2).
     - ``turn_hold_rad`` (rad): beyond this |u| the robot points almost backwards and K(u) would flip sign
       at u = ±π every cycle (a slow base then chatters between full left and full right turns and drifts
@@ -109,6 +113,7 @@ class HBZParams:
     alpha_r: float | None = None
     slip_feedforward: bool = True
     slip_ff_max: float = 0.9
+    slip_preview: bool = True
     cos_min: float = 0.2
     turn_hold_rad: float = 2.6
     loop_min: float = 0.2
@@ -242,8 +247,15 @@ def lyapunov_printed(x_e: float, y_e: float, u: float, sigma: float) -> float:
 _Terms = tuple[float, float, float, float, float, ICRParams, float, float, float, float, float]
 
 
-def _samples(segment: Path) -> tuple[Any, ...]:
-    """The segment's samples as plain lists (s, x, y, unwrapped θ, κ, κ′) for the scalar per-step lookup."""
+def _samples(segment: Path, x_icr: float, preview: bool) -> tuple[Any, ...]:
+    """The segment's samples as plain lists (s, x, y, unwrapped θ, κ, κ′) for the scalar per-step lookup,
+    and the side-slip feed-forward's curvature and its rate: the preview curvature K, K′ of
+    `gerona.path.pivot` for the ICR ``x_icr`` if ``preview``, else κ, κ′."""
+    if preview:
+        k_ff = preview_curvature(segment.s, segment.kappa, x_icr)
+        dk_ff = preview_rate(segment.kappa, k_ff, x_icr)
+    else:
+        k_ff, dk_ff = segment.kappa, segment.dkappa
     return (
         segment,
         segment.s.tolist(),
@@ -252,6 +264,8 @@ def _samples(segment: Path) -> tuple[Any, ...]:
         segment.theta.tolist(),
         segment.kappa.tolist(),
         segment.dkappa.tolist(),
+        k_ff.tolist(),
+        dk_ff.tolist(),
     )
 
 
@@ -271,6 +285,7 @@ class _HBZBase(Controller[HBZParams]):
         self._s: float | None = None
         self._samples: tuple[Any, ...] | None = None
         self._turn_hold = 0.0  # ±1 while a turn-around direction is held (see HBZParams.turn_hold_rad)
+        self._ff = (0.0, 0.0)  # the feed-forward's curvature and rate at the virtual point (see _samples)
 
     @property
     def s(self) -> float | None:
@@ -307,9 +322,11 @@ class _HBZBase(Controller[HBZParams]):
         """(x_e, y_e, θ_e, c, c′) at the virtual point for the (virtual forward) vehicle, and its ICR."""
         if self._s is None:
             self._s = proj.s
+        fwd = segment.forward
+        icr = self.icr if fwd else self._icr_rev
         if self._samples is None or self._samples[0] is not segment:
-            self._samples = _samples(segment)
-        _, s_list, xs, ys, ths, ks, dks = self._samples
+            self._samples = _samples(segment, icr.x_icr, self.params.slip_preview)
+        _, s_list, xs, ys, ths, ks, dks, kf, dkf = self._samples
         s = self._s
         # one bisection for position, tangent, curvature and its derivative (linear between samples)
         i = bisect.bisect_right(s_list, s) - 1
@@ -320,15 +337,15 @@ class _HBZBase(Controller[HBZParams]):
         theta_t = ths[i] + t * (ths[i + 1] - ths[i])
         c = ks[i] + t * (ks[i + 1] - ks[i])
         dc = dks[i] + t * (dks[i + 1] - dks[i])
+        self._ff = (kf[i] + t * (kf[i + 1] - kf[i]), dkf[i] + t * (dkf[i + 1] - dkf[i]))
         pose = obs.pose
-        fwd = segment.forward
         ct, st = math.cos(theta_t), math.sin(theta_t)
         dx, dy = pose.x - px, pose.y - py
         x_e = ct * dx + st * dy
         y_e = ct * dy - st * dx
         e = pose.yaw - theta_t if fwd else pose.yaw + math.pi - theta_t
         theta_e = math.atan2(math.sin(e), math.cos(e))
-        return x_e, y_e, theta_e, c, dc, (self.icr if fwd else self._icr_rev)
+        return x_e, y_e, theta_e, c, dc, icr
 
     def _advance(self, s_dot: float, dt: float, length: float) -> None:
         """s ← min(s + ṡ·dt, L) (ṡ ≥ 0 already)."""
@@ -379,7 +396,7 @@ class _HBZBase(Controller[HBZParams]):
         and the printed Lyapunov value — the common head of every HBZ variant's step."""
         p = self.params
         x_e, y_e, theta_e, c, dc, icr = self._errors(obs, proj, segment)
-        psi, a, b = transient(p, y_e, icr.x_icr, c, dc)
+        psi, a, b = transient(p, y_e, icr.x_icr, *self._ff)
         u = self._held_u(math.atan2(math.sin(theta_e - psi), math.cos(theta_e - psi)))
         k_u = self._k(u)
         lyap = lyapunov_printed(x_e, y_e, u, p.sigma)

@@ -73,7 +73,7 @@ from gerona.navigation.recovery import (
     Rotate,
     make_behaviour,
 )
-from gerona.navigation.start import end_heading, path_heading, split_legs
+from gerona.navigation.start import end_heading, pivot_path_heading, split_legs
 from gerona.navigation.status import Attempt, NavEvent, NavResult, Recovery
 from gerona.navigation.tail import shifted_tail
 from gerona.navigation.task import (
@@ -90,6 +90,11 @@ from gerona.navigation.task import TaskState as _State
 from gerona.observation import Observation
 from gerona.path import PathSequence
 from gerona.robots import Command, RobotModel, stop_command
+
+#: Start rotations made again after the plan that follows a start rotation about a pivot (`_turn_again`).
+MAX_START_TURNS = 2
+#: Such a turn is made beyond this many start-rotation tolerances of heading error.
+START_TURN_AGAIN_TOLERANCES = 2.0
 
 
 class Navigator:
@@ -167,6 +172,7 @@ class Navigator:
         self._start_pending = False  # follow_path: decide on the start rotation at the first step
         self._approaches = 0  # goal approaches made
         self._turned_for_plan = False  # the start rotation moved the robot off its path: planned again
+        self._start_turns = 0  # start rotations made again after such a plan (`_turn_again`)
         self._manoeuvre = 0  # manoeuvre plans asked for (no room to turn at the start): at most one a plan
         self._plan_extra: dict[str, Any] = {}  # options of the next plan only (the manoeuvre request)
         self._legs: list[PathSequence] = []  # the legs of the plan still to follow after the current one
@@ -410,16 +416,21 @@ class Navigator:
         o = self.options
         turned, self._turned_for_plan = self._turned_for_plan, False
         turned = turned and not self._manoeuvre_plan  # a manoeuvre's first turn is part of its plan
-        if o.start_rotation and can_turn_in_place(self.robot) and not turned:
+        again = self._turn_again(turned)
+        if o.start_rotation and can_turn_in_place(self.robot) and (not turned or again):
             if self._manoeuvre_plan:  # planned for the pivot: turn to the heading the plan starts with
                 heading = end_heading(path[0], True)
             else:
-                heading = path_heading(path, obs.pose, o.heading_lookahead_m)
+                px = rotation_pivot_x(self.robot)
+                heading = pivot_path_heading(path, obs.pose, o.heading_lookahead_m, px)
             err = wrap_angle(heading - obs.pose.yaw)
             recovering = self._episode_t0 is not None  # next to an obstacle: do not turn while driving
             swings = rotation_pivot_x(self.robot) != 0.0  # converging swings the body about the pivot
             thr = o.recovery.rotate_to_path_rad if recovering or swings else o.start_rotation_threshold_rad
+            if again:
+                thr = START_TURN_AGAIN_TOLERANCES * o.start_rotation_tolerance_rad
             if abs(err) > min(thr, o.start_rotation_threshold_rad):
+                self._start_turns += int(turned)
                 self._run(
                     _State.ROTATING_START,
                     Rotate(self._context(), target_yaw=heading, tolerance_rad=o.start_rotation_tolerance_rad,
@@ -430,6 +441,16 @@ class Navigator:
                 events.append(NavEvent(t, Feedback.ROTATING, reason, {"heading_error_rad": err}))
                 return
         self._follow(path, t, restart=False)
+
+    def _turn_again(self, turned: bool) -> bool:
+        """After a start rotation about a pivot off the reference point and the plan from where it left the
+        robot: whether that plan's start may be turned to again (its heading differs from the one turned
+        to, and converging would swing the body sideways by x_ICR times the error next to what made the
+        robot turn on the spot); at most `MAX_START_TURNS` such turns a task start."""
+        if not turned:
+            self._start_turns = 0
+            return False
+        return rotation_pivot_x(self.robot) != 0.0 and self._start_turns < MAX_START_TURNS
 
     def _start_follower(self, path: PathSequence) -> None:
         """Start the follower on ``path``: a navigate task ends following within the goal tolerance."""

@@ -55,6 +55,28 @@ def path_heading(path: PathSequence, pose: Pose2D, lookahead_m: float) -> float:
     return heading if seg.forward else heading + math.pi
 
 
+#: Fixed-point iterations of :func:`pivot_path_heading` (each moves the reference point by less).
+PIVOT_HEADING_ITERATIONS = 6
+
+
+def pivot_path_heading(path: PathSequence, pose: Pose2D, lookahead_m: float, pivot_x_m: float) -> float:
+    """The heading (rad) a robot that turns on the spot about a pivot ``pivot_x_m`` ahead of its reference
+    point (`gerona.navigation.motion.rotation_pivot_x`) should turn to, to join ``path``: turning about
+    the pivot P moves the reference point to P − R(θ)(x_p, 0), and :func:`path_heading` is taken from
+    there — the fixed point θ = path_heading(pose turned to θ about P), found by iteration. With the pivot
+    at the reference point it is :func:`path_heading`."""
+    heading = path_heading(path, pose, lookahead_m)
+    if pivot_x_m == 0.0:
+        return heading
+    px = pose.x + pivot_x_m * math.cos(pose.yaw)
+    py = pose.y + pivot_x_m * math.sin(pose.yaw)
+    for _ in range(PIVOT_HEADING_ITERATIONS):
+        turned = Pose2D(px - pivot_x_m * math.cos(heading), py - pivot_x_m * math.sin(heading), heading,
+                        pose.frame)  # fmt: skip
+        heading = path_heading(path, turned, lookahead_m)
+    return heading
+
+
 #: Length (m) of the chord whose bearing is a segment's heading at its ends (a planner's first and last
 #: samples of a segment have a noisy tangent).
 END_CHORD_M = 0.5
@@ -90,6 +112,7 @@ __all__ = [
     "default_planner",
     "end_heading",
     "path_heading",
+    "pivot_path_heading",
     "resolve_planner",
     "split_legs",
 ]

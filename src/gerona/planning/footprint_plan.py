@@ -18,8 +18,9 @@ point where the first plan's footprint met the map and the margin of the plan re
 
 A robot whose instantaneous centre of rotation lies ``pivot_x_m`` ahead of its reference point (a
 skid-steered robot, x_ICR of thesis eq. 4.3) cannot hold its body along the tangent of a curve: its centre
-slides sideways at −x_ICR·ω (eq. 4.8), and to follow the curve it holds the body at θ_e = asin(x_ICR·κ) off
-the tangent (the steady state of eq. 4.12 with ẏ_e = x_e = 0; HBZ's side-slip feed-forward holds exactly
+slides sideways at −x_ICR·ω (eq. 4.8), and to follow the curve it holds the body at θ_e = asin(x_ICR·K) off
+the tangent, K the curvature ahead averaged over the lever x_ICR (`gerona.path.pivot`; on a circle the
+steady state asin(x_ICR·κ) of eq. 4.12 with ẏ_e = x_e = 0; HBZ's side-slip feed-forward holds exactly
 this). The footprint is checked at that heading (:func:`held_heading_offsets`). Its pivot point
 P = q + R(θ)(x_ICR, 0) moves like a unicycle (Ṗ = R(θ)(v_x, 0) by eq. 4.8) and stays put in a turn on the
 spot, so the kinematic planner plans for P with the footprint seen from P (:func:`plan_at_pivot`): its
@@ -39,6 +40,7 @@ import numpy as np
 
 from gerona.geometry import Pose2D
 from gerona.path import Path, PathSequence
+from gerona.path.pivot import HELD_SIN_MAX, held_offset, preview_curvature
 from gerona.planning.base import PlanRequest, PlanResult, PlanStatus
 from gerona.planning.cost_options import CostOptions
 from gerona.planning.footprint_check import FootprintChecker, first_collision
@@ -53,8 +55,6 @@ FALLBACK_MARGINS_M = (0.15, 0.05, 0.0)
 _SHARED = {f.name for f in fields(CostOptions)} | {"unknown_is_occupied"}
 #: Half chord (m) of the heading with which a pivot path is moved to the reference point.
 PIVOT_CHORD_M = 0.2
-#: Clamp on |x_ICR·κ| in the held heading asin(x_ICR·κ) (HBZ's side-slip feed-forward clamps at 0.9).
-HELD_SIN_MAX = 0.9
 _CHECKERS: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, FootprintChecker]] = (
     weakref.WeakKeyDictionary()
 )
@@ -78,13 +78,14 @@ def plan_grid(request: PlanRequest) -> OccupancyGrid | None:
 
 def held_heading_offsets(segment: Path, s_m: np.ndarray, pivot_x_m: float) -> np.ndarray:
     """The body's heading off the tangent (rad) at arc lengths ``s_m`` of ``segment`` for a robot whose
-    pivot is ``pivot_x_m`` ahead of its reference point: asin(x·κ) (module docstring), with x = −pivot on
-    a reversed segment (the body turned by π); |x·κ| clamped at `HELD_SIN_MAX`."""
+    pivot is ``pivot_x_m`` ahead of its reference point: asin(x·K) with K the preview curvature of
+    `gerona.path.pivot` (module docstring; K = κ on a circle), with x = −pivot on a reversed segment (the
+    body turned by π); |x·K| clamped at `HELD_SIN_MAX`."""
     if pivot_x_m == 0.0:
         return np.zeros(len(s_m))
     x = pivot_x_m if segment.forward else -pivot_x_m
-    q = np.clip(x * np.interp(s_m, segment.s, segment.kappa), -HELD_SIN_MAX, HELD_SIN_MAX)
-    return np.arcsin(q)
+    k_pre = preview_curvature(segment.s, segment.kappa, x)
+    return held_offset(np.interp(s_m, segment.s, k_pre), x, HELD_SIN_MAX)
 
 
 def first_collision_held(
