@@ -39,3 +39,23 @@ def test_a_pivot_path_moved_to_the_reference_point() -> None:
     rmp = get_preset("rmp440")
     v = pivot_robot(rmp, px).footprint.vertices
     assert v[:, 0].max() == pytest.approx(0.0) and v[:, 0].min() == pytest.approx(-1.2)
+
+
+def test_the_start_heading_of_a_pivot_robot_is_the_one_it_finds_after_turning() -> None:
+    """Turning on the spot about a pivot 0.6 m ahead moves the reference point: the heading to turn to is
+    the one the path asks for from where the turn leaves the robot (warehouse query 1 of the bench: the
+    path's own heading left it 0.6 rad off its next plan, and converging slid it into a shelf)."""
+    from gerona.navigation.start import path_heading, pivot_path_heading
+
+    path = PathSequence([Path(np.column_stack((np.linspace(0.0, 5.0, 51), np.zeros(51))))])
+    pose, px = Pose2D(0.0, 0.0, math.pi / 2), 0.6
+    pivot = (pose.x, pose.y + px)
+
+    def turned(h: float) -> Pose2D:
+        return Pose2D(pivot[0] - px * math.cos(h), pivot[1] - px * math.sin(h), h)
+
+    plain = path_heading(path, pose, 0.8)
+    assert abs(path_heading(path, turned(plain), 0.8) - plain) > 0.3  # the old target: 0.4 rad off after
+    h = pivot_path_heading(path, pose, 0.8, px)
+    assert path_heading(path, turned(h), 0.8) == pytest.approx(h, abs=1e-3)
+    assert pivot_path_heading(path, pose, 0.8, 0.0) == pytest.approx(plain)

@@ -55,8 +55,10 @@ def path_heading(path: PathSequence, pose: Pose2D, lookahead_m: float) -> float:
     return heading if seg.forward else heading + math.pi
 
 
-#: Fixed-point iterations of :func:`pivot_path_heading` (each moves the reference point by less).
-PIVOT_HEADING_ITERATIONS = 6
+#: At most this many fixed-point iterations of :func:`pivot_path_heading` (each moves the reference point
+#: by less), until the heading changes by less than `PIVOT_HEADING_TOL_RAD`.
+PIVOT_HEADING_ITERATIONS = 20
+PIVOT_HEADING_TOL_RAD = 1e-4
 
 
 def pivot_path_heading(path: PathSequence, pose: Pose2D, lookahead_m: float, pivot_x_m: float) -> float:
@@ -73,7 +75,11 @@ def pivot_path_heading(path: PathSequence, pose: Pose2D, lookahead_m: float, piv
     for _ in range(PIVOT_HEADING_ITERATIONS):
         turned = Pose2D(px - pivot_x_m * math.cos(heading), py - pivot_x_m * math.sin(heading), heading,
                         pose.frame)  # fmt: skip
-        heading = path_heading(path, turned, lookahead_m)
+        new = path_heading(path, turned, lookahead_m)
+        done = abs(wrap_angle(new - heading)) < PIVOT_HEADING_TOL_RAD
+        heading = new
+        if done:
+            break
     return heading
 
 

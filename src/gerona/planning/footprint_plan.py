@@ -207,7 +207,7 @@ def with_footprint(
         budget = left / (len(margins_m) - k) if k < len(margins_m) - 1 else left
         o = {**opts, "collision_margin_m": margin}
         req = replace(request, grid=grid, options=o, time_budget_s=budget)
-        out = planner.plan(req)
+        out = plan_at_pivot(planner, req, pivot_x_m)  # its motions the robot's own (module docstring)
         tried.append(f"margin {margin:g} m: {out.status.value} ({out.reason})")
         if out.ok and out.path is not None:
             out.diagnostics["footprint"] = {
