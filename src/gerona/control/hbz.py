@@ -28,7 +28,11 @@ Choices, where thesis and original differ or are silent:
   0 the body must keep sin θ_e = x_ICR c, which the thesis's ψ turns into a lateral offset outside the curve
   (Prop. 1 note: ≈ 7 cm at R = 5 m, ≈ 12 cm at R = 3 m with the grass model). ψ gains the term
   asin(clamp(x_ICR c, ±0.9)) and ψ̇ its rate x_ICR c′ ṡ/√(1 − (x_ICR c)²).
-  ``slip_feedforward=False`` is the thesis's / original's law.
+  ``slip_feedforward=False`` is the thesis's / original's law. By default (``slip_preview``) c is the
+  preview curvature K of `gerona.path.pivot` (the curvature ahead averaged over the lever x_ICR) and c′
+  its rate (K − κ)/x_ICR: the offset that solves sin θ_e = x_ICR(κ + θ_e′) where the curvature changes, so
+  the body anticipates a bend instead of turning once it has begun (measured: the RMP 440's centre 0.66 m
+  off an S-bend of κ = ±0.5 1/m at 1 m/s on the local κ, 0.04 m on K).
 - K(u) uses a positive floor on cos u (the sign-preserving clamp diverges for |u| > π/2, equations §8), and
   while cos u < c_min the speed takes the slow "V ≥ ε" branch of (4.33).
 - The law's (v_x, ω) is the body velocity of the controller's ICR model. By default the output is the
