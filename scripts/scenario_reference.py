@@ -308,6 +308,8 @@ PLAIN = (
     ("local_planner.params", "gerona.local", "LocalPlannerParams"),
     ("following", "gerona.following", "FollowingParams"),
     ("following.occlusion", "gerona.safety.occlusion", "OcclusionParams"),
+    ("following.crossing", "gerona.safety.crossing", "CrossingParams"),
+    ("following.give_way", "gerona.following.give_way", "GiveWayParams"),
     ("navigator", "gerona.navigation", "NavigatorOptions"),
     ("navigator.recovery", "gerona.navigation", "RecoveryOptions"),
     ("target.tracker", "gerona.tracking", "TrackerParams"),

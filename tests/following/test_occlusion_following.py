@@ -1,4 +1,5 @@
-"""Person following with the occlusion-aware speed limit: a pedestrian stepping out from behind a box."""
+"""Person following and a pedestrian stepping out from behind a box: the occlusion-aware speed limit and the
+brake-or-pass rule each keep the robot out of the pedestrian's lane."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from gerona.sim.follow import follow
 from gerona.sim.scenario import parse_scenario
 
 
-def _scenario(*, occlusion: bool) -> Any:
+def _scenario(*, occlusion: bool, crossing: bool = False) -> Any:
     # the bin of jogger_park_pedestrians beside a straight path; a pedestrian crosses 2 m beyond it, timed
     # to step out of its shadow when the robot, 2 m behind the jogger at 2.5 m/s, is about 2 m from its lane
     pedestrian = {
@@ -26,7 +27,9 @@ def _scenario(*, occlusion: bool) -> Any:
         "controller": "kinematic_hbz_tt",
         "speed": 2.9,
         "target": {"legs": [{"speed_mps": 2.5, "duration_s": 40.0}], "detector": {"miss_probability": 0.0}},
-        "following": {"desired_distance_m": 2.0, "occlusion": {"enabled": occlusion}},
+        "following": {
+            "desired_distance_m": 2.0, "occlusion": {"enabled": occlusion}, "crossing": {"enabled": crossing}
+        },
         "obstacles": [{"type": "box", "x": 38.0, "y": -1.4, "length": 1.5, "width": 0.6}, pedestrian],
         "sensors": {"lidar": {"range_max_m": 12.0, "fov_deg": 270, "resolution_deg": 1.0, "rate_hz": 10}},
         "sim": {"duration_s": 22.0},
@@ -35,7 +38,7 @@ def _scenario(*, occlusion: bool) -> Any:
 
 
 def test_a_pedestrian_stepping_out_behind_a_box_is_not_hit_with_the_occlusion_limit() -> None:
-    without = follow(_scenario(occlusion=False))
+    without = follow(_scenario(occlusion=False))  # and without the crossing rule
     assert without.summary["collisions"] == 1  # seen 0.3 s late, braked for, stopped in its lane
     run = follow(_scenario(occlusion=True))
     assert run.summary["collisions"] == 0
@@ -44,3 +47,14 @@ def test_a_pedestrian_stepping_out_behind_a_box_is_not_hit_with_the_occlusion_li
     beside = (tr["x"] > 34.0) & (tr["x"] < 38.0)
     assert tr["speed"][beside].min() < 2.0  # it slowed beside the box
     assert run.summary["mean_speed_mps"] > 1.8  # and only there
+
+
+def test_the_crossing_rule_stops_the_robot_outside_the_lane_of_the_pedestrian_stepping_out() -> None:
+    run = follow(_scenario(occlusion=False, crossing=True))
+    assert run.summary["collisions"] == 0
+    assert run.summary["status"] == "completed"
+    tr = run.trajectory
+    at_rest = (tr["speed"] < 0.05) & (tr["t"] > 10.0)
+    assert at_rest.any()  # it stopped for the pedestrian (who crosses x = 40 m, radius 0.3 m) …
+    front = tr["x"][at_rest] + 0.365  # the Summit XL's front overhang
+    assert float(front.max()) < 40.0 - 0.3  # … with its whole footprint outside the lane

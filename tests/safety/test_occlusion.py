@@ -101,31 +101,3 @@ def _pedestrian(x: float, y: float) -> np.ndarray:
     """The near half of a 0.3 m pedestrian at (x, y), as the lidar sees it from the origin."""
     a = np.linspace(math.pi / 2, 3 * math.pi / 2, 9) + math.atan2(y, x)
     return np.column_stack((x + 0.3 * np.cos(a), y + 0.3 * np.sin(a)))
-
-
-def test_a_pedestrian_in_view_walking_towards_the_path_is_one_to_stop_for() -> None:
-    lim = OcclusionSpeedLimit(OcclusionParams(enabled=True), ROBOT, horizon_s=1.5)
-    ped = _pedestrian(1.8, -2.0)
-    towards = lim.limit(2.4, np.zeros((0, 2)), PATH, [(ped, (0.0, 1.2))])
-    s_c = float(np.min(ped[:, 0])) - float(np.max(ROBOT.footprint.vertices[:, 0])) - 0.1
-    t, a = 0.3 + CollisionAvoider().latency(ROBOT), ROBOT.limits.decel_mps2
-    v = towards.speed_mps
-    assert v < 2.4
-    assert v * t + v * v / (2.0 * a) == pytest.approx(s_c, abs=1e-6)
-    away = lim.limit(2.4, np.zeros((0, 2)), PATH, [(ped, (0.0, -1.2))])
-    along = lim.limit(2.4, np.zeros((0, 2)), PATH, [(ped, (1.2, 0.0))])
-    far = lim.limit(2.4, np.zeros((0, 2)), PATH, [(_pedestrian(1.8, -7.0), (0.0, 1.2))])  # passed first
-    assert math.isinf(away.speed_mps) and math.isinf(along.speed_mps) and math.isinf(far.speed_mps)
-
-
-def test_the_robot_waits_at_the_line_of_a_pedestrian_in_its_way() -> None:
-    lim = OcclusionSpeedLimit(OcclusionParams(enabled=True), ROBOT, horizon_s=1.5)
-    front = float(np.max(ROBOT.footprint.vertices[:, 0]))
-    for ahead in (0.1, 0.05, -0.05):  # its nearest point where the robot stopped for it, or nearer
-        ped = _pedestrian(1.0, -0.6)
-        ped[:, 0] += front + ahead - ped[:, 0].min()
-        assert lim.limit(1.0, np.zeros((0, 2)), PATH, [(ped, (0.0, 1.2))]).speed_mps == 0.0
-    in_lane = _pedestrian(front + 1.0, 0.0)  # crossing the corridor ahead, whatever its heading
-    assert lim.limit(2.0, np.zeros((0, 2)), PATH, [(in_lane, (0.0, -1.2))]).speed_mps < 1.1
-    beside = _pedestrian(0.0, -1.0)  # beside the robot: nothing to stop for
-    assert math.isinf(lim.limit(1.0, np.zeros((0, 2)), PATH, [(beside, (0.0, 1.2))]).speed_mps)

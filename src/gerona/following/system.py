@@ -22,9 +22,12 @@ Per cycle (:meth:`PersonFollowingSystem.step`):
 5. **Control**: the target-tracking controller (HBZ-TT by default: eqs. 5.3–5.4 inside the scheme of
    eq. 4.33, or OFC, PFM-TT, DWA-TT, EKM-TT …) gets the tracked pose and velocity in the observation;
    then the obstacle factor of eq. (5.2) (``obstacle_k_o``), the occlusion-aware speed limit
-   (``occlusion``, `gerona.safety.occlusion`: the robot can stop before a pedestrian stepping out from
-   behind an edge of the sensed cloud beside the followed path reaches it) and the collision avoider as the
-   last line. Steps 4–5 are the follower's cycle (`gerona.navigation.Follower`: ``plan_local``,
+   (``occlusion``, `gerona.safety.occlusion`, opt-in: the robot can stop before a pedestrian stepping out
+   from behind an edge of the sensed cloud beside the followed path reaches it), brake or pass for the
+   tracked pedestrians (``crossing``, `gerona.safety.crossing`: the robot passes a crossing pedestrian
+   with a margin in time or stops with its footprint outside the pedestrian's lane; the predicted
+   positions of a pedestrian it passes are left out of the planners' and the box's cloud) and the collision
+   avoider as the last line. Steps 4–5 are the follower's cycle (`gerona.navigation.Follower`: ``plan_local``,
    ``use_path``, ``drive``; the occlusion limit is its ``speed_limit``), driven without a path task: at the
    end of the controller's path the robot holds (a stop, still through the avoider) instead of ending
    anything.
@@ -53,6 +56,7 @@ import numpy as np
 from gerona.control import Controller
 from gerona.core import ControlStatus, Feedback, make_params
 from gerona.errors import ConfigError, GeronaError
+from gerona.following.give_way import GiveWayParams, give_way_command, give_way_goal
 from gerona.following.global_path import RollingGridPlanner, straight_path, towards, truncate_path
 from gerona.geometry import inverse_transform_points, transform_points
 from gerona.navigation.follower import OBSTACLE_REASON, Follower, scale_command
@@ -62,6 +66,7 @@ from gerona.path import Path, PathSequence
 from gerona.protocols import CollisionAvoider, LocalPlanner
 from gerona.robots import Command, RobotModel, stop_command
 from gerona.safety.collision_box import command_motion
+from gerona.safety.crossing import CrossingLimit, CrossingParams, CrossingRule, Pedestrian
 from gerona.safety.moving_obstacles import MovingObstacleTracker
 from gerona.safety.occlusion import OcclusionLimit, OcclusionParams, OcclusionSpeedLimit
 from gerona.tracking import Detection, KalmanTracker, TargetEstimate, TrackerParams
@@ -73,6 +78,8 @@ LOST_BEHAVIOURS = ("last_seen", "stop")
 #: the length of the followed path ahead (m) the occlusion limit looks along (beyond the stopping distance
 #: of every robot preset at its top speed)
 OCCLUSION_HORIZON_M = 15.0
+#: why the robot is moving aside (`FollowingStep.reason`)
+GIVE_WAY_REASON = "giving way to a person walking at the robot"
 
 
 @dataclass(frozen=True)
@@ -97,6 +104,10 @@ class FollowingParams:
     - ``lost_behaviour``: "last_seen" (drive on to the last estimate) or "stop" (module doc, 6.).
     - ``occlusion``: the occlusion-aware speed limit (module doc, 5.; `gerona.safety.occlusion`), a
       mapping of `OcclusionParams` fields (section ``following.occlusion``).
+    - ``crossing``: brake or pass for tracked pedestrians (module doc, 5.; `gerona.safety.crossing`), a
+      mapping of `CrossingParams` fields (section ``following.crossing``; needs ``predict_movers``).
+    - ``give_way``: step out of the way of the person or a tracked pedestrian walking at the robot (module
+      doc, 5.; `gerona.following.give_way`), a mapping of `GiveWayParams` fields.
     """
 
     desired_distance_m: float = 2.0
@@ -113,8 +124,16 @@ class FollowingParams:
     max_plan_distance_m: float = 50.0
     lost_behaviour: str = "last_seen"
     occlusion: OcclusionParams = field(default_factory=OcclusionParams)
+    crossing: CrossingParams = field(default_factory=CrossingParams)
+    give_way: GiveWayParams = field(default_factory=GiveWayParams)
 
     def __post_init__(self) -> None:
+        for name, cls in (("crossing", CrossingParams), ("give_way", GiveWayParams)):
+            value = getattr(self, name)
+            if isinstance(value, Mapping):  # from a scenario's following: {crossing: {...}}
+                object.__setattr__(self, name, make_params(cls, value, field=f"following.{name}"))
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"following.{name} must be a mapping of parameters, got {value!r}")
         if isinstance(self.occlusion, Mapping):  # from a scenario's following: {occlusion: {...}}
             object.__setattr__(
                 self, "occlusion", make_params(OcclusionParams, self.occlusion, field="following.occlusion")
@@ -208,13 +227,12 @@ class PersonFollowingSystem:
         self._stop = stop_command(robot.kinematics)
         #: the occlusion-aware speed limit (module doc, 5.), None when off
         self.occlusion = (
-            OcclusionSpeedLimit(
-                p.occlusion,
-                robot,
-                avoider=avoider,
-                horizon_s=self.movers.params.horizon_s if self.movers is not None else 0.0,
-            )
-            if p.occlusion.enabled
+            OcclusionSpeedLimit(p.occlusion, robot, avoider=avoider) if p.occlusion.enabled else None
+        )
+        #: brake or pass for the tracked pedestrians (module doc, 5.), None when off or without movers
+        self.crossing = (
+            CrossingRule(p.crossing, robot, avoider=avoider, min_hits=self.movers.params.min_hits)
+            if p.crossing.enabled and self.movers is not None
             else None
         )
         self.reset()
@@ -231,6 +249,8 @@ class PersonFollowingSystem:
         self._t_plan = -math.inf
         self._last_scan: object = None
         self._predicted = np.zeros((0, 2))  # world frame, from the last scan
+        self._predicted_by_track: dict[int, np.ndarray] = {}  # the same, per mover
+        self._cruise_mps = 0.0  # the speed the controller asked for last cycle (before the crossing rule)
         if self.movers is not None:
             self.movers.reset()
         self._had_target = False
@@ -239,6 +259,9 @@ class PersonFollowingSystem:
         self.failed_plans = 0
         self.occlusion_limited_steps = 0  # cycles the occlusion limit slowed the command
         self.last_occlusion: OcclusionLimit | None = None
+        self.crossing_limited_steps = 0  # cycles the crossing rule slowed the command
+        self.give_way_steps = 0  # cycles the robot stepped out of someone's way
+        self.last_crossing: CrossingLimit | None = None
 
     # ------------------------------------------------------------------ helpers
     def _without_person(self, cloud: np.ndarray, obs: Observation, est: TargetEstimate) -> np.ndarray:
@@ -250,7 +273,8 @@ class PersonFollowingSystem:
         return cloud if keep.all() else cloud[keep]
 
     def _with_predicted_movers(self, obs: Observation, cloud: np.ndarray) -> np.ndarray:
-        """The cloud plus the predicted positions of the moving obstacles in it (robot frame)."""
+        """The cloud plus the predicted positions of the moving obstacles in it (robot frame), except those
+        of the pedestrians the crossing rule passes this cycle (`_cross`)."""
         raw = obs.obstacles
         if raw is not self._last_scan:  # a new scan: track and predict (a scan is repeated until the next)
             self._last_scan = raw
@@ -258,8 +282,13 @@ class PersonFollowingSystem:
             movers = self.movers
             assert movers is not None, "called only with a mover tracker"
             movers.update(obs.t, world)
-            self._predicted = movers.predicted_points(obs.t)
+            self._predicted_by_track = by_track = movers.predicted_by_track(obs.t)
+            self._predicted = np.vstack(list(by_track.values())) if by_track else np.zeros((0, 2))
+        passed = self._cross(obs)
         pred = self._predicted
+        if passed:
+            kept = [pts for tid, pts in self._predicted_by_track.items() if tid not in passed]
+            pred = np.vstack(kept) if kept else np.zeros((0, 2))
         if not len(pred):
             return cloud
         return np.vstack((cloud, inverse_transform_points(pred, obs.pose)))
@@ -317,29 +346,81 @@ class PersonFollowingSystem:
         except GeronaError:
             return None
 
-    def _occlusion_limit(self, obs: Observation, sensed: np.ndarray, cmd: Command) -> Command:
-        """``cmd`` slowed to the occlusion-aware limit (`gerona.safety.occlusion`) on the followed path."""
-        limiter, followed = self.occlusion, self._followed
-        assert limiter is not None
-        speed, _ = command_motion(cmd, self.robot)
-        if followed is None or speed <= 0.0:
-            return cmd
+    def _give_way(self, obs: Observation, est: TargetEstimate) -> tuple[float, float] | None:
+        """The step aside (robot frame) out of the way of the person or of a tracked pedestrian walking at
+        the robot (`gerona.following.give_way`), None when nobody is."""
+        p = self.params.give_way
+        if not p.enabled:
+            return None
+        cos_y, sin_y = math.cos(obs.pose.yaw), math.sin(obs.pose.yaw)
+        vel = (cos_y * est.vx + sin_y * est.vy, -sin_y * est.vx + cos_y * est.vy)
+        walkers = [(obs.pose.to_local(est.x, est.y), vel)]
+        if self.movers is not None:
+            for ped in self._pedestrians(obs, self.movers.movers()):
+                c = ped.points.mean(axis=0)
+                walkers.append(((float(c[0]), float(c[1])), ped.velocity))
+        best = None
+        for xy, vel in walkers:
+            goal = give_way_goal(self.robot, xy, vel, p)
+            if goal is not None and (best is None or math.hypot(*goal) > math.hypot(*best)):
+                best = goal
+        return best
+
+    def _path_ahead(self, obs: Observation) -> np.ndarray | None:
+        """The followed path ahead (robot frame, from the robot), ``OCCLUSION_HORIZON_M`` long."""
+        followed = self._followed
+        if followed is None:
+            return None
         seg = followed[0]
         s_r = seg.project(obs.pose.x, obs.pose.y).s
         ahead = seg.xy[(seg.s > s_r) & (seg.s < s_r + OCCLUSION_HORIZON_M)]
-        ahead = np.vstack(((obs.pose.x, obs.pose.y), ahead))
-        movers = []  # the tracked movers now, robot frame (points, velocity)
+        return inverse_transform_points(np.vstack(((obs.pose.x, obs.pose.y), ahead)), obs.pose)
+
+    def _pedestrians(self, obs: Observation, tracks: list[Any]) -> list[Pedestrian]:
+        """The tracks now, robot frame: points moved on to ``obs.t`` along their velocity, the velocity."""
         cos_y, sin_y = math.cos(obs.pose.yaw), math.sin(obs.pose.yaw)
-        for tr in self.movers.movers() if self.movers is not None else ():
+        out = []
+        for tr in tracks:
             pts = tr.points + np.array([tr.vx, tr.vy]) * (obs.t - tr.t)
             vel = (cos_y * tr.vx + sin_y * tr.vy, -sin_y * tr.vx + cos_y * tr.vy)
-            movers.append((inverse_transform_points(pts, obs.pose), vel))
-        lim = limiter.limit(speed, sensed, inverse_transform_points(ahead, obs.pose), movers)
-        self.last_occlusion = lim
-        if lim.speed_mps >= speed:
+            out.append(Pedestrian(inverse_transform_points(pts, obs.pose), vel, tr.track_id, tr.hits))
+        return out
+
+    def _cross(self, obs: Observation) -> frozenset[int]:
+        """The crossing rule's decision this cycle on the path followed so far (kept in ``last_crossing``):
+        the ids of the movers it passes (their predictions are left out of the cloud the planners and the
+        collision box see)."""
+        rule, movers = self.crossing, self.movers
+        if rule is None or movers is None:
+            return frozenset()
+        lim = rule.limit(
+            self._path_ahead(obs),
+            obs.twist.speed,
+            self._cruise_mps,
+            self._pedestrians(obs, movers.movers()),
+            self._pedestrians(obs, movers.tentative()),
+        )
+        self.last_crossing = lim
+        return lim.passed
+
+    def _limit(self, cmd: Command, obs: Observation, sensed: np.ndarray, ahead: np.ndarray | None) -> Command:
+        """``cmd`` slowed to the occlusion-aware limit (`gerona.safety.occlusion`, on the ``sensed`` cloud)
+        on the followed path ``ahead`` and the crossing rule's of this cycle (`gerona.safety.crossing`)."""
+        speed, _ = command_motion(cmd, self.robot)
+        self._cruise_mps = max(speed, 0.0)
+        if speed <= 0.0:
             return cmd
-        self.occlusion_limited_steps += 1
-        return scale_command(cmd, lim.speed_mps / speed)
+        v = math.inf
+        if self.occlusion is not None:
+            self.last_occlusion = lim = self.occlusion.limit(speed, sensed, ahead)
+            if lim.speed_mps < speed:
+                self.occlusion_limited_steps += 1
+                v = lim.speed_mps
+        cross = self.last_crossing
+        if self.crossing is not None and cross is not None and cross.speed_mps < speed:
+            self.crossing_limited_steps += 1
+            v = min(v, cross.speed_mps)
+        return cmd if v >= speed else scale_command(cmd, v / speed)
 
     # ------------------------------------------------------------------ the cycle
     def step(self, obs: Observation, detection: Detection | None, dt: float) -> FollowingStep:
@@ -413,13 +494,22 @@ class PersonFollowingSystem:
         """The follower's drive on the path in use (step 5 of the module doc). At the end of that path the
         robot holds (a stop, still through the avoider): the person moves on and the next plan leads to
         them again. The speed limits on the command are the follower's (eq. (5.2)) and person following's
-        occlusion limit (``speed_limit``, on the ``sensed`` cloud: what the lidar sees, before the predicted
-        movers)."""
+        occlusion limit and crossing rule (``speed_limit``; the occlusion limit on the ``sensed`` cloud: what
+        the lidar sees, before the predicted movers)."""
         fol = self.follower
+        aside = self._give_way(obs, est)
+        if aside is not None:
+            self.give_way_steps += 1
+            cmd = give_way_command(self.robot, aside, self.params.give_way)
+            out = fol.guard(cmd if cmd is not None else self._stop, obs, events, reason=GIVE_WAY_REASON)
+            reason = OBSTACLE_REASON if out.blocked else GIVE_WAY_REASON
+            return FollowingStep(out.command, est, reason, events, self.global_path, self.local_path)
         limit = None
-        if self.occlusion is not None:
+        if self.occlusion is not None or self.crossing is not None:
+            ahead = self._path_ahead(obs) if self.occlusion is not None else None
+
             def limit(cmd: Command, o: Observation) -> Command:
-                return self._occlusion_limit(o, sensed, cmd)
+                return self._limit(cmd, o, sensed, ahead)
         out = fol.drive(obs, dt, events, speed_limit=limit)
         if out.status is ControlStatus.END_OF_PATH:  # hold
             out = fol.guard(self._stop, obs, events, status=out.status, reason=out.reason)

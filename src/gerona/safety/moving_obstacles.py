@@ -186,16 +186,28 @@ class MovingObstacleTracker:
         p = self.params
         return [tr for tr in self.tracks if tr.hits >= p.min_hits and tr.speed >= p.min_speed_mps]
 
+    def tentative(self) -> list[ObstacleTrack]:
+        """The tracks not yet confirmed as movers that already move: seen on 2 … ``min_hits`` − 1 scans
+        (a velocity needs two), faster than ``min_speed_mps`` (`gerona.safety.crossing` slows for them)."""
+        p = self.params
+        return [tr for tr in self.tracks if 2 <= tr.hits < p.min_hits and tr.speed >= p.min_speed_mps]
+
+    def predicted_by_track(self, t: float) -> dict[int, np.ndarray]:
+        """Each mover's points shifted along its velocity every ``step_s`` up to ``horizon_s`` ahead of
+        ``t`` (world frame), by track id."""
+        p = self.params
+        taus = np.arange(p.step_s, p.horizon_s + 1e-9, p.step_s)
+        out = {}
+        for tr in self.movers():
+            v = np.array([tr.vx, tr.vy])
+            base = tr.points + v * (t - tr.t)
+            out[tr.track_id] = np.vstack([base + v * tau for tau in taus])
+        return out
+
     def predicted_points(self, t: float) -> np.ndarray:
         """Every mover's points shifted along its velocity every ``step_s`` up to ``horizon_s`` ahead of
         ``t`` (world frame, N×2; empty when nothing moves)."""
-        p = self.params
-        out = []
-        taus = np.arange(p.step_s, p.horizon_s + 1e-9, p.step_s)
-        for tr in self.movers():
-            base = tr.points + np.array([tr.vx, tr.vy]) * (t - tr.t)
-            for tau in taus:
-                out.append(base + np.array([tr.vx, tr.vy]) * tau)
+        out = list(self.predicted_by_track(t).values())
         return np.vstack(out) if out else np.zeros((0, 2))
 
 

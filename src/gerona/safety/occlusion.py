@@ -44,16 +44,8 @@ The latency T: the tracker confirms a mover on its ``min_hits``-th scan (`gerona
 within its own latency (``reaction_s``, None: `CollisionAvoider.latency` — two control cycles and the
 actuator lag, 0.12 s for the Summit XL).
 
-5. **Pedestrians in view.** A tracked mover (`gerona.safety.moving_obstacles`) ahead of the front, in the
-   corridor or walking towards it, is the phantom's certain case. Unless it is beside the corridor and the
-   robot's rear is past its lane (``2·r_p`` beyond its nearest point) before the predicted pedestrian
-   reaches the corridor — the gap over its speed towards the path (at least ``walk_speed_mps``: the
-   estimate of a pedestrian who just set off is still rising), less the prediction horizon, after which
-   the collision box stops for the prediction —, the robot keeps able to stop ``stop_margin_m`` before
-   its nearest point and waits there while it is in the way, with the same latency T (the estimate of a
-   walker's speed and the base's lag while it brakes along the limit cost as much) and no floor. (The box
-   alone brakes once the prediction enters it, and from 2.5 m/s that can be too late to stop before the
-   lane of a pedestrian who then walks into the standing robot.)
+Pedestrians in view (tracked movers) are not this module's: `gerona.safety.crossing` decides to brake or
+to pass for them.
 
 Walking speed: 1.5 m/s, the mean crossing speed of pedestrians aged 14–64 measured at 16 crosswalks
 (Knoblauch, Pietrucha & Nitzburg, "Field studies of pedestrian walking speed and start-up time",
@@ -63,7 +55,6 @@ Transportation Research Record 1538, 1996: 1.51 m/s; 1.25 m/s for those over 65)
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -73,7 +64,14 @@ from gerona.errors import ConfigError
 from gerona.robots.model import RobotModel
 from gerona.safety.collision_box import CollisionAvoider
 
-__all__ = ["OcclusionLimit", "OcclusionParams", "OcclusionSpeedLimit", "occluding_edges", "stopping_speed"]
+__all__ = [
+    "OcclusionLimit",
+    "OcclusionParams",
+    "OcclusionSpeedLimit",
+    "PathAhead",
+    "occluding_edges",
+    "stopping_speed",
+]
 
 
 @dataclass(frozen=True)
@@ -182,17 +180,9 @@ class OcclusionLimit(NamedTuple):
 
 class OcclusionSpeedLimit:
     """The occlusion-aware speed limit for ``robot`` (module doc); ``avoider``, a `CollisionAvoider`,
-    supplies the reaction time when ``params.reaction_s`` is None (the default collision box's otherwise);
-    ``horizon_s`` is how far ahead the moving-obstacle tracker predicts the movers (module doc, 5.)."""
+    supplies the reaction time when ``params.reaction_s`` is None (the default collision box's otherwise)."""
 
-    def __init__(
-        self,
-        params: OcclusionParams,
-        robot: RobotModel,
-        *,
-        avoider: object | None = None,
-        horizon_s: float = 0.0,
-    ) -> None:
+    def __init__(self, params: OcclusionParams, robot: RobotModel, *, avoider: object | None = None) -> None:
         self.params = p = params
         fp = robot.footprint
         self.half_width_m = 0.5 * fp.width
@@ -200,32 +190,17 @@ class OcclusionSpeedLimit:
         box = avoider if isinstance(avoider, CollisionAvoider) else CollisionAvoider()
         self.reaction_s = p.reaction_s if p.reaction_s is not None else box.latency(robot)
         self.latency_s = p.detect_latency_s + self.reaction_s
-        self.length_m = fp.length
-        self.horizon_s = horizon_s
         self.decel_mps2 = p.decel_mps2 if p.decel_mps2 is not None else robot.limits.decel_mps2
 
-    def limit(
-        self,
-        speed_mps: float,
-        cloud: np.ndarray,
-        path_xy: np.ndarray | None,
-        movers: Sequence[tuple[np.ndarray, tuple[float, float]]] = (),
-    ) -> OcclusionLimit:
+    def limit(self, speed_mps: float, cloud: np.ndarray, path_xy: np.ndarray | None) -> OcclusionLimit:
         """The speed limit for a command of ``speed_mps`` (forward; others are not limited), the sensed
-        ``cloud`` (N×2, robot frame), the path ahead ``path_xy`` (M×2, robot frame, from the robot) and the
-        tracked ``movers`` (each its points, K×2, and velocity, m/s, robot frame; module doc, 5.)."""
+        ``cloud`` (N×2, robot frame) and the path ahead ``path_xy`` (M×2, robot frame, from the robot)."""
         p = self.params
         if not p.enabled or speed_mps <= 0.0 or path_xy is None or len(path_xy) < 2:
             return OcclusionLimit(math.inf)
-        path = _PathAhead(path_xy)
-        best = self._edges_limit(speed_mps, cloud, path)
-        for points, velocity in movers:
-            got = self._mover_limit(speed_mps, np.asarray(points, dtype=float).reshape(-1, 2), velocity, path)
-            if got.speed_mps < best.speed_mps:
-                best = got
-        return best
+        return self._edges_limit(speed_mps, cloud, PathAhead(path_xy))
 
-    def _edges_limit(self, speed_mps: float, cloud: np.ndarray, path: _PathAhead) -> OcclusionLimit:
+    def _edges_limit(self, speed_mps: float, cloud: np.ndarray, path: PathAhead) -> OcclusionLimit:
         p = self.params
         best = OcclusionLimit(math.inf)
         if len(cloud) < 2:
@@ -248,39 +223,12 @@ class OcclusionSpeedLimit:
                 best = OcclusionLimit(v, (float(edges[k, 0]), float(edges[k, 1])), float(s_c[k]))
         return best
 
-    def _mover_limit(
-        self, speed_mps: float, points: np.ndarray, velocity: tuple[float, float], path: _PathAhead
-    ) -> OcclusionLimit:
-        """A seen pedestrian ahead, in the corridor or walking towards it (module doc, 5.)."""
-        p = self.params
-        none = OcclusionLimit(math.inf)
-        if not len(points):
-            return none
-        s, d = path.project(points)
-        line = float(np.min(s))
-        if line <= 0.0:
-            return none  # beside or behind the reference point: stopping does not keep out of its way
-        k = int(np.argmin(d))
-        gap = float(d[k]) - self.half_width_m
-        if gap > 0.0:
-            fx, fy = path.foot(points[k])
-            nx, ny = fx - points[k, 0], fy - points[k, 1]
-            toward = (velocity[0] * nx + velocity[1] * ny) / max(math.hypot(nx, ny), 1e-9)
-            if toward <= 0.0:
-                return none  # beside the corridor, walking along or away from it
-            clear = line + 2.0 * p.pedestrian_radius_m + self.length_m  # the rear past the pedestrian's lane
-            if clear / speed_mps < gap / max(toward, p.walk_speed_mps) - self.horizon_s:
-                return none  # past before the predicted pedestrian reaches the corridor
-        s_c = line - self.front_m - p.stop_margin_m
-        v = stopping_speed(s_c, self.latency_s, self.decel_mps2)  # 0 once at the line: it waits there
-        return OcclusionLimit(v, (float(points[k, 0]), float(points[k, 1])), s_c) if v < speed_mps else none
-
 
 def _stopping_distance(speed_mps: float, latency_s: float, decel_mps2: float) -> float:
     return speed_mps * latency_s + (0.0 if math.isinf(decel_mps2) else speed_mps**2 / (2.0 * decel_mps2))
 
 
-class _PathAhead:
+class PathAhead:
     """The path ahead (M×2, robot frame): the arc length and distance of points projected onto it."""
 
     def __init__(self, xy: np.ndarray) -> None:
@@ -309,3 +257,9 @@ class _PathAhead:
         k, t, _ = self._nearest(pt.reshape(1, 2))
         x, y = self.xy[k[0]] + t[0] * self.seg[k[0]]
         return float(x), float(y)
+
+    def tangent(self, pt: np.ndarray) -> tuple[float, float]:
+        """The unit direction of the path at its nearest point to ``pt``."""
+        k, _, _ = self._nearest(pt.reshape(1, 2))
+        tx, ty = self.seg[k[0]] / math.sqrt(self.len2[k[0]])
+        return float(tx), float(ty)
