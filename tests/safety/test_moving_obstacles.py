@@ -52,3 +52,17 @@ def test_lost_tracks_are_dropped_and_bad_parameters_refused() -> None:
         MovingObstacleParams(min_speed_mps=-1.0)
     with pytest.raises(ConfigError, match="min_hits"):
         MovingObstacleParams(min_hits=0)
+
+
+def test_a_pedestrian_seen_on_two_or_three_scans_is_tentative_and_then_a_mover() -> None:
+    trk = MovingObstacleTracker()
+    seen = []
+    for k in range(5):
+        t = 0.1 * k
+        trk.update(t, np.vstack((_disc(2.0, 1.3 * t - 2.0), _disc(4.0, -2.0, r=0.5))))
+        seen.append((len(trk.tentative()), len(trk.movers())))
+    # scan 1: no velocity yet; scans 2–3: tentative (moving, not confirmed); from scan 4 (min_hits): a mover
+    assert seen == [(0, 0), (1, 0), (1, 0), (0, 1), (0, 1)]
+    by_track = trk.predicted_by_track(0.4)
+    assert list(by_track) == [trk.movers()[0].track_id]
+    assert np.array_equal(np.vstack(list(by_track.values())), trk.predicted_points(0.4))
