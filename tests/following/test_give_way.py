@@ -10,7 +10,7 @@ import pytest
 from gerona.core import make_params
 from gerona.errors import ConfigError
 from gerona.following import FollowingParams
-from gerona.following.give_way import GiveWayParams, give_way_command, give_way_goal
+from gerona.following.give_way import GiveWayParams, give_way_command, give_way_goal, out_of_track
 from gerona.robots import presets
 from gerona.robots.kinematics import OmniCommand, VelocityCommand
 from gerona.sim.follow import follow
@@ -36,6 +36,17 @@ def test_a_person_walking_at_the_robot_is_given_way_to_the_side_it_is_on() -> No
     # a crossing pedestrian whose lane the robot waits outside of is no one to give way to
     front = 0.5 * ROBOT.footprint.length
     assert give_way_goal(ROBOT, (front + 0.3 + 0.3, -2.0), (0.0, 1.3), P) is None
+
+
+def test_a_robot_waiting_for_a_lost_person_leaves_the_band_around_their_last_track() -> None:
+    half_width = 0.5 * ROBOT.footprint.width
+    band = P.person_radius_m + P.margin_m
+    # the person was last seen 2 m ahead, running along the robot's heading: it stands on their track
+    goal = out_of_track(ROBOT, (2.0, 0.05), (2.4, 0.0), P)
+    assert goal is not None and goal[0] == pytest.approx(0.0, abs=1e-9)
+    assert goal[1] == pytest.approx(-(band + half_width - 0.05))  # to its side of the track, out of the band
+    assert out_of_track(ROBOT, (2.0, band + half_width + 0.01), (2.4, 0.0), P) is None  # beside it already
+    assert out_of_track(ROBOT, (2.0, 0.0), (0.0, 0.0), P) is None  # no track to leave
 
 
 def test_the_step_aside_is_a_command_the_robot_can_drive() -> None:

@@ -14,6 +14,11 @@ nothing else reacts to them. :func:`give_way_goal` finds the case and the way ou
 2. **The way out.** The shortest move that leaves the band: perpendicular to u, to the side of the line
    the reference point is on (the left of u when on it), by the band's half width plus the footprint's
    extent towards the line. The goal is that displacement (robot frame).
+3. **Waiting for a lost person.** A person lost while the robot drives to where they were last seen
+   (`gerona.following.system`, ``lost_behaviour: last_seen``) is most often found again coming along the
+   same track — round a loop, from behind, in the detector's blind sector, where neither the tracker nor
+   the box sees them. So when the robot holds there, it waits out of the band around the person's last
+   track (:func:`out_of_track` with the last estimate's position and velocity).
 
 :func:`give_way_command` drives to the goal: an omnidirectional robot straight there, a differential or
 skid-steered one forward or backward, whichever is nearer its heading, turning towards it (ω = k·e, at
@@ -32,7 +37,7 @@ from gerona.errors import ConfigError
 from gerona.robots import Command, Kinematics, RobotModel
 from gerona.robots.kinematics import OmniCommand, VelocityCommand
 
-__all__ = ["GiveWayParams", "give_way_command", "give_way_goal"]
+__all__ = ["GiveWayParams", "give_way_command", "give_way_goal", "out_of_track"]
 
 
 @dataclass(frozen=True)
@@ -89,7 +94,23 @@ def give_way_goal(
     tau = -(px * ux + py * uy) / speed2
     if not 0.0 < tau <= params.horizon_s:
         return None
-    speed = math.sqrt(speed2)
+    return out_of_track(robot, person_xy, person_velocity, params)
+
+
+def out_of_track(
+    robot: RobotModel,
+    point_xy: tuple[float, float],
+    direction: tuple[float, float],
+    params: GiveWayParams,
+) -> tuple[float, float] | None:
+    """The displacement (robot frame, m) that takes the footprint out of the band of half width r +
+    ``margin_m`` around the line through ``point_xy`` along ``direction`` (robot frame), None when it is
+    outside already (module doc, 2.)."""
+    px, py = point_xy
+    ux, uy = direction
+    speed = math.hypot(ux, uy)
+    if speed < 1e-9:
+        return None
     nx, ny = -uy / speed, ux / speed  # the left of the person's heading
     side = -(px * nx + py * ny)  # the reference point's signed offset from the person's line
     if abs(side) > 1e-9 and side < 0.0:
