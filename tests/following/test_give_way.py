@@ -61,7 +61,7 @@ def test_the_step_aside_is_a_command_the_robot_can_drive() -> None:
     assert give_way_command(presets.get_preset("ackermann"), (0.0, 0.8), P) is None  # it holds
     with pytest.raises(ConfigError, match="give_way"):
         make_params(FollowingParams, {"give_way": {"speed_mps": -1.0}})
-    assert FollowingParams().give_way.enabled
+    assert not FollowingParams().give_way.enabled  # opt-in (docs/vehicle-model.md: measured costs)
 
 
 def _head_on(give_way: bool) -> Any:

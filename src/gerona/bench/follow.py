@@ -2,10 +2,10 @@
 seeded, several runs each, for HBZ-TT (with the global and local planners, the thesis's system of
 Fig. 5.2), OFC, the potential field and the DWA in target mode (reactive: they follow the global path to
 the person without the local planner). Every method runs with the same detector, tracker, lidar, global
-replanning, obstacle factor (5.2), brake-or-pass rule for tracked pedestrians (`gerona.safety.crossing`),
-giving way (`gerona.following.give_way`) and last-line collision avoider; the occlusion-aware speed limit
-(`gerona.safety.occlusion`) is opt-in (``following: {occlusion: {enabled: true}}`` in a scenario) and off
-here (docs/vehicle-model.md says what it costs the reactive methods).
+replanning, obstacle factor (5.2), brake-or-pass rule for tracked pedestrians (`gerona.safety.crossing`)
+and last-line collision avoider; giving way (`gerona.following.give_way`) and the occlusion-aware speed limit
+(`gerona.safety.occlusion`) are opt-in (``following: {occlusion: {enabled: true}}`` in a scenario) and off
+here (docs/vehicle-model.md says what they cost).
 
 Figures per run: `gerona.sim.follow` module doc; the table averages them over the seeds (collisions
 summed; "ran to the end" counts the runs not ended by a collision — the figures of a run that ended early

@@ -44,7 +44,9 @@ __all__ = ["GiveWayParams", "give_way_command", "give_way_goal", "out_of_track"]
 class GiveWayParams:
     """Settings of giving way (`gerona.following.give_way` module doc).
 
-    - ``enabled``: give way (on by default).
+    - ``enabled``: give way, and wait beside a lost person's track (off by default: measured on
+      ``jogger_park_pedestrians`` with it on, HBZ-TT lost the jogger for 67.5 s on seed 2 and PFM-TT for
+      127 s on seed 1, `docs/vehicle-model.md`).
     - ``person_radius_m`` (m): r, the person's radius (0.3).
     - ``margin_m`` (m): the clearance kept beyond the person's radius (0.3).
     - ``min_closing_mps`` (m/s): slower approaches are not a person walking at the robot (0.5).
@@ -54,7 +56,7 @@ class GiveWayParams:
     - ``max_yaw_rate_rps`` (rad/s): the turn's bound (1.5).
     """
 
-    enabled: bool = True
+    enabled: bool = False
     person_radius_m: float = 0.3
     margin_m: float = 0.3
     min_closing_mps: float = 0.5

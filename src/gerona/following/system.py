@@ -26,7 +26,7 @@ Per cycle (:meth:`PersonFollowingSystem.step`):
    from behind an edge of the sensed cloud beside the followed path reaches it), brake or pass for the
    tracked pedestrians (``crossing``, `gerona.safety.crossing`: the robot passes a crossing pedestrian
    with a margin in time or stops with its footprint outside the pedestrian's lane; the predicted
-   positions of a pedestrian it passes are left out of the planners' and the box's cloud) and the collision
+   positions of a pedestrian it passes are left out of the collision box's cloud) and the collision
    avoider as the last line. Steps 4–5 are the follower's cycle (`gerona.navigation.Follower`: ``plan_local``,
    ``use_path``, ``drive``; the occlusion limit is its ``speed_limit``), driven without a path task: at the
    end of the controller's path the robot holds (a stop, still through the avoider) instead of ending
@@ -275,8 +275,7 @@ class PersonFollowingSystem:
         return cloud if keep.all() else cloud[keep]
 
     def _with_predicted_movers(self, obs: Observation, cloud: np.ndarray) -> np.ndarray:
-        """The cloud plus the predicted positions of the moving obstacles in it (robot frame), except those
-        of the pedestrians the crossing rule passes this cycle (`_cross`)."""
+        """The cloud plus the predicted positions of the moving obstacles in it (robot frame)."""
         raw = obs.obstacles
         if raw is not self._last_scan:  # a new scan: track and predict (a scan is repeated until the next)
             self._last_scan = raw
@@ -286,11 +285,7 @@ class PersonFollowingSystem:
             movers.update(obs.t, world)
             self._predicted_by_track = by_track = movers.predicted_by_track(obs.t)
             self._predicted = np.vstack(list(by_track.values())) if by_track else np.zeros((0, 2))
-        passed = self._cross(obs)
         pred = self._predicted
-        if passed:
-            kept = [pts for tid, pts in self._predicted_by_track.items() if tid not in passed]
-            pred = np.vstack(kept) if kept else np.zeros((0, 2))
         if not len(pred):
             return cloud
         return np.vstack((cloud, inverse_transform_points(pred, obs.pose)))
@@ -403,26 +398,29 @@ class PersonFollowingSystem:
             out.append(Pedestrian(inverse_transform_points(pts, obs.pose), vel, tr.track_id, tr.hits))
         return out
 
-    def _cross(self, obs: Observation) -> frozenset[int]:
-        """The crossing rule's decision this cycle on the path followed so far (kept in ``last_crossing``):
-        the ids of the movers it passes (their predictions are left out of the cloud the planners and the
-        collision box see)."""
+    def _cross(self, obs: Observation, ahead: np.ndarray | None, sensed: np.ndarray) -> np.ndarray | None:
+        """The crossing rule's decision this cycle (kept in ``last_crossing``) and the cloud the collision
+        box then checks: the sensed cloud with the predicted positions of the movers not passed (None: no
+        rule, the cloud is unchanged)."""
         rule, movers = self.crossing, self.movers
         if rule is None or movers is None:
-            return frozenset()
+            return None
         lim = rule.limit(
-            self._path_ahead(obs),
+            ahead,
             obs.twist.speed,
             self._cruise_mps,
             self._pedestrians(obs, movers.movers()),
             self._pedestrians(obs, movers.tentative()),
         )
         self.last_crossing = lim
-        return lim.passed
+        kept = [pts for tid, pts in self._predicted_by_track.items() if tid not in lim.passed]
+        if not kept:
+            return sensed
+        return np.vstack((sensed, inverse_transform_points(np.vstack(kept), obs.pose)))
 
     def _limit(self, cmd: Command, obs: Observation, sensed: np.ndarray, ahead: np.ndarray | None) -> Command:
         """``cmd`` slowed to the occlusion-aware limit (`gerona.safety.occlusion`, on the ``sensed`` cloud)
-        on the followed path ``ahead`` and the crossing rule's of this cycle (`gerona.safety.crossing`)."""
+        and the crossing rule's (`gerona.safety.crossing`) on the followed path ``ahead``."""
         speed, _ = command_motion(cmd, self.robot)
         self._cruise_mps = max(speed, 0.0)
         if speed <= 0.0:
@@ -531,7 +529,10 @@ class PersonFollowingSystem:
             return FollowingStep(out.command, est, reason, events, self.global_path, self.local_path)
         limit = None
         if self.occlusion is not None or self.crossing is not None:
-            ahead = self._path_ahead(obs) if self.occlusion is not None else None
+            ahead = self._path_ahead(obs)
+            box_cloud = self._cross(obs, ahead, sensed)
+            if box_cloud is not None:
+                obs = obs._replace(obstacles=box_cloud)
 
             def limit(cmd: Command, o: Observation) -> Command:
                 return self._limit(cmd, o, sensed, ahead)
