@@ -38,10 +38,10 @@ def test_a_person_walking_at_the_robot_is_given_way_to_the_side_it_is_on() -> No
     assert give_way_goal(ROBOT, (front + 0.3 + 0.3, -2.0), (0.0, 1.3), P) is None
 
 
-def test_a_robot_waiting_for_a_lost_person_leaves_the_band_around_their_last_track() -> None:
+def test_the_way_out_of_a_track_is_the_shortest_move_out_of_its_band() -> None:
     half_width = 0.5 * ROBOT.footprint.width
     band = P.person_radius_m + P.margin_m
-    # the person was last seen 2 m ahead, running along the robot's heading: it stands on their track
+    # a track 2 m ahead along the robot's heading, 5 cm to its left: the robot stands in its band
     goal = out_of_track(ROBOT, (2.0, 0.05), (2.4, 0.0), P)
     assert goal is not None and goal[0] == pytest.approx(0.0, abs=1e-9)
     assert goal[1] == pytest.approx(-(band + half_width - 0.05))  # to its side of the track, out of the band

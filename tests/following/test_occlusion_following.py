@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from gerona.sim.follow import follow
+from gerona.sim.runner import resolve_scenario
 from gerona.sim.scenario import parse_scenario
 
 
@@ -50,11 +51,18 @@ def test_a_pedestrian_stepping_out_behind_a_box_is_not_hit_with_the_occlusion_li
 
 
 def test_the_crossing_rule_stops_the_robot_outside_the_lane_of_the_pedestrian_stepping_out() -> None:
-    run = follow(_scenario(occlusion=False, crossing=True))
-    assert run.summary["collisions"] == 0
-    assert run.summary["status"] == "completed"
-    tr = run.trajectory
-    at_rest = (tr["speed"] < 0.05) & (tr["t"] > 10.0)
-    assert at_rest.any()  # it stopped for the pedestrian (who crosses x = 40 m, radius 0.3 m) …
+    # jogger_park_pedestrians, seed 0: the pedestrian crossing x = 40 m steps out from behind the bin at
+    # t = 21.1 s; without the rule the robot stops at 22.3 s with its front in the lane and is walked into
+    def run(crossing: bool) -> Any:
+        scn = resolve_scenario("jogger_park_pedestrians").with_overrides(seed=0, duration_s=24.0)
+        following = {**scn.following, "crossing": {"enabled": crossing}}
+        return follow(scn.model_copy(update={"following": following}))
+
+    assert run(False).summary["collisions"] == 1
+    got = run(True)
+    assert got.summary["collisions"] == 0
+    tr = got.trajectory
+    at_rest = (tr["speed"] < 0.05) & (tr["t"] > 21.0) & (tr["x"] > 30.0)
+    assert at_rest.any()  # it stopped for the pedestrian (radius 0.3 m) …
     front = tr["x"][at_rest] + 0.365  # the Summit XL's front overhang
     assert float(front.max()) < 40.0 - 0.3  # … with its whole footprint outside the lane

@@ -14,12 +14,6 @@ nothing else reacts to them. :func:`give_way_goal` finds the case and the way ou
 2. **The way out.** The shortest move that leaves the band: perpendicular to u, to the side of the line
    the reference point is on (the left of u when on it), by the band's half width plus the footprint's
    extent towards the line. The goal is that displacement (robot frame).
-3. **Waiting for a lost person.** A person lost while the robot drives to where they were last seen
-   (`gerona.following.system`, ``lost_behaviour: last_seen``) is most often found again coming along the
-   same track — round a loop, from behind, in the detector's blind sector, where neither the tracker nor
-   the box sees them. So when the robot holds there, it waits out of the band around the person's last
-   track (:func:`out_of_track` with the last estimate's position and velocity).
-
 :func:`give_way_command` drives to the goal: an omnidirectional robot straight there, a differential or
 skid-steered one forward or backward, whichever is nearer its heading, turning towards it (ω = k·e, at
 most ``max_yaw_rate_rps``) and slowing its speed by cos e. Steered robots (Ackermann, bi-steer) cannot
@@ -44,7 +38,7 @@ __all__ = ["GiveWayParams", "give_way_command", "give_way_goal", "out_of_track"]
 class GiveWayParams:
     """Settings of giving way (`gerona.following.give_way` module doc).
 
-    - ``enabled``: give way, and wait beside a lost person's track (off by default: measured on
+    - ``enabled``: give way (off by default: measured on
       ``jogger_park_pedestrians`` with it on, HBZ-TT lost the jogger for 67.5 s on seed 2 and PFM-TT for
       127 s on seed 1, `docs/vehicle-model.md`).
     - ``person_radius_m`` (m): r, the person's radius (0.3).

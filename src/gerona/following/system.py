@@ -56,7 +56,7 @@ import numpy as np
 from gerona.control import Controller
 from gerona.core import ControlStatus, Feedback, make_params
 from gerona.errors import ConfigError, GeronaError
-from gerona.following.give_way import GiveWayParams, give_way_command, give_way_goal, out_of_track
+from gerona.following.give_way import GiveWayParams, give_way_command, give_way_goal
 from gerona.following.global_path import RollingGridPlanner, straight_path, towards, truncate_path
 from gerona.geometry import inverse_transform_points, transform_points
 from gerona.navigation.follower import OBSTACLE_REASON, Follower, scale_command
@@ -80,8 +80,6 @@ LOST_BEHAVIOURS = ("last_seen", "stop")
 OCCLUSION_HORIZON_M = 15.0
 #: why the robot is moving aside (`FollowingStep.reason`)
 GIVE_WAY_REASON = "giving way to a person walking at the robot"
-#: why the robot is holding while the person is lost (`FollowingStep.reason`)
-WAIT_REASON = "target lost: waiting beside their track where they were last seen"
 
 
 @dataclass(frozen=True)
@@ -363,21 +361,6 @@ class PersonFollowingSystem:
                 best = goal
         return best
 
-    def _waits(self, obs: Observation, est: TargetEstimate) -> bool:
-        """Searching, the robot is where it waits for the lost person: within the gap (plus 1 m) of where
-        they were last seen (`gerona.following.give_way` module doc, 3.)."""
-        reach = self.params.desired_distance_m + 1.0
-        return self.params.give_way.enabled and math.hypot(est.x - obs.pose.x, est.y - obs.pose.y) <= reach
-
-    def _off_track(self, obs: Observation) -> tuple[float, float] | None:
-        """The step (robot frame) out of the band around the lost person's last track, None when out."""
-        last = self._last_estimate
-        if last is None:
-            return None
-        cos_y, sin_y = math.cos(obs.pose.yaw), math.sin(obs.pose.yaw)
-        vel = (cos_y * last.vx + sin_y * last.vy, -sin_y * last.vx + cos_y * last.vy)
-        return out_of_track(self.robot, obs.pose.to_local(last.x, last.y), vel, self.params.give_way)
-
     def _path_ahead(self, obs: Observation) -> np.ndarray | None:
         """The followed path ahead (robot frame, from the robot), ``OCCLUSION_HORIZON_M`` long."""
         followed = self._followed
@@ -501,7 +484,7 @@ class PersonFollowingSystem:
                     )
         else:
             self._follow(self.global_path)
-        return self._drive(obs, est, dt, events, sensed, searching)
+        return self._drive(obs, est, dt, events, sensed)
 
     def _drive(
         self,
@@ -510,7 +493,6 @@ class PersonFollowingSystem:
         dt: float,
         events: list[NavEvent],
         sensed: np.ndarray,
-        searching: bool = False,
     ) -> FollowingStep:
         """The follower's drive on the path in use (step 5 of the module doc). At the end of that path the
         robot holds (a stop, still through the avoider): the person moves on and the next plan leads to
@@ -518,14 +500,12 @@ class PersonFollowingSystem:
         occlusion limit and crossing rule (``speed_limit``; the occlusion limit on the ``sensed`` cloud: what
         the lidar sees, before the predicted movers)."""
         fol = self.follower
-        waiting = searching and self._waits(obs, est)
-        aside = self._off_track(obs) if waiting else self._give_way(obs, est)
-        if aside is not None or waiting:
-            cmd = give_way_command(self.robot, aside, self.params.give_way) if aside is not None else None
-            self.give_way_steps += aside is not None
-            why = GIVE_WAY_REASON if aside is not None else WAIT_REASON
-            out = fol.guard(cmd if cmd is not None else self._stop, obs, events, reason=why)
-            reason = OBSTACLE_REASON if out.blocked else why
+        aside = self._give_way(obs, est)
+        if aside is not None:
+            self.give_way_steps += 1
+            cmd = give_way_command(self.robot, aside, self.params.give_way)
+            out = fol.guard(cmd if cmd is not None else self._stop, obs, events, reason=GIVE_WAY_REASON)
+            reason = OBSTACLE_REASON if out.blocked else GIVE_WAY_REASON
             return FollowingStep(out.command, est, reason, events, self.global_path, self.local_path)
         limit = None
         if self.occlusion is not None or self.crossing is not None:
