@@ -76,15 +76,17 @@ def test_a_robot_facing_furniture_turns_on_the_spot_before_it_follows(preset: st
 
 def test_a_robot_turning_about_an_icr_ahead_starts_facing_away_beside_a_wall(tmp_path: Path) -> None:
     """The RMP 440 (ICRs 0.6 m ahead of its centre: a turn on the spot sweeps a 1.26 m circle) 0.5 m from
-    a wall, facing away from its goal: neither turn fits, so it plans a manoeuvre for its pivot and
-    follows it; no collision, goal reached (before: the start turn was given up and HBZ swung its rear
-    into the wall at t = 0.56 s)."""
+    a wall, facing away from its goal: the short turn does not fit; the long way round fits only under the
+    tight check, else a manoeuvre for its pivot is planned; either way no collision, goal reached (before:
+    the start turn was given up and HBZ swung its rear into the wall at t = 0.56 s)."""
     m = room_map(tmp_path, "wallroom")
     run = navigate(scenario("rmp440", (4.0, 1.0, math.pi), m), Pose2D(6.0, 3.0, 0.0), time_budget_s=20.0)
     s = run.summary
     assert s["status"] == "success" and s["collisions"] == 0, s["reason"]
     rot = events(run, "rotating")
-    assert "no room" in rot[1]["reason"] and len(run.paths) >= 2  # the manoeuvre's plan
+    turned = "done" in rot[1]["reason"] and abs(rot[0]["heading_error_rad"]) > 2.0  # the whole turn, made
+    assert turned or ("no room" in rot[1]["reason"] and len(run.paths) >= 2), rot  # or the manoeuvre's plan
+    assert s["min_clearance_m"] > 0.02
     assert s["final_heading_error_rad"] <= 0.1 + 1e-3
 
 
