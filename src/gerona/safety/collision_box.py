@@ -39,10 +39,15 @@ can be up to one cycle's travel inside it when it is first seen; the stop takes 
 and a first-order actuator lag τ stops at most v·τ later than an ideal deceleration. The box is also at
 least as wide as the footprint (the original's 0.5 m is narrower than the Summit XL and the RMP 440).
 The near-goal clipping applies to the original length only, never to the braking floor. With the braking
-growth the box of that length is the footprint's own sweep along the commanded arc (`gerona.safety.swept_box`:
-no wider than the robot, curving with it, as convex pieces), so a plan checked collision-free with the same
-footprint is not stopped beside the obstacles it passes; a command that does not translate (a turn on the
-spot, a stop) keeps the rectangle at least as wide as the footprint. The original box, unchanged, is
+growth the box of a steered robot's command (Ackermann, bi-steer) is the footprint's own sweep along the
+commanded arc (`gerona.safety.swept_box`: no wider than the robot, curving with it, as convex pieces), so a
+plan checked collision-free with the same footprint is not stopped beside the obstacles it passes (the
+rectangle swung its inner side out with the steering angle); a command that does not translate (a turn on
+the spot, a stop) keeps the rectangle at least as wide as the footprint. Unicycle, skid-steer and omni
+commands keep that rectangle along the course: their body does not follow the commanded arc closely enough
+for the sweep (HBZ holds a skid-steered body off the tangent, and the ICR slips; measured: the Summit XL
+with HBZ, depot query 22 of seed 0, reaches its goal with the rectangle and hits a pillar at t = 8.3 s
+with the sweep, with or without the ICR's sideways slip in the swept twist). The original box, unchanged, is
 ``growth="original"``.
 
 Fixes of the original: reversing unicycle / bi-steer / omni commands get a box behind the robot (the
@@ -311,8 +316,10 @@ class CollisionAvoider:
             width = max(width, 2.0 * float(np.max(np.abs(side))))
             speed = max(abs(v), obs.twist.speed)
             length = max(length, max(front, 0.0) + self.stopping_distance(speed, robot) + p.stop_margin_m)
-            pieces = swept_pieces(verts, command_twist(command, robot), length, self._clip_direction(
-                shape, direction, c, s))  # fmt: skip
+            pieces = None
+            if isinstance(command, AckermannCommand | BiSteerCommand):  # steered: the sweep (module doc)
+                pieces = swept_pieces(verts, command_twist(command, robot), length, self._clip_direction(
+                    shape, direction, c, s))  # fmt: skip
             if pieces is not None:  # the footprint's own sweep along the commanded arc (`swept_box`)
                 return pieces
         hw = 0.5 * width
