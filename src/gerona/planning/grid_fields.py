@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from gerona.planning.grid_heap import _push_or_lower
 from gerona.planning.grid_search import _EMPTY_F8, DX, DY, SQRT2, _octile, _pop_root, _sift_up
 
 
@@ -167,15 +168,8 @@ def _csr_field(
             g2 = gu + data[e]
             if g2 < g[v] and out[v] == np.inf:
                 g[v] = g2
-                i = pos[v]
-                if i < 0:
-                    i = size
-                    size += 1
-                    hf[i] = g2 + _octile(v % width - tx, v // width - ty) * cell_m
-                else:
-                    hf[i] += g2 - hg[i]
-                hg[i], hn[i] = g2, v
-                _sift_up(hf, hg, hn, pos, i)
+                h2 = _octile(v % width - tx, v // width - ty) * cell_m
+                size = _push_or_lower(hf, hg, hn, pos, size, v, g2, h2)
     if size > 0:
         for c in range(n):
             if out[c] == np.inf:

@@ -77,6 +77,22 @@ def _remove(hf: Arr, hg: Arr, hn: Arr, pos: Arr, i: int, size: int) -> int:
     return size
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _push_or_lower(hf: Arr, hg: Arr, hn: Arr, pos: Arr, size: int, v: int, g: float, h: float) -> int:
+    """Cell ``v`` at cost ``g`` (heuristic ``h``): pushed if not in the heap, else its key lowered by the
+    cost it saved; the heap's new size."""
+    i = pos[v]
+    if i < 0:
+        i = size
+        size += 1
+        hf[i] = g + h
+    else:
+        hf[i] += g - hg[i]
+    hg[i], hn[i] = g, v
+    _sift_up(hf, hg, hn, pos, i)
+    return size
+
+
 @njit(cache=True, nogil=True)
 def _grow(hf: Arr, hg: Arr, hn: Arr, size: int) -> tuple[Arr, Arr, Arr]:
     """The heap's arrays twice as long, the first ``size`` entries kept."""

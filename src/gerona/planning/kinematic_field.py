@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from gerona.planning.grid_heap import _pop_root, _sift_down, _sift_up
+from gerona.planning.grid_heap import _pop_root, _push_or_lower, _sift_down, _sift_up
 from gerona.planning.grid_search import _octile
 from gerona.planning.heuristics import OCTILE_RATIO
 
@@ -60,15 +60,8 @@ def _settle(
             g2 = gu + data[e]
             if g2 < g[v] and h[v] < 0.0:
                 g[v] = g2
-                i = pos[v]
-                if i < 0:
-                    i = size
-                    size += 1
-                    hf[i] = g2 + _octile(v % width - tx, v // width - ty) * cell_m
-                else:
-                    hf[i] += g2 - hg[i]
-                hg[i], hn[i] = g2, v
-                _sift_up(hf, hg, hn, pos, i)
+                h2 = _octile(v % width - tx, v // width - ty) * cell_m
+                size = _push_or_lower(hf, hg, hn, pos, size, v, g2, h2)
     state[0] = size
     state[1] += settled
 
