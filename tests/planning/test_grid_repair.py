@@ -210,3 +210,48 @@ def test_landmark_count_follows_the_memory_budget() -> None:
     for n in (250_000, 1_684_044, 2_500_000, 5_000_000):
         k = grid_cells.landmark_count(n)
         assert 4 <= k <= 8 and (k == 4 or 16 * n * k <= grid_cells.LANDMARK_BYTES)
+
+
+@pytest.mark.parametrize("cc", [False, True])
+def test_an_update_that_invalidates_a_wide_region_leaves_every_rhs_as_defined(cc: bool) -> None:
+    """A wall put up near the goal of an open room invalidates most of the field (cells whose way ran
+    through it, and every cell reached through those): afterwards every cell's rhs is still min over its
+    moves of move cost + g (`grid_lpa._recompute`, the general renewal), including the cells inside the
+    invalidated region that `grid_lpa._update` settles at inf without looking at their moves, and the next
+    query costs what a fresh search on the new cells costs."""
+    from gerona.planning import grid_lpa
+    from gerona.planning.grid_repair import RepairField
+    from gerona.planning.grid_search import GridSearch
+
+    h, w = 40, 60
+    free = np.ones((h, w), dtype=bool)
+    free[:4, 3] = free[3, :4] = False  # a pocket round (1, 1): a query from there settles the whole room
+
+    def graph(f: np.ndarray) -> tuple[np.ndarray, ...]:
+        return (f.reshape(-1).copy(), np.zeros(h * w, dtype=bool), np.zeros(0), np.array([1.0, 0.0]))
+
+    goal, start = 20 * w + 55, 20 * w + 3
+    field = RepairField((h, w), np.array([goal]), res=0.1, corner_cutting=cc, goal_disc=None,
+                        graph=graph(free))  # fmt: skip
+    assert not len(field.query(1 * w + 1, None, None, budget=10**6).cells)  # no way out of the pocket
+    assert np.isfinite(field.g).sum() > 0.9 * h * w
+    wall = free.copy()
+    wall[5:36, 50] = False
+    changed = np.flatnonzero(wall.reshape(-1) != free.reshape(-1))
+    invalidated = field.update(graph(wall), changed)
+    assert invalidated > 0.5 * h * w
+    g, rhs, came = field.g, field.rhs.copy(), field.came.copy()
+    f1, o1, c1, fab = field.free, field.obst, field.cost, field.fab
+    inside = 0
+    for a in range(h * w):
+        if a == goal:
+            continue
+        grid_lpa._recompute(a, w, h, f1, o1, c1, fab, field.sdisc, field.gdisc, cc, 0.1, g, rhs, came)
+        assert field.rhs[a] == rhs[a], (a % w, a // w)
+        assert not field.rhs[a] > field.g[a], (a % w, a // w)
+        inside += bool(g[a] == np.inf and rhs[a] == np.inf)
+    assert inside > 0.3 * h * w  # the region the update settles without the general renewal
+    got = field.query(start, None, None, budget=10**6)
+    ref = GridSearch(wall, np.array([start]), res=0.1, corner_cutting=cc, target=goal)
+    ref.run()
+    assert got.cost == pytest.approx(float(ref.g[goal]), abs=1e-9)

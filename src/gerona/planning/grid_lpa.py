@@ -34,7 +34,7 @@ _NO_DISC = np.array([0.0, 0.0, -1.0])
 _GOAL, _EXIT, _SEEN, _DROP, _TOUCHED = 1, 2, 4, 8, 16
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _move_cost(
     a: Any, b: Any, k: Any, w: Any, free: Any, obst: Any, cost: Any, fab: Any, sdisc: Any, gdisc: Any,
     start: Any, cc: Any, res: Any,
@@ -73,7 +73,7 @@ def _move_cost(
     return step
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _h(v: Any, w: Any, free: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, rhs: Any, gref: Any) -> Any:
     """The heuristic of cell v, a lower bound of the cost from the start to v: the octile distance to the
     start × resolution, the landmark bounds on free cells, and with hc[3] = C > −inf (the optimal cost of
@@ -109,7 +109,7 @@ def _rekey(
         _sift_down(hf, hg, hn, pos, i, size)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _queue_rhs(
     v: Any, vx: Any, vy: Any, kv: Any, cand: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, gref: Any,
     pos: Any, hf: Any, hg: Any, hn: Any, size: Any,
@@ -213,7 +213,7 @@ def _run(
     return hf, hg, hn
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _exit_bound(u: Any, gu: Any, xcells: Any, xoff: Any, R: Any) -> Any:
     """R lowered by the exit u settled at ``gu``: min(R, its offset + gu)."""
     for j in range(xcells.shape[0]):
@@ -222,7 +222,7 @@ def _exit_bound(u: Any, gu: Any, xcells: Any, xoff: Any, R: Any) -> Any:
     return R
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _recompute(
     a: Any, w: Any, h: Any, free: Any, obst: Any, cost: Any, fab: Any, sdisc: Any, gdisc: Any, cc: Any,
     res: Any, g: Any, rhs: Any, came: Any,
@@ -311,7 +311,7 @@ def _invalidate(
     return nq
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _renew(
     a: Any, w: Any, h: Any, free1: Any, obst1: Any, cost1: Any, sdisc1: Any, fab: Any, gdisc: Any, cc: Any,
     res: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, rhs: Any, gref: Any, came: Any, pos: Any, hf: Any,
@@ -338,7 +338,7 @@ def _renew(
     return size, nt
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _rhs_kept(
     a: Any, w: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any, cost1: Any,
     sdisc1: Any, fab: Any, gdisc: Any, cc: Any, res: Any, rhs: Any, came: Any, mark: Any,
@@ -361,6 +361,29 @@ def _rhs_kept(
     return c0 < np.inf and _move_cost(a, b, k, w, free1, obst1, cost1, fab, sdisc1, gdisc, -1, cc, res) == c0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _cut_off(a: Any, w: Any, h: Any, g: Any, mark: Any) -> Any:
+    """Cell a was invalidated and no neighbour kept a g: its rhs is inf without looking at its moves (most
+    of an invalidated region; the general renewal of each such cell took half of an update)."""
+    if not mark[a] & _DROP:
+        return False
+    ax, ay = a % w, a // w
+    for k in range(8):
+        bx, by = ax + DX[k], ay + DY[k]
+        if 0 <= bx < w and 0 <= by < h and g[by * w + bx] < np.inf:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _drop_rhs(a: Any, rhs: Any, came: Any, pos: Any, hf: Any, hg: Any, hn: Any, size: Any) -> Any:
+    """Cell a's rhs set to inf (`_cut_off`) and a out of the open list; the heap's size."""
+    rhs[a], came[a] = np.inf, -1
+    if pos[a] >= 0:
+        size = _remove(hf, hg, hn, pos, pos[a], size)
+    return size
+
+
 @njit(cache=True, nogil=True)
 def _update(
     w: Any, h: Any, changed: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any,
@@ -379,6 +402,9 @@ def _update(
     # rhs anew at the tails and round the invalidated cells (each once: ``_SEEN``, cleared by the caller)
     for j in range(tails.shape[0]):
         a = tails[j]
+        if _cut_off(a, w, h, g, mark):
+            size = _drop_rhs(a, rhs, came, pos, hf, hg, hn, size)
+            continue
         if rose and _rhs_kept(a, w, free0, obst0, cost0, sdisc0, free1, obst1, cost1, sdisc1, fab, gdisc, cc,
                               res, rhs, came, mark):  # fmt: skip
             continue
@@ -397,6 +423,9 @@ def _update(
             if mark[a] & _SEEN:
                 continue
             mark[a] |= _SEEN
+            if _cut_off(a, w, h, g, mark):
+                size = _drop_rhs(a, rhs, came, pos, hf, hg, hn, size)
+                continue
             if rose and _rhs_kept(a, w, free0, obst0, cost0, sdisc0, free1, obst1, cost1, sdisc1, fab, gdisc,
                                   cc, res, rhs, came, mark):  # fmt: skip
                 continue
