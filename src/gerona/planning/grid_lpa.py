@@ -192,13 +192,10 @@ def _run(
                 kv = _kind(v, w, free, obst, sdisc, gdisc)
                 if kv != 3 or ku != 3:  # blocked or a start pad (not in the field's graph); a goal pad is
                     continue  # left only into a goal pad
-            step = res
-            if k >= 4:
-                if not cc and not _corners_free(ux, uy, vx, vy, w, free, obst, sdisc, gdisc, pads):
-                    continue
-                step = SQRT2 * res
-            cand = gu + step * fu
-            if cand >= rhs[v]:
+            cand = gu + (SQRT2 * res if k >= 4 else res) * fu
+            if cand >= rhs[v]:  # no better: the corner rule need not be looked at
+                continue
+            if k >= 4 and not cc and not _corners_free(ux, uy, vx, vy, w, free, obst, sdisc, gdisc, pads):
                 continue
             if not mark[v] & _TOUCHED:
                 mark[v] |= _TOUCHED

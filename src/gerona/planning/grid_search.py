@@ -203,15 +203,15 @@ def _search(
                 a, ka, kb = (v, kv, ku) if reverse else (u, ku, kv)
                 if not _pads_allow(a, ka, kb, start):
                     continue
-            step = res
-            if k >= 4:
-                if not (corner_cutting or _corners_free(ux, uy, vx, vy, w, free, obst, sdisc, gdisc, pads)):
-                    continue
-                step = SQRT2 * res
+            step = SQRT2 * res if k >= 4 else res
             if has_factor:
                 step *= fu if reverse else fa + fb * factor[v]
             g2 = gu + step
             if not (g2 < g[v] and (not closed[v] or g2 < g[v] - REOPEN_M)):
+                continue
+            # the corner rule only for a move that would improve (most do not: fewer loads per expansion)
+            cut = corner_cutting or k < 4
+            if not cut and not _corners_free(ux, uy, vx, vy, w, free, obst, sdisc, gdisc, pads):
                 continue
             g[v] = g2
             came[v] = k
