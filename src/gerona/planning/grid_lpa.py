@@ -34,7 +34,7 @@ _NO_DISC = np.array([0.0, 0.0, -1.0])
 _GOAL, _EXIT, _SEEN, _DROP, _TOUCHED = 1, 2, 4, 8, 16
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _move_cost(
     a: Any, b: Any, k: Any, w: Any, free: Any, obst: Any, cost: Any, fab: Any, sdisc: Any, gdisc: Any,
     start: Any, cc: Any, res: Any,
@@ -73,7 +73,7 @@ def _move_cost(
     return step
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _h(v: Any, w: Any, free: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, rhs: Any, gref: Any) -> Any:
     """The heuristic of cell v, a lower bound of the cost from the start to v: the octile distance to the
     start × resolution, the landmark bounds on free cells, and with hc[3] = C > −inf (the optimal cost of
@@ -109,7 +109,7 @@ def _rekey(
         _sift_down(hf, hg, hn, pos, i, size)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _queue_rhs(
     v: Any, vx: Any, vy: Any, kv: Any, cand: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, gref: Any,
     pos: Any, hf: Any, hg: Any, hn: Any, size: Any,
@@ -210,7 +210,7 @@ def _run(
     return hf, hg, hn
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _exit_bound(u: Any, gu: Any, xcells: Any, xoff: Any, R: Any) -> Any:
     """R lowered by the exit u settled at ``gu``: min(R, its offset + gu)."""
     for j in range(xcells.shape[0]):
@@ -219,7 +219,7 @@ def _exit_bound(u: Any, gu: Any, xcells: Any, xoff: Any, R: Any) -> Any:
     return R
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _recompute(
     a: Any, w: Any, h: Any, free: Any, obst: Any, cost: Any, fab: Any, sdisc: Any, gdisc: Any, cc: Any,
     res: Any, g: Any, rhs: Any, came: Any,
@@ -308,7 +308,7 @@ def _invalidate(
     return nq
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _renew(
     a: Any, w: Any, h: Any, free1: Any, obst1: Any, cost1: Any, sdisc1: Any, fab: Any, gdisc: Any, cc: Any,
     res: Any, hc: Any, lm: Any, lo: Any, hi: Any, g: Any, rhs: Any, gref: Any, came: Any, pos: Any, hf: Any,
@@ -335,7 +335,7 @@ def _renew(
     return size, nt
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _rhs_kept(
     a: Any, w: Any, free0: Any, obst0: Any, cost0: Any, sdisc0: Any, free1: Any, obst1: Any, cost1: Any,
     sdisc1: Any, fab: Any, gdisc: Any, cc: Any, res: Any, rhs: Any, came: Any, mark: Any,

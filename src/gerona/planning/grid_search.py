@@ -61,7 +61,7 @@ RUNNING, FOUND, EXHAUSTED, LIMIT = 0, 1, 2, 3
 _SPARE: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _octile(ax: float, ay: float) -> float:
     ax, ay = abs(ax), abs(ay)
     return max(ax, ay) + (SQRT2 - 1.0) * min(ax, ay)
@@ -80,14 +80,14 @@ def _seed(hf: Arr, hg: Arr, hn: Arr, pos: Arr, g: Arr, cells: Arr, fvals: Arr) -
     return size
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _in_disc(ix: int, iy: int, d: np.ndarray) -> bool:
     """Cell centre within the disc d = (cx, cy, r²) (continuous cell coordinates)."""
     ex, ey = ix + 0.5 - d[0], iy + 0.5 - d[1]
     return ex * ex + ey * ey <= d[2]
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _kind(c: int, w: int, free: Arr, obst: Arr, sdisc: Arr, gdisc: Arr) -> int:
     """0 passable, 1 blocked, 2 start pad, 3 goal pad, 4 both pads."""
     if free[c]:
@@ -106,7 +106,7 @@ def _kind(c: int, w: int, free: Arr, obst: Arr, sdisc: Arr, gdisc: Arr) -> int:
     return 1
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _corners_free(ux: int, uy: int, vx: int, vy: int, w: int, free: Arr, obst: Arr, sdisc: Arr, gdisc: Arr,
                   pads: bool) -> bool:  # fmt: skip
     """Both orthogonal neighbours of the diagonal move u → v are passable (free, or a pad): the corner rule
@@ -117,7 +117,7 @@ def _corners_free(ux: int, uy: int, vx: int, vy: int, w: int, free: Arr, obst: A
     return bool(free[c2] or (pads and _kind(c2, w, free, obst, sdisc, gdisc) != 1))
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _pads_allow(a: int, ka: int, kb: int, start: int) -> bool:
     """The pad rules on the driving move a → b of kinds ``ka``, ``kb`` (`_kind`): a start pad is entered
     only from the start or another start pad, a goal pad left only into another goal pad."""
@@ -231,7 +231,7 @@ def _search(
     return hf, hg, hn
 
 
-@njit(cache=True, nogil=True, inline="always")
+@njit(cache=True, nogil=True)
 def _alt(c: int, lm: Arr, sgn: Arr, const: Arr) -> float:
     """The landmark bound (`Landmarks.bounds`): max over columns r of sgn_r·field_r(c) + const_r (a term
     that is undefined, inf − inf, gives none), less the fields' rounding const[-1]; inf where the target
