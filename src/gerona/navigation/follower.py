@@ -42,6 +42,7 @@ from typing import Any, NamedTuple
 from gerona.control import Controller
 from gerona.control.base import SEGMENT_END_TOLERANCE_M
 from gerona.control.speed import nearest_obstacle, obstacle_factor
+from gerona.control.speed_clearance import NarrowSpeedParams, fastest_point_speed, narrow_speed_cap
 from gerona.core import ControlStatus, Feedback, LocalPlanStatus, NavStatus
 from gerona.errors import ConfigError
 from gerona.navigation.status import NavEvent
@@ -136,6 +137,18 @@ def scale_command(cmd: Command, f: float) -> Command:
     return cmd._replace(v=cmd.v * f)  # steered: speed only
 
 
+def command_speed(cmd: Command, rho_m: float) -> float:
+    """The speed (m/s) of the fastest footprint point under ``cmd`` (``rho_m``: the farthest corner's
+    distance from the reference point); a track command: the faster track's."""
+    if isinstance(cmd, VelocityCommand):
+        return fastest_point_speed(cmd.v, cmd.omega, rho_m)
+    if isinstance(cmd, TrackCommand):
+        return max(abs(cmd.v_left), abs(cmd.v_right))
+    if isinstance(cmd, OmniCommand):
+        return fastest_point_speed(math.hypot(cmd.vx, cmd.vy), cmd.omega, rho_m)
+    return abs(float(getattr(cmd, "v", 0.0)))
+
+
 class Follower:
     """Follow a `PathSequence` with ``controller``; see the module docstring for the cycle.
 
@@ -170,6 +183,8 @@ class Follower:
         self.avoider = avoider
         self.supervisors = tuple(supervisors)
         self.obstacle_k_o = obstacle_k_o
+        #: The narrow-passage speed limit (`gerona.control.speed_clearance`; None: off), after eq. (5.2).
+        self.narrow_speed: NarrowSpeedParams | None = None
         self.abort_if_obstacle_ahead = abort_if_obstacle_ahead
         self.goal_tolerance_m = float(goal_tolerance_m)
         self._own_tolerance_m: float | None = None
@@ -390,6 +405,17 @@ class Follower:
         return self.guard(out.command, obs, events, status=out.status, reason=out.reason,
                           speed_limit=speed_limit)  # fmt: skip
 
+    def _narrow(self, cmd: Command, obs: Observation) -> Command:
+        """``cmd`` slowed to the narrow-passage speed cap (`gerona.control.speed_clearance`)."""
+        p = self.narrow_speed
+        assert p is not None
+        seg = self.controller.active_segment
+        fp = self.robot.footprint
+        cap, _ = narrow_speed_cap(p, obs.obstacles, fp.vertices, reverse=seg is not None and not seg.forward,
+                                  desired_mps=self.controller.desired_speed_mps)  # fmt: skip
+        fast = command_speed(cmd, float(fp.radius))
+        return scale_command(cmd, cap / fast) if fast > cap else cmd
+
     def guard(
         self,
         command: Command,
@@ -400,9 +426,10 @@ class Follower:
         reason: str = "",
         speed_limit: SpeedLimit | None = None,
     ) -> Drive:
-        """``command`` through the speed limits — the obstacle factor of eq. (5.2) (``obstacle_k_o``), then
-        ``speed_limit`` (the caller's own) — and the collision avoider as the last line; an ``obstacle``
-        event when the avoider starts holding the robot. ``status`` and ``reason``: the controller's."""
+        """``command`` through the speed limits — the obstacle factor of eq. (5.2) (``obstacle_k_o``), the
+        narrow-passage limit (``narrow_speed``), then ``speed_limit`` (the caller's own) — and the collision
+        avoider as the last line; an ``obstacle`` event when the avoider starts holding the robot.
+        ``status`` and ``reason``: the controller's."""
         cmd = command
         if self.obstacle_k_o > 0.0 and len(obs.obstacles):
             d, bearing = nearest_obstacle(obs.obstacles)
@@ -410,6 +437,8 @@ class Follower:
             reverse = seg is not None and not seg.forward  # an obstacle "ahead" is behind the robot
             f = obstacle_factor(self.obstacle_k_o, d, bearing - math.pi if reverse else bearing)
             cmd = scale_command(cmd, f)
+        if self.narrow_speed is not None and self.narrow_speed.enabled and len(obs.obstacles):
+            cmd = self._narrow(cmd, obs)
         if speed_limit is not None:
             cmd = speed_limit(cmd, obs)
         if self.avoider is None:

@@ -129,6 +129,8 @@ class Navigator(StartAndGoal):
         self.task_timeout_s = task_timeout_s
         self.control_dt = control_dt
         self.options = options or NavigatorOptions()
+        if follower.narrow_speed is None:  # the follower's own limit, if it has one, else the navigator's
+            follower.narrow_speed = self.options.narrow_speed
         self.grid = grid
         self._stop = stop_command(robot.kinematics)
         self._state = _State.IDLE

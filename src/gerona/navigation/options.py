@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from gerona.control.speed_clearance import NarrowSpeedParams
 from gerona.errors import ConfigError
 
 #: The recovery behaviours by name (gerona.navigation.recovery).
@@ -143,7 +144,10 @@ class RecoveryOptions:
 class NavigatorOptions:
     """Start rotation, goal heading and blocked-progress detection (module docstring for the defaults);
     ``recovery`` the recovery sequence. ``start_rotation`` / ``align_goal_heading`` False switch the
-    start rotation and the rotation at the goal off."""
+    start rotation and the rotation at the goal off. ``narrow_speed``: the narrow-passage speed limit of
+    the follower (`gerona.control.speed_clearance`; ``null`` in a scenario switches it off): between posts
+    or through a door that leaves the footprint a few centimetres the robot slows so that its tracking
+    error stays well below them."""
 
     start_rotation: bool = True
     start_rotation_threshold_rad: float = math.radians(60.0)
@@ -162,6 +166,7 @@ class NavigatorOptions:
     no_progress_timeout_s: float = 10.0
     progress_min_m: float = 0.1
     recovery: RecoveryOptions = field(default_factory=RecoveryOptions)
+    narrow_speed: NarrowSpeedParams | None = field(default_factory=NarrowSpeedParams)
 
     def __post_init__(self) -> None:
         w = "navigator"
@@ -194,6 +199,8 @@ class NavigatorOptions:
             raise ConfigError(
                 f"{w}.start_rotation_tolerance_rad ({tol}) must be below start_rotation_threshold_rad ({thr})"
             )
+        if self.narrow_speed is not None and not isinstance(self.narrow_speed, NarrowSpeedParams):
+            raise ConfigError(f"{w}.narrow_speed must be a NarrowSpeedParams, got {self.narrow_speed!r}")
         if not isinstance(self.recovery, RecoveryOptions):
             raise ConfigError(f"{w}.recovery must be a RecoveryOptions, got {type(self.recovery).__name__}")
 
@@ -220,6 +227,8 @@ def navigator_options(values: dict[str, Any] | None) -> NavigatorOptions:
         if isinstance(rec, dict) and isinstance(rec.get("sequence"), list):
             rec = {**rec, "sequence": tuple(rec["sequence"])}
         d["recovery"] = _build(RecoveryOptions, rec, "navigator.recovery")
+    if "narrow_speed" in d and d["narrow_speed"] is not None:
+        d["narrow_speed"] = _build(NarrowSpeedParams, d["narrow_speed"], "navigator.narrow_speed")
     return _build(NavigatorOptions, d, "navigator")
 
 

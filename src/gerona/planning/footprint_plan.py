@@ -55,6 +55,9 @@ FALLBACK_MARGINS_M = (0.15, 0.05, 0.0)
 _SHARED = {f.name for f in fields(CostOptions)} | {"unknown_is_occupied"}
 #: Half chord (m) of the heading with which a pivot path is moved to the reference point.
 PIVOT_CHORD_M = 0.2
+#: The half chords (m) `plan_at_pivot` tries in turn until the reference point's path is free for the
+#: footprint at the heading the robot holds on it (a wide chord smooths the most but cuts a sharp turn).
+PIVOT_CHORDS_M = (PIVOT_CHORD_M, 0.1, 0.05, 0.025)
 _CHECKERS: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, FootprintChecker]] = (
     weakref.WeakKeyDictionary()
 )
@@ -110,28 +113,29 @@ def pivot_robot(robot: Any, pivot_x_m: float) -> Any:
     return replace(robot, footprint=Footprint(v, kind=robot.footprint.kind))
 
 
-def from_pivot_path(seq: PathSequence, pivot_x_m: float) -> PathSequence:
+def from_pivot_path(seq: PathSequence, pivot_x_m: float, chord_m: float = PIVOT_CHORD_M) -> PathSequence:
     """The reference point's path q(s) = P(s) − R(θ(s))(x_ICR, 0) of a pivot path ``seq`` (module doc);
-    θ(s) the bearing of the chord P(s − d) → P(s + d), d = `PIVOT_CHORD_M` (a sample's own tangent carries
-    the planner's sample noise, which the offset would scale into the path's curvature)."""
+    θ(s) the bearing of the chord P(s − d) → P(s + d), d = ``chord_m`` (a sample's own tangent carries
+    the planner's sample noise, which the offset would scale into the path's curvature), q averaged over
+    ±d of arc length."""
     out = []
     for seg in seq:
         s = seg.s
-        a, b = np.clip(s - PIVOT_CHORD_M, 0.0, seg.length), np.clip(s + PIVOT_CHORD_M, 0.0, seg.length)
+        a, b = np.clip(s - chord_m, 0.0, seg.length), np.clip(s + chord_m, 0.0, seg.length)
         dx = np.interp(b, s, seg.x) - np.interp(a, s, seg.x)
         dy = np.interp(b, s, seg.y) - np.interp(a, s, seg.y)
         yaw = np.arctan2(dy, dx) + (0.0 if seg.forward else math.pi)
-        xy = _smoothed(seg.xy - pivot_x_m * np.column_stack((np.cos(yaw), np.sin(yaw))), s)
+        xy = _smoothed(seg.xy - pivot_x_m * np.column_stack((np.cos(yaw), np.sin(yaw))), s, chord_m)
         out.append(Path(xy, forward=seg.forward, frame=seg.frame))
     return PathSequence(out)
 
 
-def _smoothed(xy: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """``xy`` averaged over ±`PIVOT_CHORD_M` of arc length (the window shrunk near the ends, which stay)."""
+def _smoothed(xy: np.ndarray, s: np.ndarray, half_m: float) -> np.ndarray:
+    """``xy`` averaged over ±``half_m`` of arc length (the window shrunk near the ends, which stay)."""
     if len(xy) < 3:
         return xy
     cum = np.concatenate(([[0.0, 0.0]], np.cumsum(xy, axis=0)))
-    half = np.minimum(PIVOT_CHORD_M, np.minimum(s, s[-1] - s))
+    half = np.minimum(half_m, np.minimum(s, s[-1] - s))
     lo = np.searchsorted(s, s - half - 1e-9, side="left")
     hi = np.searchsorted(s, s + half + 1e-9, side="right")
     return (cum[hi] - cum[lo]) / (hi - lo)[:, None]
@@ -153,7 +157,31 @@ def plan_at_pivot(planner: Any, request: PlanRequest, pivot_x_m: float) -> PlanR
     if not res.ok or res.path is None:
         return res
     res.diagnostics["pivot_x_m"] = pivot_x_m
-    return replace(res, path=from_pivot_path(res.path, pivot_x_m))
+    grid = plan_grid(request)
+    if grid is None:
+        return replace(res, path=from_pivot_path(res.path, pivot_x_m))
+    # The pivot path is free for the body at P's heading; the reference point's path the robot follows is
+    # smoothed and the robot holds the heading of its own geometry on it, which can cut a sharp turn in a
+    # narrow place: it is checked for the footprint and made with a shorter chord where it meets the map.
+    unknown = bool(request.options.get("unknown_is_occupied", getattr(planner.params, "unknown_is_occupied",
+                                                                      True)))  # fmt: skip
+    checker = footprint_checker(grid, request.robot.footprint, unknown)
+    hit: tuple[float, float] | None = None
+    for chord in PIVOT_CHORDS_M:
+        path = from_pivot_path(res.path, pivot_x_m, chord)
+        hit = first_collision_held(path, checker, grid.origin, pivot_x_m)
+        if hit is None:
+            res.diagnostics["pivot_chord_m"] = chord
+            return replace(res, path=path)
+    assert hit is not None
+    return PlanResult(
+        PlanStatus.NO_PATH_FOUND,
+        reason=f"the path of the reference point (the pivot's path moved by {pivot_x_m:g} m) meets an "
+        f"obstacle with the footprint at ({hit[0]:.2f}, {hit[1]:.2f})",
+        time_s=res.time_s,
+        planner=res.planner,
+        diagnostics={**res.diagnostics, "pivot_collision_at": list(hit)},
+    )
 
 
 def with_footprint(
