@@ -333,12 +333,14 @@ def first_collision(
     checker: FootprintChecker,
     origin: Pose2D,
     yaw_offsets: Callable[[Any, np.ndarray], np.ndarray] | None = None,
+    margin_m: float = 0.0,
 ) -> tuple[float, float] | None:
     """Where the footprint, posed along ``seq`` (a `gerona.path.PathSequence` in the grid's frame; the
     heading of each segment's tangent, every half map cell, each pose grown to cover the way to the next),
     first meets an obstacle: its (x, y) in m, or None if it never does. Turns on the spot between
     segments are not checked (the navigator checks its own turns). ``yaw_offsets(segment, s)``: headings
-    (rad) added to the tangent's at arc lengths ``s`` (the heading the robot holds there, for example)."""
+    (rad) added to the tangent's at arc lengths ``s`` (the heading the robot holds there, for example).
+    ``margin_m``: the footprint grown by this much all round (m)."""
     free = world_poses_free(checker, origin)
     for seg in seq:
         if seg.n < 2:
@@ -346,12 +348,13 @@ def first_collision(
         x, y, yaw, h = dense_poses(seg, 0.5 * checker.res)
         if yaw_offsets is not None:
             yaw = yaw + yaw_offsets(seg, np.linspace(0.0, seg.length, len(x)))
-        if free(x, y, yaw, 0.5 * h):
+        grow = 0.5 * h + margin_m
+        if free(x, y, yaw, grow):
             continue
         lo, hi = 0, len(x)  # bisect for the first pose (with its neighbours) that collides
         while hi - lo > 1:
             mid = (lo + hi) // 2
-            if free(x[: mid + 1], y[: mid + 1], yaw[: mid + 1], 0.5 * h):
+            if free(x[: mid + 1], y[: mid + 1], yaw[: mid + 1], grow):
                 lo = mid
             else:
                 hi = mid

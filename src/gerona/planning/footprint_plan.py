@@ -51,6 +51,11 @@ from gerona.robots.footprint import Footprint
 #: meets the map: the navigation planner's own margin first, then smaller ones for narrow places (the last:
 #: the footprint itself).
 FALLBACK_MARGINS_M = (0.15, 0.05, 0.0)
+#: The clearance (m) a plan's footprint keeps round it for the tracking error: a plan that is free only
+#: with less is planned again for more room where the map has it (else kept, and driven slowly where tight).
+KEEP_MARGIN_M = 0.05
+#: The share of the time budget the search for more room may take when the plan is free without it.
+ROOM_BUDGET_SHARE = 0.25
 #: Options a grid planner request may carry that mean the same to the kinematic planner.
 _SHARED = {f.name for f in fields(CostOptions)} | {"unknown_is_occupied"}
 #: Half chord (m) of the heading with which a pivot path is moved to the reference point.
@@ -58,6 +63,9 @@ PIVOT_CHORD_M = 0.2
 #: The half chords (m) `plan_at_pivot` tries in turn until the reference point's path is free for the
 #: footprint at the heading the robot holds on it (a wide chord smooths the most but cuts a sharp turn).
 PIVOT_CHORDS_M = (PIVOT_CHORD_M, 0.1, 0.05, 0.025)
+#: The radius of the unicycle arcs (in levers |x_ICR|) of a pivot plan made again because its reference
+#: path met the map: at 2 the body holds at most atan(1/2) ≈ 27° off the tangent on an arc.
+PIVOT_ARC_FACTOR = 2.0
 _CHECKERS: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, FootprintChecker]] = (
     weakref.WeakKeyDictionary()
 )
@@ -92,13 +100,18 @@ def held_heading_offsets(segment: Path, s_m: np.ndarray, pivot_x_m: float) -> np
 
 
 def first_collision_held(
-    seq: PathSequence, checker: FootprintChecker, origin: Pose2D, pivot_x_m: float = 0.0
+    seq: PathSequence,
+    checker: FootprintChecker,
+    origin: Pose2D,
+    pivot_x_m: float = 0.0,
+    margin_m: float = 0.0,
 ) -> tuple[float, float] | None:
-    """Where the footprint, posed along ``seq`` at the heading the robot holds there (the tangent plus
-    :func:`held_heading_offsets`; every half map cell, each pose grown to cover the way to the next),
-    first meets an obstacle: its (x, y) in m, or None. With ``pivot_x_m`` 0 the tangent's heading, as
-    `gerona.planning.footprint_check.first_collision`."""
-    return first_collision(seq, checker, origin, lambda seg, s: held_heading_offsets(seg, s, pivot_x_m))
+    """Where the footprint (grown by ``margin_m`` all round), posed along ``seq`` at the heading the robot
+    holds there (the tangent plus :func:`held_heading_offsets`; every half map cell, each pose grown to
+    cover the way to the next), first meets an obstacle: its (x, y) in m, or None. With ``pivot_x_m`` 0
+    the tangent's heading, as `gerona.planning.footprint_check.first_collision`."""
+    return first_collision(seq, checker, origin, lambda seg, s: held_heading_offsets(seg, s, pivot_x_m),
+                           margin_m)  # fmt: skip
 
 
 def to_pivot(pose: Pose2D, pivot_x_m: float) -> Pose2D:
@@ -153,6 +166,7 @@ def plan_at_pivot(planner: Any, request: PlanRequest, pivot_x_m: float) -> PlanR
         goal=to_pivot(goal, pivot_x_m),
         robot=pivot_robot(request.robot, pivot_x_m),
     )
+    t0 = time.perf_counter()
     res = planner.plan(req)
     if not res.ok or res.path is None:
         return res
@@ -161,27 +175,53 @@ def plan_at_pivot(planner: Any, request: PlanRequest, pivot_x_m: float) -> PlanR
     if grid is None:
         return replace(res, path=from_pivot_path(res.path, pivot_x_m))
     # The pivot path is free for the body at P's heading; the reference point's path the robot follows is
-    # smoothed and the robot holds the heading of its own geometry on it, which can cut a sharp turn in a
-    # narrow place: it is checked for the footprint and made with a shorter chord where it meets the map.
+    # smoothed and the robot holds the heading of its own geometry on it (the preview curvature's
+    # asin(x·K), linear in the lever), which can cut a sharp turn in a narrow place: it is checked for the
+    # footprint, made with a shorter chord where it meets the map, and else planned again with the
+    # unicycle arcs at least `PIVOT_ARC_FACTOR` levers wide (sharper turns become turns on the spot).
     unknown = bool(request.options.get("unknown_is_occupied", getattr(planner.params, "unknown_is_occupied",
                                                                       True)))  # fmt: skip
     checker = footprint_checker(grid, request.robot.footprint, unknown)
-    hit: tuple[float, float] | None = None
-    for chord in PIVOT_CHORDS_M:
-        path = from_pivot_path(res.path, pivot_x_m, chord)
-        hit = first_collision_held(path, checker, grid.origin, pivot_x_m)
-        if hit is None:
-            res.diagnostics["pivot_chord_m"] = chord
-            return replace(res, path=path)
-    assert hit is not None
+    hit = _free_reference_path(res, pivot_x_m, checker, grid)
+    if not isinstance(hit, PlanResult) and getattr(planner, "name", "") == "kinematic" and (
+        "unicycle_radius_m" not in req.options
+    ):
+        left = request.time_budget_s - (time.perf_counter() - t0)
+        wide = {**req.options, "unicycle_radius_m": PIVOT_ARC_FACTOR * abs(pivot_x_m)}
+        again = planner.plan(replace(req, options=wide, time_budget_s=max(0.0, left))) if left > 0 else None
+        if again is not None and again.ok and again.path is not None:
+            again.diagnostics["pivot_x_m"] = pivot_x_m
+            again.diagnostics["pivot_arc_radius_m"] = wide["unicycle_radius_m"]
+            second = _free_reference_path(again, pivot_x_m, checker, grid)
+            if isinstance(second, PlanResult):
+                return second
+    if isinstance(hit, PlanResult):
+        return hit
     return PlanResult(
         PlanStatus.NO_PATH_FOUND,
         reason=f"the path of the reference point (the pivot's path moved by {pivot_x_m:g} m) meets an "
         f"obstacle with the footprint at ({hit[0]:.2f}, {hit[1]:.2f})",
-        time_s=res.time_s,
+        time_s=time.perf_counter() - t0,
         planner=res.planner,
         diagnostics={**res.diagnostics, "pivot_collision_at": list(hit)},
     )
+
+
+def _free_reference_path(
+    res: PlanResult, pivot_x_m: float, checker: FootprintChecker, grid: OccupancyGrid
+) -> PlanResult | tuple[float, float]:
+    """``res`` with its pivot path moved to the reference point with the first chord of `PIVOT_CHORDS_M`
+    whose path is free for the footprint at the held heading, or where the last one first meets the map."""
+    assert res.path is not None
+    hit: tuple[float, float] = (math.nan, math.nan)
+    for chord in PIVOT_CHORDS_M:
+        path = from_pivot_path(res.path, pivot_x_m, chord)
+        found = first_collision_held(path, checker, grid.origin, pivot_x_m)
+        if found is None:
+            res.diagnostics["pivot_chord_m"] = chord
+            return replace(res, path=path)
+        hit = found
+    return hit
 
 
 def with_footprint(
@@ -202,16 +242,19 @@ def with_footprint(
         return result
     t0 = time.perf_counter()
     checker = footprint_checker(grid, fp, unknown_is_occupied)
-    hit = first_collision_held(result.path, checker, grid.origin, pivot_x_m)
+    hit = first_collision_held(result.path, checker, grid.origin, pivot_x_m, KEEP_MARGIN_M)
     if hit is None:
         result.diagnostics["footprint"] = {"status": "free", "time_s": time.perf_counter() - t0}
         return result
+    # free without the margin: the plan to keep if no plan with more room is found (in a share of the budget)
+    tight = first_collision_held(result.path, checker, grid.origin, pivot_x_m) is None
+    keep = KEEP_MARGIN_M if tight else 0.0
     from gerona.planning import make_planner
 
     if result.planner == "grid":  # a disc round the whole footprint: free at any heading, turns included
         wide = _grid_circumscribed(request, checker.rho_max)
         if wide is not None and wide.ok and wide.path is not None:
-            again = first_collision_held(wide.path, checker, grid.origin, pivot_x_m)
+            again = first_collision_held(wide.path, checker, grid.origin, pivot_x_m, keep)
             if again is None:
                 wide.diagnostics["footprint"] = {
                     "status": "replanned",
@@ -224,10 +267,13 @@ def with_footprint(
     planner = make_planner("kinematic")
     opts = {k: v for k, v in request.options.items() if k in _SHARED}
     opts["unknown_is_occupied"] = unknown_is_occupied
-    deadline = t0 + max(0.0, request.time_budget_s - result.time_s)
+    budget_s = max(0.0, request.time_budget_s - result.time_s)
+    deadline = t0 + (ROOM_BUDGET_SHARE * budget_s if tight else budget_s)
     where = f"({hit[0]:.2f}, {hit[1]:.2f})"
     tried = []
     out: PlanResult | None = None
+    if tight:
+        margins_m = tuple(m for m in margins_m if m >= KEEP_MARGIN_M)
     for k, margin in enumerate(margins_m):
         left = deadline - time.perf_counter()
         if left <= 0:
@@ -246,6 +292,15 @@ def with_footprint(
                 "time_s": time.perf_counter() - t0,
             }
             return out
+    if tight:
+        result.diagnostics["footprint"] = {
+            "status": "tight",
+            "within_margin_at": list(hit),
+            "margin_m": KEEP_MARGIN_M,
+            "tried": tried,
+            "time_s": time.perf_counter() - t0,
+        }
+        return result
     why = (
         f"the {result.planner} plan's footprint meets an obstacle at {where}, and the kinematic planner "
         f"found no path for the footprint ({'; '.join(tried) or 'no time left'})"
