@@ -135,3 +135,23 @@ def test_car_paths_on_a_curved_corridor_change_curvature_sign_at_most_once_per_2
     assert m["kappa_sign_changes_max_2m"] <= 1
     assert m["kappa_sign_changes"] >= 1  # the S itself: one change (where the bends meet)
     assert m["max_abs_kappa"] <= 1.0 / res.diagnostics["min_turning_radius_m"] + 1e-6
+
+
+def test_a_plan_free_only_within_the_tracking_margin_is_kept_as_tight_and_one_with_room_as_free() -> None:
+    """The footprint check keeps `KEEP_MARGIN_M` round the footprint for the tracking error: a straight
+    plan through a gap that leaves 4.5 cm a side is free but tight (planned again for room, which the map
+    does not have, so kept and said so); the old check called it free. Through a wide gap it is free."""
+    from gerona.planning.footprint_plan import KEEP_MARGIN_M
+
+    summit = get_preset("summit_xl")
+    a, b = Pose2D(2.0, 2.0, 0.0), Pose2D(6.0, 2.0, 0.0)
+    req = PlanRequest(a, b, grid=wall_with_gap(0.70), robot=summit, goal_tolerance_m=0.1, time_budget_s=4.0)
+    first = make_planner("grid").plan(req)
+    assert first.ok
+    res = with_footprint(first, req)
+    fp = res.diagnostics["footprint"]
+    assert res.ok and res.path is first.path
+    assert fp["status"] == "tight" and fp["margin_m"] == KEEP_MARGIN_M
+    assert 3.4 < fp["within_margin_at"][0] < 4.6  # at the gap
+    wide = PlanRequest(a, b, grid=wall_with_gap(1.2), robot=summit, goal_tolerance_m=0.1)
+    assert with_footprint(make_planner("grid").plan(wide), wide).diagnostics["footprint"]["status"] == "free"
