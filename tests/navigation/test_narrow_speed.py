@@ -16,7 +16,7 @@ from gerona.navigation import Follower, Navigator, NavigatorOptions
 from gerona.navigation.options import navigator_options
 from gerona.robots import get_preset
 from navigation.synthetic import SyntheticRobot
-from navigation.test_start_turn_room import LinePlanner, Y0, corridor
+from navigation.test_start_turn_room import Y0, LinePlanner, corridor
 
 ROBOT = get_preset("differential")  # 0.4 m wide
 
@@ -60,7 +60,7 @@ def test_scenario_settings_of_the_limit_are_checked_by_name() -> None:
     o = navigator_options({"narrow_speed": {"clearance_full_m": 0.4, "slow_speed_mps": 0.2}})
     assert o.narrow_speed is not None and o.narrow_speed.clearance_full_m == 0.4
     assert navigator_options({"narrow_speed": None}).narrow_speed is None
-    with pytest.raises(ConfigError, match="navigator.narrow_speed.*speed"):
+    with pytest.raises(ConfigError, match=r"navigator\.narrow_speed.*speed"):
         navigator_options({"narrow_speed": {"speed": 1.0}})
     with pytest.raises(ConfigError, match="slow_speed_mps"):
         navigator_options({"narrow_speed": {"slow_speed_mps": 0.0}})
