@@ -26,7 +26,7 @@ def test_posts_a_few_centimetres_beside_the_footprint_cap_the_speed_and_far_ones
     cap, c = narrow_speed_cap(p, gap, BOX, reverse=False, desired_mps=1.0)
     assert c == pytest.approx(0.04)
     assert cap == pytest.approx(p.slow_speed_mps + (1.0 - p.slow_speed_mps) * 0.04 / p.clearance_full_m)
-    assert cap < 0.4
+    assert cap < 0.3
     far = np.array([[0.0, 0.3 + p.clearance_full_m + 0.01]])
     assert narrow_speed_cap(p, far, BOX, reverse=False, desired_mps=1.0)[0] == pytest.approx(1.0)
 

@@ -46,7 +46,7 @@ def test_the_summit_xl_passes_a_gap_of_4_5_cm_a_side_slowly_without_touching(tmp
     tr = run.trajectory
     in_gap = (tr["x"] > CX - POST_M / 2 - 0.4) & (tr["x"] < CX + POST_M / 2 + 0.4)
     assert in_gap.any()
-    assert float(np.max(np.abs(tr["speed"][in_gap]))) < 0.45  # old: 0.78 m/s between the posts
+    assert float(np.max(np.abs(tr["speed"][in_gap]))) < 0.35  # old: 0.78 m/s between the posts
 
 
 def test_a_gap_narrower_than_the_robot_ends_with_a_named_status_and_no_collision(tmp_path: Path) -> None:

@@ -47,7 +47,7 @@ def test_a_passage_with_centimetres_of_room_is_driven_slowly_and_the_goal_reache
     p = NavigatorOptions().narrow_speed
     assert p is not None
     cap = p.slow_speed_mps + (0.8 - p.slow_speed_mps) * 0.05 / p.clearance_full_m
-    assert top <= cap + 1e-6 and top < 0.4  # the old navigator drove the corridor at 0.8 m/s
+    assert top <= cap + 1e-6 and top < 0.3  # the old navigator drove the corridor at 0.8 m/s
 
 
 def test_the_limit_can_be_switched_off() -> None:

@@ -11,9 +11,9 @@ max(|v|, |ω|·ρ), ρ the distance of the farthest footprint corner from the re
 
 ``v_cap(c) = v_slow + (v_n − v_slow) · min(1, c / c_full)``
 
-with ``v_n`` the speed asked for (defaults c_full = 0.15 m, v_slow = 0.1 m/s: the controllers' tracking
-error at 1 m/s is a few centimetres on planned paths, so that much room is needed at full speed). The
-command is scaled as a whole (its curvature kept).
+with ``v_n`` the speed asked for (defaults c_full = 0.25 m, v_slow = 0.12 m/s; measured on the depot,
+the RMP 440 with HBZ passed a box its plan cleared by a few centimetres with these, and touched it with
+c_full = 0.15 m, v_slow = 0.1 m/s). The command is scaled as a whole (its curvature kept).
 """
 
 from __future__ import annotations
@@ -36,8 +36,8 @@ class NarrowSpeedParams:
     - ``enabled``: False switches the limit off.
     """
 
-    clearance_full_m: float = 0.15
-    slow_speed_mps: float = 0.1
+    clearance_full_m: float = 0.25
+    slow_speed_mps: float = 0.12
     lookahead_m: float = 0.3
     enabled: bool = True
 
