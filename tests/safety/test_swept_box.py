@@ -84,3 +84,21 @@ def test_clip_ahead_and_commands_without_translation() -> None:
     assert a.box(OmniCommand(0.0, 0.0, 1.0), _obs(np.zeros((0, 2)), 0.0), robot)[:, 0].max() > 0.26
     diff = get_preset("differential")
     assert a.box(VelocityCommand(0.0, 1.0), _obs(np.zeros((0, 2)), 0.0), diff).shape == (4, 2)
+
+
+def test_a_differential_robot_on_a_curve_passes_posts_beside_its_sweep() -> None:
+    """The 0.4 m wide differential preset on an R = 1 m arc (its centre on the circle of radius R): posts
+    5 cm outside the swept band do not stop it (the straight 0.5 m rectangle along the body axis had the
+    outer ones inside), a post on the arc does. A skid-steered robot keeps the rectangle (its ICR slips)."""
+    diff = get_preset("differential")  # 0.5 m × 0.4 m about the reference point
+    cmd = VelocityCommand(1.0, 1.0 / R)
+    a = CollisionAvoider()
+    angles = np.linspace(0.3, 0.9, 13)
+    inner = _on_circle(R - 0.2 - 0.05, angles)  # the side sweeps radii 0.8 .. ≈ 1.23 m
+    outer = _on_circle(math.hypot(R + 0.2, 0.25) + 0.05, angles)
+    for posts in (inner, outer):
+        assert a.filter(cmd, _obs(posts, 1.0), diff)[1] is ControlStatus.OKAY
+    assert a.filter(cmd, _obs(_on_circle(R, np.array([0.6])), 1.0), diff)[1] is ControlStatus.OBSTACLE
+    rectangle = a.box_pieces(cmd, _obs(np.zeros((0, 2)), 1.0), get_preset("summit_xl"))
+    assert len(rectangle) == 1 and rectangle[0].shape == (4, 2)
+    assert any(points_in_convex_polygon(outer, rectangle[0]))

@@ -29,6 +29,8 @@ _NO_DEBUG: Mapping[str, float] = MappingProxyType({})
 #: needed the last sample index exactly). The follower and the run metrics use the same rule.
 SEGMENT_END_TOLERANCE_M = 0.05
 END_OF_PATH_REASON = "at the end of the path"
+#: A segment that ends in a cusp counts as driven this close (m) to its end (or past it).
+CUSP_END_TOLERANCE_M = 0.02
 
 
 class ControlOutput(NamedTuple):
@@ -67,7 +69,8 @@ class Controller(ABC, Generic[P]):
 
     Subclasses set ``name``, ``supports`` and ``Params`` and implement :meth:`compute`. The base class
     handles path bookkeeping: the current segment of the `PathSequence`, the windowed projection, the
-    end-of-segment test (switch direction at a cusp; at the end of the last segment stop and report
+    end-of-segment test (switch direction at a cusp, within `CUSP_END_TOLERANCE_M` of it: the speed law's
+    goal term brakes for the next cusp, `stop_distance`; at the end of the last segment stop and report
     ``END_OF_PATH`` — the follower decides whether that is a success), and safety: a non-finite command
     is replaced by a stop with status ERROR, and every command is brought within the robot's limits
     (`gerona.robots.saturation.command_limiter`: unicycle and track commands scaled together, keeping the
@@ -135,6 +138,9 @@ class Controller(ABC, Generic[P]):
         self._segment: Path | None = None  # the active segment (None before set_path)
         self._at_end = False  # at the end of the last segment: commanding stops until the next set_path
         self._remaining_after = 0.0
+        self._stop_after = 0.0  # the following segments' length up to where the robot stops (`stop_distance`)
+        self._cusp_ahead = False
+        self._end_tolerance_m = self.segment_end_tolerance_m
         self.goal_beyond_m = 0.0
         self.last_projection: Projection | None = None
 
@@ -194,6 +200,16 @@ class Controller(ABC, Generic[P]):
         self._projector = Projector(seg)
         self._steer_projector = Projector(seg) if self.steer_offset_m else None
         self._remaining_after = sum(p.length for p in self._seq.segments[self._seg_index + 1 :])
+        self._stop_after, self._cusp_ahead = 0.0, False
+        for nxt in self._seq.segments[self._seg_index + 1 :]:
+            if nxt.forward != seg.forward:  # a cusp: the direction flips there, so the robot stops
+                self._cusp_ahead = True
+                break
+            self._stop_after += nxt.length
+        # a cusp is driven to (the speed law crawls onto it); a switch 5 cm early shifted the next segment's
+        # start by as much, and a car reversing from there on its tightest arc swung into a pillar
+        tol = self.segment_end_tolerance_m
+        self._end_tolerance_m = min(tol, CUSP_END_TOLERANCE_M) if self._cusp_ahead else tol
         self.last_projection = None
         self.on_segment_start(seg)
 
@@ -211,7 +227,7 @@ class Controller(ABC, Generic[P]):
         pose = obs.pose
         assert self._projector is not None, "set with the segment"
         proj = self._projector.update(pose.x, pose.y, pose.yaw)
-        if proj.at_end or proj.distance_to_end <= self.segment_end_tolerance_m:
+        if proj.at_end or proj.distance_to_end <= self._end_tolerance_m:
             nxt = self._next_segment(proj, pose.x, pose.y, pose.yaw)
             if nxt is None:
                 return ControlOutput(self._stop, ControlStatus.END_OF_PATH, END_OF_PATH_REASON)
@@ -261,7 +277,7 @@ class Controller(ABC, Generic[P]):
         """Switch to the next segment(s) at a segment's end (a cusp); None at the end of the last one (the
         controller then stays on it and commands stops)."""
         assert self._seq is not None
-        while proj.at_end or proj.distance_to_end <= self.segment_end_tolerance_m:
+        while proj.at_end or proj.distance_to_end <= self._end_tolerance_m:
             if self._seg_index + 1 >= len(self._seq):
                 self.last_projection = proj
                 self._at_end = True
@@ -275,6 +291,15 @@ class Controller(ABC, Generic[P]):
     @abstractmethod
     def compute(self, obs: Observation, proj: Projection, segment: Path, dt: float) -> ControlOutput:
         """The control law for the active segment, given the projection of the robot onto it."""
+
+    def stop_distance(self, proj: Projection) -> float:
+        """Arc length (m) from projection ``proj`` on the active segment to where the robot must stop: the
+        next cusp (the direction flips there: the original's goal distance is to its subpath's end, and a
+        car that reached a cusp at speed overshot it by v²/2a, in reverse, where its lidar is blind), else
+        the path's end, or the goal beyond it (`set_goal_beyond`). The goal term of the speed law (eq. 3.8)
+        brakes for it."""
+        beyond = 0.0 if self._cusp_ahead else self.goal_beyond_m
+        return proj.distance_to_end + self._stop_after + beyond
 
     def speed_factor(self, obs: Observation, proj: Projection, segment: Path) -> float:
         """The exponential speed factor of eq. (3.10) at the current projection (1 if disabled)."""
@@ -296,8 +321,7 @@ class Controller(ABC, Generic[P]):
             obs.twist.omega,
             d_o,
             a_o,
-            # the goal is the sequence's end (not a cusp), or beyond it (set_goal_beyond)
-            proj.distance_to_end + self._remaining_after + self.goal_beyond_m,
+            self.stop_distance(proj),  # the next cusp, the sequence's end or beyond it
             not segment.forward,
         )
 

@@ -39,16 +39,19 @@ can be up to one cycle's travel inside it when it is first seen; the stop takes 
 and a first-order actuator lag τ stops at most v·τ later than an ideal deceleration. The box is also at
 least as wide as the footprint (the original's 0.5 m is narrower than the Summit XL and the RMP 440).
 The near-goal clipping applies to the original length only, never to the braking floor. With the braking
-growth the box of a steered robot's command (Ackermann, bi-steer) is the footprint's own sweep along the
-commanded arc (`gerona.safety.swept_box`: no wider than the robot, curving with it, as convex pieces), so a
-plan checked collision-free with the same footprint is not stopped beside the obstacles it passes (the
-rectangle swung its inner side out with the steering angle); a command that does not translate (a turn on
-the spot, a stop) keeps the rectangle at least as wide as the footprint. Unicycle, skid-steer and omni
-commands keep that rectangle along the course: their body does not follow the commanded arc closely enough
-for the sweep (HBZ holds a skid-steered body off the tangent, and the ICR slips; measured: the Summit XL
-with HBZ, depot query 22 of seed 0, reaches its goal with the rectangle and hits a pillar at t = 8.3 s
-with the sweep, with or without the ICR's sideways slip in the swept twist). The original box, unchanged, is
-``growth="original"``.
+growth the box of a steered robot's command (Ackermann, bi-steer) and of a differential robot's (which
+does not slip) is the footprint's own sweep along the commanded arc (`gerona.safety.swept_box`: no wider
+than the robot, curving with it, as convex pieces), so a plan checked collision-free with the same
+footprint is not stopped beside the obstacles it passes (the rectangle swung a car's inner side out with
+the steering angle; the straight 0.5 m rectangle of the 0.4 m wide differential preset, pointing off a
+curve through a 0.7 m gap between tb3_sandbox's pillars, stopped it beside them: 26, 28 and 24 of 30 goals
+with pure pursuit, orthexp and input scaling, 29, 30 and 30 with the sweep); a command that does not
+translate (a turn on the spot, a stop) keeps the rectangle at least as wide as the footprint. Skid-steer
+and omni commands keep that rectangle along the course: their body does not follow the commanded arc
+closely enough for the sweep (HBZ holds a skid-steered body off the tangent, and the ICR slips; measured:
+the Summit XL with HBZ, depot query 22 of seed 0, reaches its goal with the rectangle and hits a pillar at
+t = 8.3 s with the sweep, with or without the ICR's sideways slip in the swept twist). The original box,
+unchanged, is ``growth="original"``.
 
 Fixes of the original: reversing unicycle / bi-steer / omni commands get a box behind the robot (the
 original's omnidrive detector always pointed along the course of a forward command); out-of-range
@@ -280,6 +283,14 @@ class CollisionAvoider:
             length = goal_distance_m + p.goal_extra_m
         return max(length, p.crit_length_m)
 
+    @staticmethod
+    def follows_arc(command: Command, robot: RobotModel) -> bool:
+        """Whether the body follows the commanded arc closely enough for the box to be the footprint's sweep
+        along it (module docstring): a steered robot's command, and a differential robot's (no slip)."""
+        if isinstance(command, AckermannCommand | BiSteerCommand):
+            return True
+        return isinstance(command, VelocityCommand) and robot.kinematics is Kinematics.DIFFERENTIAL
+
     def box(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
     ) -> np.ndarray:
@@ -317,7 +328,7 @@ class CollisionAvoider:
             speed = max(abs(v), obs.twist.speed)
             length = max(length, max(front, 0.0) + self.stopping_distance(speed, robot) + p.stop_margin_m)
             pieces = None
-            if isinstance(command, AckermannCommand | BiSteerCommand):  # steered: the sweep (module doc)
+            if self.follows_arc(command, robot):  # the sweep (module docstring)
                 pieces = swept_pieces(verts, command_twist(command, robot), length, self._clip_direction(
                     shape, direction, c, s))  # fmt: skip
             if pieces is not None:  # the footprint's own sweep along the commanded arc (`swept_box`)
