@@ -31,6 +31,8 @@ SEGMENT_END_TOLERANCE_M = 0.05
 END_OF_PATH_REASON = "at the end of the path"
 #: A segment that ends in a cusp counts as driven this close (m) to its end (or past it).
 CUSP_END_TOLERANCE_M = 0.02
+#: Deceleration (m/s², at most half the robot's limit) of the speed cap before a cusp.
+CUSP_DECEL_MPS2 = 1.0
 
 
 class ControlOutput(NamedTuple):
@@ -69,8 +71,8 @@ class Controller(ABC, Generic[P]):
 
     Subclasses set ``name``, ``supports`` and ``Params`` and implement :meth:`compute`. The base class
     handles path bookkeeping: the current segment of the `PathSequence`, the windowed projection, the
-    end-of-segment test (switch direction at a cusp, within `CUSP_END_TOLERANCE_M` of it: the speed law's
-    goal term brakes for the next cusp, `stop_distance`; at the end of the last segment stop and report
+    end-of-segment test (switch direction at a cusp, within `CUSP_END_TOLERANCE_M` of it: the speed is
+    capped to stop there, `cusp_speed_cap`; at the end of the last segment stop and report
     ``END_OF_PATH`` — the follower decides whether that is a success), and safety: a non-finite command
     is replaced by a stop with status ERROR, and every command is brought within the robot's limits
     (`gerona.robots.saturation.command_limiter`: unicycle and track commands scaled together, keeping the
@@ -296,13 +298,26 @@ class Controller(ABC, Generic[P]):
         """Arc length (m) from projection ``proj`` on the active segment to where the robot must stop: the
         next cusp (the direction flips there: the original's goal distance is to its subpath's end, and a
         car that reached a cusp at speed overshot it by v²/2a, in reverse, where its lidar is blind), else
-        the path's end, or the goal beyond it (`set_goal_beyond`). The goal term of the speed law (eq. 3.8)
-        brakes for it."""
+        the path's end, or the goal beyond it (`set_goal_beyond`)."""
         beyond = 0.0 if self._cusp_ahead else self.goal_beyond_m
         return proj.distance_to_end + self._stop_after + beyond
 
+    def cusp_speed_cap(self, proj: Projection) -> float:
+        """The speed (m/s) from which the robot stops at the next cusp (`stop_distance`) decelerating at
+        `CUSP_DECEL_MPS2` (at most half its deceleration limit): √(2·a·d); inf without a cusp ahead."""
+        if not self._cusp_ahead:
+            return math.inf
+        a = min(CUSP_DECEL_MPS2, 0.5 * self.robot.limits.decel_mps2)
+        return math.sqrt(2.0 * a * max(self.stop_distance(proj), 0.0))
+
     def speed_factor(self, obs: Observation, proj: Projection, segment: Path) -> float:
-        """The exponential speed factor of eq. (3.10) at the current projection (1 if disabled)."""
+        """The exponential speed factor of eq. (3.10) at the current projection (1 if disabled), and at most
+        the fraction of v_n from which the robot stops at the next cusp (`cusp_speed_cap`, law or none)."""
+        cap = self.cusp_speed_cap(proj) / self.desired_speed_mps
+        f = self._exp_factor(obs, proj, segment)
+        return cap if cap < f else f
+
+    def _exp_factor(self, obs: Observation, proj: Projection, segment: Path) -> float:
         p = self.speed_law
         if not p.enabled:
             return 1.0
@@ -321,7 +336,8 @@ class Controller(ABC, Generic[P]):
             obs.twist.omega,
             d_o,
             a_o,
-            self.stop_distance(proj),  # the next cusp, the sequence's end or beyond it
+            # the goal is the sequence's end, or beyond it (set_goal_beyond); a cusp has `cusp_speed_cap`
+            proj.distance_to_end + self._remaining_after + self.goal_beyond_m,
             not segment.forward,
         )
 

@@ -443,7 +443,7 @@ class _HBZBase(Controller[HBZParams]):
         if p.exp_speed:
             v *= self.speed_factor(obs, proj, segment)
         elif p.goal_speed and not self.target_tracking:  # a person, not a goal, ends HBZ-TT's path
-            d_goal = self.stop_distance(proj)
+            d_goal = proj.distance_to_end + self._remaining_after + self.goal_beyond_m
             v *= goal_factor(self.speed_law, d_goal)
         return v
 

@@ -311,7 +311,7 @@ class PBR(Controller[PBRParams]):
                 omega=obs.twist.omega,
                 d_obstacle_m=d_o,
                 bearing_obstacle_rad=a_o,
-                d_goal_m=self.stop_distance(proj),
+                d_goal_m=proj.distance_to_end + self._remaining_after + self.goal_beyond_m,
                 reverse=not segment.forward,
             )
         return max(v, min(self.params.min_velocity_mps, v_n))
