@@ -99,6 +99,8 @@ class Controller(ABC, Generic[P]):
 
     #: Distance to the end of a segment (m) below which the segment counts as done.
     segment_end_tolerance_m: float = SEGMENT_END_TOLERANCE_M
+    #: The same for a segment that ends in a cusp (at most ``segment_end_tolerance_m``).
+    cusp_end_tolerance_m: float = CUSP_END_TOLERANCE_M
 
     def __init__(
         self,
@@ -211,7 +213,7 @@ class Controller(ABC, Generic[P]):
         # a cusp is driven to (the speed law crawls onto it); a switch 5 cm early shifted the next segment's
         # start by as much, and a car reversing from there on its tightest arc swung into a pillar
         tol = self.segment_end_tolerance_m
-        self._end_tolerance_m = min(tol, CUSP_END_TOLERANCE_M) if self._cusp_ahead else tol
+        self._end_tolerance_m = min(tol, self.cusp_end_tolerance_m) if self._cusp_ahead else tol
         self.last_projection = None
         self.on_segment_start(seg)
 

@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from gerona.control.base import Controller, ControlOutput
+from gerona.control.base import SEGMENT_END_TOLERANCE_M, Controller, ControlOutput
 from gerona.control.registry import register
 from gerona.core import ControlStatus
 from gerona.observation import Observation
@@ -197,6 +197,8 @@ class RegulatedPurePursuit(Controller[RegulatedPurePursuitParams]):
     family = "regulated_pure_pursuit"
     supports = frozenset(Kinematics)
     Params = RegulatedPurePursuitParams
+    #: Nav2's approach to a segment's end is its own (the approach velocity scaling): its cusps as before
+    cusp_end_tolerance_m = SEGMENT_END_TOLERANCE_M
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
