@@ -122,9 +122,9 @@ def test_virtual_point_reset_per_segment_and_never_past_the_end() -> None:
     ctrl.set_path(seq)
     ctrl.step(obs_at(1.0, 0.0, 0.0), 1.0)
     assert ctrl.virtual_s == pytest.approx(2.0)  # ṡ·dt = 2 m would pass the end: clamped
-    ctrl.step(obs_at(1.97, 0.0, 0.0), 0.02)  # within the goal tolerance: next segment
+    ctrl.step(obs_at(1.985, 0.0, 0.0), 0.02)  # within the cusp's end tolerance (2 cm): next segment
     assert ctrl.segment_index == 1
-    assert ctrl.virtual_s == pytest.approx(0.03 + 0.02 * 1.0, abs=1e-3)  # restarted at the projection
+    assert ctrl.virtual_s == pytest.approx(0.015 + 0.02 * 1.0, abs=1e-3)  # restarted at the projection
 
 
 # -- singularities and limits ----------------------------------------------------------------------
