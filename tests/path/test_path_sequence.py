@@ -106,3 +106,22 @@ def test_to_poses_round_trips_through_from_poses() -> None:
     end = seq.end_pose()
     assert (end.x, end.y) == pytest.approx((1.0, -1.0))
     assert end.yaw == pytest.approx(0.5 * math.pi, abs=0.05)
+
+
+def test_the_sequence_projector_ends_a_segment_before_a_cusp_with_the_cusp_tolerance() -> None:
+    """A segment with a cusp ahead ends within the cusp tolerance (2 cm, the controllers' rule), another
+    one within the segment tolerance (5 cm); the ground-truth error once switched 5 cm early at a cusp."""
+    from gerona.path.sequence_projector import SequenceProjector
+
+    a = Path(np.column_stack((np.linspace(0.0, 1.0, 21), np.zeros(21))))
+    b = Path(np.column_stack((np.linspace(1.0, 2.0, 21), np.zeros(21))))
+    back = Path(np.column_stack((np.linspace(2.0, 1.0, 21), np.full(21, 0.0))), forward=False)
+    cusp = PathSequence([a, back])
+    plain = PathSequence([a, b])
+    for seq, cusp_tol, index in ((cusp, 0.02, 0), (cusp, None, 1), (plain, 0.02, 1)):
+        proj = SequenceProjector(seq, segment_end_tolerance_m=0.05, cusp_end_tolerance_m=cusp_tol)
+        proj.update(0.97, 0.0, 0.0)  # 3 cm before the first segment's end
+        assert proj.index == index, (seq, cusp_tol)
+    proj = SequenceProjector(cusp, segment_end_tolerance_m=0.05, cusp_end_tolerance_m=0.02)
+    proj.update(0.985, 0.0, 0.0)
+    assert proj.index == 1

@@ -217,7 +217,9 @@ class Follower:
         self.goal_tolerance_m = self._own_tolerance_m if goal_tolerance_m is None else float(goal_tolerance_m)
         if velocity_mps is not None:
             self.controller.set_desired_speed(velocity_mps)
-        self._proj = SequenceProjector(path, segment_end_tolerance_m=SEGMENT_END_TOLERANCE_M)
+        ctl = self.controller  # the controller's own segment rule (it ends a segment before a cusp later)
+        self._proj = SequenceProjector(path, segment_end_tolerance_m=ctl.segment_end_tolerance_m,
+                                       cusp_end_tolerance_m=ctl.cusp_end_tolerance_m)  # fmt: skip
         self._offsets = self._proj.offsets
         end = path[len(path) - 1]
         self._end_xy = (float(end.x[-1]), float(end.y[-1]))

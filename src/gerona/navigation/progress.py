@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from gerona.control.base import SEGMENT_END_TOLERANCE_M
+from gerona.control.base import CUSP_END_TOLERANCE_M, SEGMENT_END_TOLERANCE_M
 from gerona.geometry import transform_points
 from gerona.observation import Observation
 from gerona.path import PathSequence
@@ -92,7 +92,8 @@ class ProgressMonitor:
         self.obstacle_stop_s = obstacle_stop_s
         self.no_progress_s = no_progress_s
         self.progress_min_m = progress_min_m
-        self._proj = SequenceProjector(path, segment_end_tolerance_m=SEGMENT_END_TOLERANCE_M)
+        self._proj = SequenceProjector(path, segment_end_tolerance_m=SEGMENT_END_TOLERANCE_M,
+                                       cusp_end_tolerance_m=CUSP_END_TOLERANCE_M)  # fmt: skip
         self.s = 0.0
         self._ref_s = -np.inf
         self._ref_t = t

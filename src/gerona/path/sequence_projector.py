@@ -2,7 +2,9 @@
 other — the segment rule the controllers, the follower and the ground-truth metrics share.
 
 A segment is done when the projection is at its end or within ``segment_end_tolerance_m`` of it (the
-callers pass the controllers' 5 cm, `gerona.control.base.SEGMENT_END_TOLERANCE_M`); the projector then
+callers pass the controllers' 5 cm, `gerona.control.base.SEGMENT_END_TOLERANCE_M`), or within
+``cusp_end_tolerance_m`` (the controllers' 2 cm, `gerona.control.base.CUSP_END_TOLERANCE_M`, if given) while a
+cusp — a later segment of the other direction — lies ahead, as the controllers' base does; the projector then
 moves on to the next segment (and projects there in the same call) until the last one. ``s_total`` is the
 arc length along the whole sequence.
 """
@@ -25,9 +27,20 @@ class SequenceProjector:
         projection: the last projection onto the active segment (None before the first update).
     """
 
-    def __init__(self, path: PathSequence, *, segment_end_tolerance_m: float) -> None:
+    def __init__(
+        self, path: PathSequence, *, segment_end_tolerance_m: float, cusp_end_tolerance_m: float | None = None
+    ) -> None:
         self.path = path
         self.tolerance_m = segment_end_tolerance_m
+        tight = segment_end_tolerance_m if cusp_end_tolerance_m is None else min(
+            segment_end_tolerance_m, cusp_end_tolerance_m
+        )
+        #: per segment: its end tolerance (the tighter one while a cusp lies ahead)
+        segs = path.segments
+        self._tolerances = [
+            tight if any(nxt.forward != seg.forward for nxt in segs[i + 1 :]) else segment_end_tolerance_m
+            for i, seg in enumerate(segs)
+        ]
         offsets = [0.0]
         for seg in path:
             offsets.append(offsets[-1] + seg.length)
@@ -43,9 +56,8 @@ class SequenceProjector:
     def update(self, x: float, y: float, yaw: float) -> Projection:
         """The projection of (x, y, yaw) onto the active segment, after moving past every finished one."""
         proj = self._proj.update(x, y, yaw)
-        tol = self.tolerance_m
         last = len(self.path) - 1
-        while (proj.at_end or proj.distance_to_end <= tol) and self.index < last:
+        while (proj.at_end or proj.distance_to_end <= self._tolerances[self.index]) and self.index < last:
             self.index += 1
             self._proj = Projector(self.path[self.index])
             proj = self._proj.update(x, y, yaw)

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from gerona.control.base import SEGMENT_END_TOLERANCE_M
+from gerona.control.base import CUSP_END_TOLERANCE_M, SEGMENT_END_TOLERANCE_M
 from gerona.core import RunStatus
 from gerona.path import PathSequence
 from gerona.path.sequence_projector import SequenceProjector
@@ -56,10 +56,16 @@ class ErrorTracker:
     """
 
     def __init__(
-        self, path: PathSequence, *, segment_end_tolerance_m: float = SEGMENT_END_TOLERANCE_M
+        self,
+        path: PathSequence,
+        *,
+        segment_end_tolerance_m: float = SEGMENT_END_TOLERANCE_M,
+        cusp_end_tolerance_m: float = CUSP_END_TOLERANCE_M,
     ) -> None:
         self.path = path
-        self._seq = SequenceProjector(path, segment_end_tolerance_m=segment_end_tolerance_m)
+        self._seq = SequenceProjector(
+            path, segment_end_tolerance_m=segment_end_tolerance_m, cusp_end_tolerance_m=cusp_end_tolerance_m
+        )
         #: arc length at which each segment starts in the whole sequence (plus the total at the end)
         self.offsets: list[float] = self._seq.offsets
         self.reset()
