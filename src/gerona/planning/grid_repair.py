@@ -119,7 +119,9 @@ class RepairField:
             self.mark, self.touched, self.queue = spare.mark, spare.touched, spare.queue
             spare.g = spare.g[:0]
         else:
-            self.g, self.rhs, self.gref = np.full(n, np.inf), np.full(n, np.inf), np.zeros(0)
+            # gref too, though only an update writes it: allocated (paged in) with the field, so that the
+            # field's first update — a replan while the robot drives — does not pay for it
+            self.g, self.rhs, self.gref = np.full(n, np.inf), np.full(n, np.inf), np.full(n, np.inf)
             self.came, self.gcame = np.full(n, -1, dtype=np.int8), np.full(n, -1, dtype=np.int8)
             self.pos = np.full(n, -1, dtype=np.int32)
             self.mark = np.zeros(n, dtype=np.uint8)
@@ -213,8 +215,6 @@ class RepairField:
             hc = np.array([hc[0], hc[1], hc[2], -math.inf])
         free1, obst1, cost1, _ = graph
         changed = np.asarray(changed, dtype=np.int64)
-        if not self.gref.shape[0]:  # the g of invalidated cells (`_h`): allocated with the first change
-            self.gref = np.full(self.w * self.h, np.inf)
         self.hf, self.hg, self.hn, tails = _update(
             self.w, self.h, changed, self.free, self.obst, self.cost, self.sdisc, free1, obst1, cost1, sdisc,
             self.fab, self.gdisc, self.cc, self.res, hc, *alt, self.g, self.rhs, self.gref, self.came,
