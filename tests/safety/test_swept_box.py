@@ -102,3 +102,23 @@ def test_a_differential_robot_on_a_curve_passes_posts_beside_its_sweep() -> None
     rectangle = a.box_pieces(cmd, _obs(np.zeros((0, 2)), 1.0), get_preset("summit_xl"))
     assert len(rectangle) == 1 and rectangle[0].shape == (4, 2)
     assert any(points_in_convex_polygon(outer, rectangle[0]))
+
+
+def test_an_omni_robot_on_a_curve_passes_posts_beside_its_sweep() -> None:
+    """The 0.52 m omni disc driving (v_x, v_y, ω) on an R = 1 m arc, course 0.4 rad off its body axis:
+    posts 5 cm outside the swept band (radii R ± 0.26 m) do not stop it (the straight rectangle along the
+    course had the outer ones inside), a post on the arc does."""
+    omni = get_preset("omni")
+    beta = 0.4
+    cmd = OmniCommand(math.cos(beta), math.sin(beta), 1.0 / R)
+    a = CollisionAvoider()
+    angles = np.linspace(0.25, 0.9, 14) + beta
+    centre = np.array([-R * math.sin(beta), R * math.cos(beta)])  # the ICR
+    inner = centre + (R - 0.26 - 0.05) * np.column_stack((np.sin(angles), -np.cos(angles)))
+    outer = centre + (R + 0.26 + 0.05) * np.column_stack((np.sin(angles), -np.cos(angles)))
+    for posts in (inner, outer):
+        assert a.filter(cmd, _obs(posts, 1.0), omni)[1] is ControlStatus.OKAY
+    on_arc = centre + R * np.array([[math.sin(0.6 + beta), -math.cos(0.6 + beta)]])
+    assert a.filter(cmd, _obs(on_arc, 1.0), omni)[1] is ControlStatus.OBSTACLE
+    rect = CollisionAvoider({"growth": "original", "width_m": 0.52, "max_length_m": 1.2, "min_length_m": 1.2})
+    assert rect.filter(cmd, _obs(outer, 1.0), omni)[1] is ControlStatus.OBSTACLE  # the straight box's block

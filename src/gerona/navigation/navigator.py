@@ -132,6 +132,8 @@ class Navigator(StartAndGoal):
         if follower.narrow_speed is None:  # the follower's own limit, if it has one, else the navigator's
             follower.narrow_speed = self.options.narrow_speed
         self.grid = grid
+        if grid is not None and hasattr(follower.avoider, "set_map"):  # the box also sees the map reversing
+            follower.avoider.set_map(grid)
         self._stop = stop_command(robot.kinematics)
         self._state = _State.IDLE
         self._goal: Pose2D | None = None

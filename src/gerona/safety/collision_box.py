@@ -67,9 +67,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
+from gerona.geometry import inverse_transform_points
 from gerona.observation import Observation
 from gerona.robots.kinematics import (
     AckermannCommand,
@@ -251,6 +253,32 @@ class CollisionAvoider:
         self.params: CollisionBoxParams = params
         self.last_box: np.ndarray | None = None
         self.last_pieces: list[np.ndarray] = []
+        self._map_xy: np.ndarray = np.zeros((0, 2))
+        self._map_tree: cKDTree | None = None
+
+    def set_map(self, grid: Any) -> None:
+        """Also check the static map's occupied cells (their centres, map frame; ``grid`` an
+        `OccupancyGrid`, None: no map) while the robot backs up (module docstring, "the mapped cells");
+        ``obs.pose`` is then the robot's pose in the map frame."""
+        if grid is None:
+            self._map_xy, self._map_tree = np.zeros((0, 2)), None
+            return
+        iy, ix = np.nonzero(grid.occupied_mask())
+        r, o = grid.resolution, grid.origin
+        lx, ly = (ix + 0.5) * r, (iy + 0.5) * r
+        c, s = math.cos(o.yaw), math.sin(o.yaw)
+        self._map_xy = np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
+        self._map_tree = cKDTree(self._map_xy) if len(self._map_xy) else None
+
+    def _mapped_points(self, obs: Observation, pieces: list[np.ndarray]) -> np.ndarray:
+        """The mapped occupied cells within reach of the box (robot frame, N×2)."""
+        if self._map_tree is None:
+            return np.zeros((0, 2))
+        reach = max(float(np.max(np.hypot(b[:, 0], b[:, 1]))) for b in pieces)
+        idx = self._map_tree.query_ball_point((obs.pose.x, obs.pose.y), reach)
+        if not len(idx):
+            return np.zeros((0, 2))
+        return inverse_transform_points(self._map_xy[np.asarray(idx, dtype=int)], obs.pose)
 
     def shape_for(self, robot: RobotModel) -> str:
         """The box shape used for ``robot`` (``"omnidrive"`` or ``"ackermann"``)."""
@@ -286,10 +314,20 @@ class CollisionAvoider:
     @staticmethod
     def follows_arc(command: Command, robot: RobotModel) -> bool:
         """Whether the body follows the commanded arc closely enough for the box to be the footprint's sweep
-        along it (module docstring): a steered robot's command, and a differential robot's (no slip)."""
-        if isinstance(command, AckermannCommand | BiSteerCommand):
+        along it (module docstring): a steered robot's command, a differential robot's and an omni robot's
+        (no slip: the body moves with the commanded (v_x, v_y, ω))."""
+        if isinstance(command, AckermannCommand | BiSteerCommand | OmniCommand):
             return True
         return isinstance(command, VelocityCommand) and robot.kinematics is Kinematics.DIFFERENTIAL
+
+    @staticmethod
+    def backs_up(command: Command, robot: RobotModel) -> bool:
+        """Whether the command moves the reference point backwards along the body axis (a reverse speed;
+        an omni velocity pointing into the rear half-plane)."""
+        v, course = command_motion(command, robot)
+        if isinstance(command, OmniCommand):
+            return v > 0.0 and math.cos(course) < 0.0
+        return v < 0.0
 
     def box(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
@@ -358,6 +396,10 @@ class CollisionAvoider:
         pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
         self.last_pieces = pieces
         self.last_box = pieces[0] if len(pieces) == 1 else convex_hull(np.vstack(pieces))
+        if self._map_tree is not None and self.backs_up(command, robot):
+            mapped = self._mapped_points(obs, pieces)
+            if len(mapped):
+                cloud = np.vstack((np.asarray(cloud, dtype=float).reshape(-1, 2), mapped))
         if len(cloud) == 0 or not any(points_in_convex_polygon(cloud, b).any() for b in pieces):
             return command, ControlStatus.OKAY
         return self._stop(command, robot), ControlStatus.OBSTACLE
