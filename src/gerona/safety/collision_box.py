@@ -45,13 +45,23 @@ than the robot, curving with it, as convex pieces), so a plan checked collision-
 footprint is not stopped beside the obstacles it passes (the rectangle swung a car's inner side out with
 the steering angle; the straight 0.5 m rectangle of the 0.4 m wide differential preset, pointing off a
 curve through a 0.7 m gap between tb3_sandbox's pillars, stopped it beside them: 26, 28 and 24 of 30 goals
-with pure pursuit, orthexp and input scaling, 29, 30 and 30 with the sweep); a command that does not
-translate (a turn on the spot, a stop) keeps the rectangle at least as wide as the footprint. Skid-steer
-and omni commands keep that rectangle along the course: their body does not follow the commanded arc
-closely enough for the sweep (HBZ holds a skid-steered body off the tangent, and the ICR slips; measured:
+with pure pursuit, orthexp and input scaling, 29, 30 and 30 with the sweep). An omni robot does not slip
+either: its command's sweep is the body's translation and rotation under (v_x, v_y, ω) (the straight
+rectangle along the course stopped the 0.52 m disc beside tb3_sandbox's pillars; orthexp, seed 0: 24 of
+30 goals with it, 6 of the 6 failed queries reached with the sweep). A command that does not translate
+(a turn on the spot, a stop) keeps the rectangle at least as wide as the footprint. Skid-steer commands
+keep that rectangle along the course: their body does not follow the commanded arc closely enough for
+the sweep (HBZ holds a skid-steered body off the tangent, and the ICR slips; measured:
 the Summit XL with HBZ, depot query 22 of seed 0, reaches its goal with the rectangle and hits a pillar at
 t = 8.3 s with the sweep, with or without the ICR's sideways slip in the swept twist). The original box,
 unchanged, is ``growth="original"``.
+
+The mapped cells. The box sees the lidar cloud, and a lidar has blind sectors (behind the robot on the
+presets). :meth:`CollisionAvoider.set_map` (the navigator calls it with its static map) adds the map's
+occupied cells (their centres) within the box's reach to the cloud while the command backs up
+(`CollisionAvoider.backs_up`), so a reversing robot does not drive into a mapped pillar it cannot see
+(tb3_sandbox, bi-steer pure pursuit, seed 0, query 630: it reversed through a pillar gap into a pillar
+behind it). ``obs.pose`` is then the pose in the map frame. Forward commands check the cloud only.
 
 Fixes of the original: reversing unicycle / bi-steer / omni commands get a box behind the robot (the
 original's omnidrive detector always pointed along the course of a forward command); out-of-range
