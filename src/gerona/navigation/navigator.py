@@ -86,6 +86,7 @@ from gerona.navigation.task import TaskState as _State
 from gerona.observation import Observation
 from gerona.path import PathSequence
 from gerona.robots import Command, RobotModel, stop_command
+from gerona.safety.collision_box import CollisionAvoider as CollisionBox
 
 
 class Navigator(StartAndGoal):
@@ -132,7 +133,7 @@ class Navigator(StartAndGoal):
         if follower.narrow_speed is None:  # the follower's own limit, if it has one, else the navigator's
             follower.narrow_speed = self.options.narrow_speed
         self.grid = grid
-        if grid is not None and hasattr(follower.avoider, "set_map"):  # the box also sees the map reversing
+        if grid is not None and isinstance(follower.avoider, CollisionBox):  # it sees the map when reversing
             follower.avoider.set_map(grid)
         self._stop = stop_command(robot.kinematics)
         self._state = _State.IDLE

@@ -249,8 +249,6 @@ def with_footprint(
     # free without the margin: the plan to keep if no plan with more room is found (in a share of the budget)
     tight = first_collision_held(result.path, checker, grid.origin, pivot_x_m) is None
     keep = KEEP_MARGIN_M if tight else 0.0
-    from gerona.planning import make_planner
-
     if result.planner == "grid":  # a disc round the whole footprint: free at any heading, turns included
         wide = _grid_circumscribed(request, checker.rho_max)
         if wide is not None and wide.ok and wide.path is not None:
@@ -264,34 +262,22 @@ def with_footprint(
                     "time_s": time.perf_counter() - t0,
                 }
                 return wide
-    planner = make_planner("kinematic")
-    opts = {k: v for k, v in request.options.items() if k in _SHARED}
-    opts["unknown_is_occupied"] = unknown_is_occupied
     budget_s = max(0.0, request.time_budget_s - result.time_s)
     deadline = t0 + (ROOM_BUDGET_SHARE * budget_s if tight else budget_s)
     where = f"({hit[0]:.2f}, {hit[1]:.2f})"
-    tried = []
-    out: PlanResult | None = None
     if tight:
         margins_m = tuple(m for m in margins_m if m >= KEEP_MARGIN_M)
-    for k, margin in enumerate(margins_m):
-        left = deadline - time.perf_counter()
-        if left <= 0:
-            break
-        budget = left / (len(margins_m) - k) if k < len(margins_m) - 1 else left
-        o = {**opts, "collision_margin_m": margin}
-        req = replace(request, grid=grid, options=o, time_budget_s=budget)
-        out = plan_at_pivot(planner, req, pivot_x_m)  # its motions the robot's own (module docstring)
-        tried.append(f"margin {margin:g} m: {out.status.value} ({out.reason})")
-        if out.ok and out.path is not None:
-            out.diagnostics["footprint"] = {
-                "status": "replanned",
-                "first_plan": result.planner,
-                "first_collision_at": list(hit),
-                "collision_margin_m": margin,
-                "time_s": time.perf_counter() - t0,
-            }
-            return out
+    out, margin, tried = _kinematic_for_footprint(request, grid, margins_m, pivot_x_m, deadline,
+                                                  unknown_is_occupied)  # fmt: skip
+    if out is not None:
+        out.diagnostics["footprint"] = {
+            "status": "replanned",
+            "first_plan": result.planner,
+            "first_collision_at": list(hit),
+            "collision_margin_m": margin,
+            "time_s": time.perf_counter() - t0,
+        }
+        return out
     if tight:
         result.diagnostics["footprint"] = {
             "status": "tight",
@@ -313,6 +299,37 @@ def with_footprint(
         planner=result.planner,
         diagnostics=diag,
     )
+
+
+def _kinematic_for_footprint(
+    request: PlanRequest,
+    grid: Any,
+    margins_m: tuple[float, ...],
+    pivot_x_m: float,
+    deadline: float,
+    unknown_is_occupied: bool,
+) -> tuple[PlanResult | None, float, list[str]]:
+    """(plan, margin, tries): the kinematic planner's plan for the footprint with the first of ``margins_m``
+    that gives one before ``deadline`` (`time.perf_counter`; the time left shared among the margins still
+    to try) and that margin, else (None, nan); and what each try gave."""
+    from gerona.planning import make_planner
+
+    planner = make_planner("kinematic")
+    opts = {k: v for k, v in request.options.items() if k in _SHARED}
+    opts["unknown_is_occupied"] = unknown_is_occupied
+    tried: list[str] = []
+    for k, margin in enumerate(margins_m):
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            break
+        budget = left / (len(margins_m) - k) if k < len(margins_m) - 1 else left
+        o = {**opts, "collision_margin_m": margin}
+        req = replace(request, grid=grid, options=o, time_budget_s=budget)
+        out = plan_at_pivot(planner, req, pivot_x_m)  # its motions the robot's own (module docstring)
+        tried.append(f"margin {margin:g} m: {out.status.value} ({out.reason})")
+        if out.ok and out.path is not None:
+            return out, margin, tried
+    return None, math.nan, tried
 
 
 def _grid_circumscribed(request: PlanRequest, radius_m: float) -> PlanResult | None:
