@@ -279,3 +279,15 @@ def test_a_raw_path_that_is_output_is_the_spline_through_its_cells() -> None:
     ref_m = path_metrics(raw.path, GridPlanner().cost_layer(req))
     assert m["raw_length_m"] == pytest.approx(ref_m["length_m"])
     assert m["raw_min_clearance_m"] == pytest.approx(ref_m["min_clearance_m"])
+
+
+def test_cells_to_world_is_cell_to_world_for_many_cells_on_a_rotated_origin() -> None:
+    from gerona.geometry import Pose2D
+
+    grid = OccupancyGrid(np.zeros((4, 5), dtype=np.int8), 0.1, origin=Pose2D(1.0, -2.0, 0.7))
+    ix, iy = np.array([0, 3, 4]), np.array([0, 2, 3])
+    xy = grid.cells_to_world(ix, iy)
+    assert xy.shape == (3, 2)
+    for k in range(3):
+        assert xy[k] == pytest.approx(grid.cell_to_world(int(ix[k]), int(iy[k])))
+    assert np.array_equal(grid.world_to_cells(xy), np.column_stack((ix, iy)))

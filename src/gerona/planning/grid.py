@@ -81,6 +81,13 @@ class OccupancyGrid:
         """World coordinates of the *centre* of cell (ix, iy)."""
         return self.origin.to_world((ix + 0.5) * self.resolution, (iy + 0.5) * self.resolution)
 
+    def cells_to_world(self, ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
+        """Vectorised :meth:`cell_to_world`: N×2 world coordinates of the centres of cells (ix, iy)."""
+        o, r = self.origin, self.resolution
+        lx, ly = (np.asarray(ix) + 0.5) * r, (np.asarray(iy) + 0.5) * r
+        c, s = math.cos(o.yaw), math.sin(o.yaw)
+        return np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
+
     def world_to_cells(self, xy: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`world_to_cell` for N×2 points → N×2 int (ix, iy)."""
         o = self.origin

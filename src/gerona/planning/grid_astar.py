@@ -484,10 +484,7 @@ def _run_chunks(search: GridSearch, q: _Query) -> tuple[int, str | None]:
 
 def _cell_centres(grid: OccupancyGrid, cells: np.ndarray) -> np.ndarray:
     """(N, 2) world points of the centres of flat ``cells``."""
-    res, o = grid.resolution, grid.origin
-    lx, ly = (cells % grid.width + 0.5) * res, (cells // grid.width + 0.5) * res
-    c, s = math.cos(o.yaw), math.sin(o.yaw)
-    return np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
+    return grid.cells_to_world(cells % grid.width, cells // grid.width)
 
 
 def _polyline(xy: np.ndarray, frame: str) -> Path:

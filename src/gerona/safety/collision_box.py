@@ -274,10 +274,7 @@ class CollisionAvoider:
             self._map_xy, self._map_tree = np.zeros((0, 2)), None
             return
         iy, ix = np.nonzero(grid.occupied_mask())
-        r, o = grid.resolution, grid.origin
-        lx, ly = (ix + 0.5) * r, (iy + 0.5) * r
-        c, s = math.cos(o.yaw), math.sin(o.yaw)
-        self._map_xy = np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
+        self._map_xy = grid.cells_to_world(ix, iy)
         self._map_tree = cKDTree(self._map_xy) if len(self._map_xy) else None
 
     def _mapped_points(self, obs: Observation, pieces: list[np.ndarray]) -> np.ndarray:
