@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from gerona.convex import points_in_convex_polygon
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, Twist2D
@@ -20,12 +21,7 @@ from gerona.robots import (
     get_preset,
     stop_command,
 )
-from gerona.safety.collision_box import (
-    CollisionAvoider,
-    CollisionBoxParams,
-    command_motion,
-    points_in_convex_polygon,
-)
+from gerona.safety.collision_box import CollisionAvoider, CollisionBoxParams, command_motion
 
 PRESETS = ("summit_xl", "rmp440", "ackermann")
 

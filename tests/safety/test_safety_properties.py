@@ -11,6 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
+from gerona.convex import points_in_convex_polygon
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, Twist2D
@@ -37,7 +38,7 @@ from gerona.safety import (
 )
 from gerona.safety import collision as collision_module
 from gerona.safety import moving_obstacles as mo_module
-from gerona.safety.collision_box import command_motion, points_in_convex_polygon
+from gerona.safety.collision_box import command_motion
 from gerona.safety.moving_obstacles import MovingObstacleTracker
 from gerona.safety.swept_box import command_twist
 from gerona.testing import degenerate_clouds

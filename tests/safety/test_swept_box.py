@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from gerona.convex import clip_ahead, points_in_convex_polygon
 from gerona.core import ControlStatus
 from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
 from gerona.robots import AckermannCommand, OmniCommand, VelocityCommand, get_preset
-from gerona.safety.collision_box import CollisionAvoider, points_in_convex_polygon
-from gerona.safety.swept_box import clip_ahead, swept_box, swept_pieces, twist_poses
+from gerona.safety.collision_box import CollisionAvoider
+from gerona.safety.swept_box import swept_box, swept_pieces, twist_poses
 
 CAR = get_preset("ackermann")  # 0.5 m × 0.3 m, rear axle 0.08 m from its back, wheelbase 0.34 m
 R = 1.0  # the arc's radius (m) about the ICR (0, R)

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gerona.convex import convex_hull
 from gerona.local.tree import Batch
 from gerona.path import Path
 
@@ -127,28 +128,6 @@ class PathWindow:
 
 
 # ---------------------------------------------------------------------------------------------- obstacles
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (counter-clockwise, no repeated first vertex) of a few 2-D points (monotone chain)."""
-    pts = sorted({(float(p[0]), float(p[1])) for p in points})
-    if len(pts) < 3:
-        return np.array(pts)
-
-    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, float]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
-
-
 class SafetyShape:
     """A convex polygon in the body frame (m, counter-clockwise) with what the distance queries need.
 

@@ -79,6 +79,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
+from gerona.convex import any_point_inside, convex_hull
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
 from gerona.geometry import inverse_transform_points
@@ -94,9 +95,9 @@ from gerona.robots.kinematics import (
     stop_command,
 )
 from gerona.robots.model import RobotModel
-from gerona.safety.swept_box import command_twist, convex_hull, swept_pieces
+from gerona.safety.swept_box import command_twist, swept_pieces
 
-__all__ = ["GROWTHS", "SHAPES", "CollisionAvoider", "CollisionBoxParams", "points_in_convex_polygon"]
+__all__ = ["GROWTHS", "SHAPES", "CollisionAvoider", "CollisionBoxParams"]
 
 #: Box shapes: the original's two detectors, or chosen by the robot's kinematics (Ackermann ⇒ ackermann).
 SHAPES = ("auto", "omnidrive", "ackermann")
@@ -199,24 +200,6 @@ class CollisionBoxParams:
         return cls(**values)
 
 
-def points_in_convex_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
-    """Mask of the points (N×2) strictly inside a convex polygon (M×2, any orientation), original-framework §5
-    step 6."""
-    pts = np.asarray(points, dtype=float)
-    poly = np.asarray(polygon, dtype=float)
-    lo, hi = poly.min(axis=0), poly.max(axis=0)
-    mask = (pts[:, 0] > lo[0]) & (pts[:, 0] < hi[0]) & (pts[:, 1] > lo[1]) & (pts[:, 1] < hi[1])
-    idx = np.flatnonzero(mask)
-    if not len(idx):
-        return mask
-    p = pts[idx]
-    a = poly
-    e = np.roll(poly, -1, axis=0) - poly
-    cross = e[:, 0] * (p[:, 1:2] - a[:, 1]) - e[:, 1] * (p[:, 0:1] - a[:, 0])  # (k, M)
-    mask[idx] = np.all(cross > 0.0, axis=1) | np.all(cross < 0.0, axis=1)
-    return mask
-
-
 def command_motion(command: Command, robot: RobotModel) -> tuple[float, float]:
     """(signed speed m/s, course rad) of a command, as the original's MoveCommand (original-framework §5 step
     2).
@@ -261,8 +244,8 @@ class CollisionAvoider:
                 f"collision avoider params must be CollisionBoxParams or a dict, got {params!r}"
             )
         self.params: CollisionBoxParams = params
-        self.last_box: np.ndarray | None = None
         self.last_pieces: list[np.ndarray] = []
+        self._last_box: np.ndarray | None = None  # the outline of last_pieces, made when first asked for
         self._map_xy: np.ndarray = np.zeros((0, 2))
         self._map_tree: cKDTree | None = None
 
@@ -336,6 +319,14 @@ class CollisionAvoider:
             return v > 0.0 and math.cos(course) < 0.0
         return v < 0.0
 
+    @property
+    def last_box(self) -> np.ndarray | None:
+        """The outline (convex M×2 polygon, robot frame, m) of `last_pieces`; None before a filter call."""
+        if self._last_box is None and self.last_pieces:
+            p = self.last_pieces
+            self._last_box = p[0] if len(p) == 1 else convex_hull(np.vstack(p))
+        return self._last_box
+
     def box(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
     ) -> np.ndarray:
@@ -401,13 +392,12 @@ class CollisionAvoider:
         """
         cloud = obs.obstacles
         pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
-        self.last_pieces = pieces
-        self.last_box = pieces[0] if len(pieces) == 1 else convex_hull(np.vstack(pieces))
+        self.last_pieces, self._last_box = pieces, None
         if self._map_tree is not None and self.backs_up(command, robot):
             mapped = self._mapped_points(obs, pieces)
             if len(mapped):
                 cloud = np.vstack((np.asarray(cloud, dtype=float).reshape(-1, 2), mapped))
-        if len(cloud) == 0 or not any(points_in_convex_polygon(cloud, b).any() for b in pieces):
+        if not any_point_inside(cloud, pieces):
             return command, ControlStatus.OKAY
         return self._stop(command, robot), ControlStatus.OBSTACLE
 

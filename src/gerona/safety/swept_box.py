@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from gerona.convex import convex_hull, hulls_of_consecutive
 from gerona.errors import ConfigError
 from gerona.robots.kinematics import (
     AckermannCommand,
@@ -79,28 +80,6 @@ def twist_poses(twist: tuple[float, float, float], times_s: np.ndarray) -> np.nd
     return np.column_stack(((vx * s + vy * (c - 1.0)) / w, (vx * (1.0 - c) + vy * s) / w, th))
 
 
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (counter-clockwise, M×2) of N×2 points (Andrew's monotone chain)."""
-    pts = sorted(set(map(tuple, np.round(np.asarray(points, dtype=float), 12))))
-    if len(pts) <= 2:
-        return np.asarray(pts, dtype=float)
-
-    def cross(o: tuple[float, ...], a: tuple[float, ...], b: tuple[float, ...]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, ...]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0.0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, ...]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0.0:
-            upper.pop()
-        upper.append(p)
-    return np.asarray(lower[:-1] + upper[:-1], dtype=float)
-
-
 def swept_box(
     vertices: np.ndarray,
     twist: tuple[float, float, float],
@@ -138,30 +117,7 @@ def swept_pieces(
     xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
     ys = poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
     u = ahead if ahead is not None else (vx / speed, vy / speed)
-    pieces = []
-    for k in range(n):
-        pair = np.column_stack((xs[k : k + 2].ravel(), ys[k : k + 2].ravel()))
-        piece = clip_ahead(convex_hull(pair), u)
-        if len(piece) >= 3:
-            pieces.append(piece)
-    return pieces or None
+    return hulls_of_consecutive(xs, ys, u) or None
 
 
-def clip_ahead(polygon: np.ndarray, direction: tuple[float, float]) -> np.ndarray:
-    """The part of a convex polygon (M×2) ahead of the reference point along ``direction`` (a unit
-    vector): p·u ≥ 0, as the original's box starts at the reference point (one Sutherland–Hodgman pass)."""
-    u = np.asarray(direction, dtype=float)
-    d = polygon @ u
-    out: list[np.ndarray] = []
-    for i in range(len(polygon)):
-        a, b, da, db = polygon[i], polygon[(i + 1) % len(polygon)], d[i], d[(i + 1) % len(polygon)]
-        if da >= 0.0:
-            out.append(a)
-        if (da >= 0.0) != (db >= 0.0):
-            out.append(a + (b - a) * (da / (da - db)))
-    poly = np.asarray(out, dtype=float).reshape(-1, 2)
-    keep = np.hypot(*(poly - np.roll(poly, 1, axis=0)).T) > 1e-9  # no zero-length edges (the inside test)
-    return poly[keep] if keep.any() else poly[:1]
-
-
-__all__ = ["clip_ahead", "command_twist", "convex_hull", "swept_box", "swept_pieces", "twist_poses"]
+__all__ = ["command_twist", "swept_box", "swept_pieces", "twist_poses"]
