@@ -1,4 +1,6 @@
-"""Compiled lidar rays through an occupancy grid (numba): `GridLayer.ray_ranges`'s sampling, ray by ray.
+"""Compiled queries of an occupancy grid (numba): `GridLayer.ray_ranges`'s sampling, ray by ray, and the
+smallest distance-field value under a footprint's sample points (`GridLayer.collides` and `clearance`, which
+run every simulation step).
 
 Each ray is sampled at the ranges ``r`` (every half cell); the first sample whose cell is occupied ends it,
 so a ray stops at its first hit instead of every ray testing all its samples (≈ 320 per 8 m ray at 5 cm
@@ -34,3 +36,26 @@ def first_hits(  # type: ignore[no-untyped-def]
                 out[i] = r[k] - back_m
                 break
     return out
+
+
+@njit(cache=True, nogil=True)
+def min_under(  # type: ignore[no-untyped-def]
+    field, ox, oy, c, s, res, x, y, cy, sy, px, py
+):
+    """The smallest value of ``field`` over the cells of the body-frame points (``px``, ``py``) posed at
+    (``x``, ``y``) with heading cos/sin (``cy``, ``sy``) — the points off the grid left out (inf if all are);
+    the grid as in `first_hits`. Stops at 0 (a point in an occupied cell of a distance field)."""
+    h, w = field.shape
+    best = np.inf
+    for k in range(px.shape[0]):
+        dx = (x + cy * px[k] - sy * py[k]) - ox
+        dy = (y + sy * px[k] + cy * py[k]) - oy
+        ix = math.floor((c * dx + s * dy) / res)
+        iy = math.floor((-s * dx + c * dy) / res)
+        if 0 <= ix < w and 0 <= iy < h:
+            v = field[iy, ix]
+            if v < best:
+                best = v
+                if best <= 0.0:
+                    break
+    return best

@@ -14,7 +14,7 @@ import numpy as np
 from scipy import ndimage
 
 from gerona.robots import Footprint
-from gerona.sim.grid_rays import first_hits
+from gerona.sim.grid_rays import first_hits, min_under
 
 if TYPE_CHECKING:
     from gerona.planning.grid import OccupancyGrid
@@ -49,13 +49,6 @@ class GridLayer:
         return not bool(self.occ.any())
 
     # -- geometry ----------------------------------------------------------------------------------
-    def _cells(self, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        dx, dy = xs - self._ox, ys - self._oy
-        ix = np.floor((self._c * dx + self._s * dy) / self.res).astype(np.int64)
-        iy = np.floor((-self._s * dx + self._c * dy) / self.res).astype(np.int64)
-        inside = (ix >= 0) & (ix < self._w) & (iy >= 0) & (iy < self._h)
-        return ix, iy, inside
-
     def distance_at(self, x: float, y: float) -> float:
         """Distance (m) from the cell containing (x, y) to the nearest occupied cell (inf off the map)."""
         dx, dy = x - self._ox, y - self._oy
@@ -87,14 +80,18 @@ class GridLayer:
             self._samples[key] = pts
         return pts
 
+    def _min_dist(self, footprint: Footprint, x: float, y: float, yaw: float) -> float:
+        """The distance field's smallest value over the footprint's samples at (x, y, yaw) (0: a sample in an
+        occupied cell; inf: none on the map)."""
+        pts = self._footprint_samples(footprint)
+        grid = (self.dist, self._ox, self._oy, self._c, self._s, self.res)
+        return float(min_under(*grid, x, y, math.cos(yaw), math.sin(yaw), pts[:, 0], pts[:, 1]))
+
     def collides(self, footprint: Footprint, x: float, y: float, yaw: float) -> bool:
         """True if any occupied cell lies under the footprint at (x, y, yaw)."""
         if self.distance_at(x, y) > footprint.radius + self.res:
             return False
-        pts = self._footprint_samples(footprint)
-        c, s = math.cos(yaw), math.sin(yaw)
-        ix, iy, inside = self._cells(x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1])
-        return bool(np.any(self.occ[iy[inside], ix[inside]]))
+        return self._min_dist(footprint, x, y, yaw) == 0.0
 
     def clearance(
         self, footprint: Footprint, x: float, y: float, yaw: float, *, horizon_m: float = 5.0
@@ -104,12 +101,9 @@ class GridLayer:
         d0 = self.distance_at(x, y)
         if d0 - footprint.radius > horizon_m:
             return math.inf
-        pts = self._footprint_samples(footprint)
-        c, s = math.cos(yaw), math.sin(yaw)
-        ix, iy, inside = self._cells(x + c * pts[:, 0] - s * pts[:, 1], y + s * pts[:, 0] + c * pts[:, 1])
-        if not np.any(inside):
+        d = self._min_dist(footprint, x, y, yaw)
+        if d == math.inf:  # no sample on the map (or a map without obstacles)
             return math.inf
-        d = float(np.min(self.dist[iy[inside], ix[inside]]))
         if d == 0.0:
             return 0.0
         d = max(0.0, d - 0.5 * self.res)  # cell centre to cell edge
