@@ -66,6 +66,26 @@ def test_queries_fit_the_footprint_and_are_reachable(depot) -> None:
         assert res.ok, res.message
 
 
+def test_the_time_limit_follows_the_way_round_a_wall_not_the_straight_line() -> None:
+    """A goal behind a wall: the route goes round its end, and the run's time limit grows with it."""
+    from gerona.geometry import Pose2D
+    from gerona.planning import OccupancyGrid
+
+    cells = np.zeros((100, 100), dtype=bool)  # 5 × 5 m at 0.05 m
+    cells[0:80, 48:52] = True  # a wall x = 2.4..2.6 m from y = 0 to 4 m
+    grid = OccupancyGrid.from_array(cells, 0.05, origin=Pose2D(0.0, 0.0, 0.0))
+    routes = nq.RouteGraph(grid)
+    a, b = (1.0, 1.0, 0.0), (4.0, 1.0, 0.0)
+    d = routes.length_m(a, b)
+    # round the wall's end at y ≈ 4.15 m (its end plus the route clearance): ≥ 2 · hypot(1.5, 3.15)
+    assert 2 * math.hypot(1.4, 3.0) < d < 2 * math.hypot(1.6, 3.3) + 0.5
+    assert routes.length_m((1.0, 4.6, 0.0), (4.0, 4.6, 0.0)) == pytest.approx(3.0, abs=0.06)  # above it
+    assert routes.length_m((2.5, 1.0, 0.0), b) == pytest.approx(1.5)  # a pose in the wall: straight
+    assert nb.time_limit_s(d, 1.0) > nb.time_limit_s(3.0, 1.0) + 3 * 3.0
+    jobs = nb.jobs(maps=["tb3_sandbox"], rows=[("differential", "orthexp")], queries=3)
+    assert all(j.labels["route_m"] >= j.labels["distance_m"] for j in jobs)
+
+
 def test_unknown_rows_and_maps_are_named() -> None:
     with pytest.raises(ConfigError, match="--robots: no row has 'tank'"):
         nb.select_rows(["tank"], None)

@@ -15,6 +15,11 @@ connected component of the free configuration space (x, y, heading) of the footp
 off the map, so a chain of them is a collision-free way every kinematics can drive; it never counts a query
 only a disc of the inscribed radius could drive, as the lethal zone of the cost layer would). So a smaller
 robot sees every query a larger one sees that lies early in the stream, and a few more where only it fits.
+
+A query's route (:func:`route_length_m`, for the run's time limit): the shortest 8-connected way between its
+two poses over the cells farther than `ROUTE_CLEARANCE_M` from every occupied or unknown cell, where no preset
+is narrower — a lower bound of every robot's way that still sees the detours the map forces (a goal behind
+a wall is 17 m away in a straight line and 60 m by the only way round on the warehouse).
 """
 
 from __future__ import annotations
@@ -44,6 +49,8 @@ REACH_MARGIN_M = 0.0
 MIN_DISTANCE_M = 2.0
 #: Candidate pairs looked at per robot before giving up (a robot that fits almost nowhere).
 MAX_CANDIDATES = 20_000
+#: Clearance (m) of the cells a query's route runs through: the smallest inscribed radius of the presets.
+ROUTE_CLEARANCE_M = 0.15
 
 
 @dataclass(frozen=True)
@@ -57,6 +64,46 @@ class Query:
     @property
     def distance_m(self) -> float:
         return math.hypot(self.goal[0] - self.start[0], self.goal[1] - self.start[1])
+
+
+class RouteGraph:
+    """The 8-connected graph of a map's cells farther than `ROUTE_CLEARANCE_M` from occupied and unknown
+    cells (built once per map, searched once per query)."""
+
+    def __init__(self, grid: OccupancyGrid) -> None:
+        from gerona.planning.heuristics import distance_graph
+
+        blocked = grid.occupied_mask(unknown_is_occupied=True)
+        free = ndimage.distance_transform_edt(~blocked) * grid.resolution > ROUTE_CLEARANCE_M
+        self.grid = grid
+        self.free = free
+        self.graph = distance_graph(free, grid.resolution)
+
+    def _cell(self, pose: tuple[float, float, float]) -> int | None:
+        ix, iy = self.grid.world_to_cell(pose[0], pose[1])
+        if not self.grid.in_bounds(ix, iy) or not self.free[iy, ix]:
+            return None
+        return int(iy) * self.grid.width + int(ix)
+
+    def length_m(self, start: tuple[float, float, float], goal: tuple[float, float, float]) -> float:
+        """The route between two poses (m, at least the straight line); the straight line where either pose
+        lies off the route cells or no route joins them."""
+        from gerona.planning.grid_fields import bounded_field
+
+        straight = math.hypot(goal[0] - start[0], goal[1] - start[1])
+        a, b = self._cell(start), self._cell(goal)
+        if a is None or b is None:
+            return straight
+        _, d = bounded_field(
+            self.graph, self.grid.width, self.grid.resolution, np.array([a]), b, alpha=1.0, beta=0.0
+        )
+        return max(straight, d) if math.isfinite(d) else straight
+
+
+def route_length_m(grid: OccupancyGrid, query: Query) -> float:
+    """``query``'s route on ``grid`` (module docstring; one `RouteGraph`, built for each call — use a
+    `RouteGraph` for many queries)."""
+    return RouteGraph(grid).length_m(query.start, query.goal)
 
 
 def _free_cells(grid: OccupancyGrid) -> np.ndarray:

@@ -117,9 +117,10 @@ def select_rows(
     return out
 
 
-def time_limit_s(distance_m: float, speed_mps: float) -> float:
-    """A run's time limit (s): 60 s plus three times the straight-line distance at v_n."""
-    return 60.0 + 3.0 * distance_m / speed_mps
+def time_limit_s(route_m: float, speed_mps: float) -> float:
+    """A run's time limit (s): 60 s plus three times the query's route (`gerona.bench.nav_queries`: the
+    shortest way the map allows, at least the straight line) at v_n."""
+    return 60.0 + 3.0 * route_m / speed_mps
 
 
 def map_file(name: str) -> str:
@@ -140,9 +141,9 @@ def map_label(name: str) -> str:
 
 
 def scenario_data(
-    map_name: str, robot: str, controller: str, start: Sequence[float], distance_m: float, seed: int
+    map_name: str, robot: str, controller: str, start: Sequence[float], route_m: float, seed: int
 ) -> dict[str, Any]:
-    """The scenario of one run (module docstring)."""
+    """The scenario of one run (module docstring); ``route_m`` the query's route (its time limit)."""
     x, y, yaw = start
     return {
         "name": f"navigate_{map_label(map_name)}_{robot}",
@@ -164,7 +165,7 @@ def scenario_data(
         },
         "collision_avoider": {},
         "supervisors": [{"name": "distance_to_path", "max_dist_m": 2.0}],
-        "sim": {"duration_s": time_limit_s(distance_m, SPEED_MPS)},
+        "sim": {"duration_s": time_limit_s(route_m, SPEED_MPS)},
         "seed": seed,
     }
 
@@ -185,7 +186,8 @@ def run_navigate_job(job: Job) -> dict[str, Any]:
 
     lab = job.labels
     data = scenario_data(
-        lab["map"], lab["robot"], lab["controller"], lab["start"], lab["distance_m"], lab["seed"]
+        lab["map"], lab["robot"], lab["controller"], lab["start"], lab.get("route_m", lab["distance_m"]),
+        lab["seed"],
     )
     scn = parse_scenario(data, source=f"bench navigate {lab['map']} query {lab['query']}")
     wall0, cpu0 = time.perf_counter(), time.process_time()
@@ -229,7 +231,7 @@ def jobs(
     seeds: Sequence[int] = (0,),
 ) -> list[Job]:
     """The runs: map × seed × row × query (queries per map and robot: `gerona.bench.nav_queries`)."""
-    from gerona.bench.nav_queries import robot_queries
+    from gerona.bench.nav_queries import RouteGraph, robot_queries
     from gerona.planning.maps import load_map
     from gerona.robots import get_preset
 
@@ -237,6 +239,7 @@ def jobs(
     for m in maps:
         grid = load_map(map_file(m))
         label = map_label(m)
+        routes = RouteGraph(grid)
         for seed in seeds:
             cache: dict[str, list[Any]] = {}
             for robot, ctrl in rows:
@@ -253,6 +256,7 @@ def jobs(
                         "start": list(q.start),
                         "goal": list(q.goal),
                         "distance_m": q.distance_m,
+                        "route_m": routes.length_m(q.start, q.goal),
                     }
                     out.append(Job(label, {}, labels))
     return out
