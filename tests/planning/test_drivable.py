@@ -195,6 +195,63 @@ def test_pruning_straightens_a_staircase_but_never_cuts_closer() -> None:
     assert layer.clearance_at(samples).min() >= min(float(d_raw.min()), 1.0) - 1e-9
 
 
+def _prune_reference(xy, layer, cap, w, max_turn=None, incoming=None):
+    """Line-of-sight pruning written out in Python (the rule of `prune`, one check at a time)."""
+    from gerona.planning.line_checks import line_clearance_cost
+
+    n, d = len(xy), layer.clearance_at(xy)
+    cost = layer.cost_at(xy)
+    cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T) * (1.0 + w * cost[1:]))))
+    cos_max = math.cos(max_turn) if max_turn is not None else -2.0
+
+    def ok(i, j, span, into):
+        if j == i + 1:
+            return True
+        v = xy[j] - xy[i]
+        length = math.hypot(*v)
+        if into is not None and cos_max > -1.0:
+            norm = math.hypot(*into) * length
+            if norm > 1e-12 and float(into @ v) / norm < cos_max:
+                return False
+        dmin, cmean = line_clearance_cost(layer, xy[i], xy[j], 0.5 * layer.resolution)
+        return dmin >= min(span, cap) - 1e-9 and length * (1.0 + w * cmean) <= cum[j] - cum[i] + 1e-9
+
+    out, i, into = [0], 0, incoming
+    while i < n - 1:  # gallop 2, 4, 8, ... vertices on, then bisect between the last good and the first bad
+        run_min = np.minimum.accumulate(d[i:])
+        best, k = i + 1, 1
+        while i + 2 * k < n and ok(i, i + 2 * k, float(run_min[2 * k]), into):
+            best, k = i + 2 * k, 2 * k
+        lo, hi = best, min(n - 1, i + 2 * k)
+        if hi > lo and ok(i, hi, float(run_min[hi - i]), into):
+            lo = hi
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            lo, hi = (mid, hi) if ok(i, mid, float(run_min[mid - i]), into) else (lo, mid)
+        into, i = xy[lo] - xy[i], lo
+        out.append(i)
+    return out
+
+
+def test_compiled_pruning_keeps_the_vertices_of_the_rule_written_out() -> None:
+    rng = np.random.default_rng(11)
+    occ = rng.random((80, 90)) < 0.12
+    grid = OccupancyGrid.from_array(occ, 0.1, Pose2D(-1.0, 2.0, 0.3))
+    layer = inflation_layer(grid, InflationParams(inscribed_radius_m=0.1))
+    kept = []
+    for trial in range(40):
+        steps = rng.choice([-1, 0, 1], size=(60, 2)) * 0.1
+        steps[np.all(steps == 0, axis=1)] = (0.1, 0.0)
+        xy = grid.cells_to_world(np.array([40]), np.array([40]))[0] + np.cumsum(steps, axis=0)
+        w = (0.0, 2.0)[trial % 2]
+        turn = (None, 0.8)[(trial // 2) % 2]
+        into = np.array([1.0, 0.5]) if trial % 3 == 0 else None
+        ref = _prune_reference(xy, layer, 0.4, w, turn, into)
+        np.testing.assert_array_equal(prune(xy, layer, 0.4, w, max_turn_rad=turn, incoming=into), xy[ref])
+        kept.append(len(ref))
+    assert max(kept) < 60 and sum(k > 4 for k in kept) >= 10, kept  # shortened, mostly not to one line
+
+
 def test_sign_changes_counted_where_the_curvature_matters() -> None:
     s = np.linspace(0.0, 10.0, 501)
     wiggle = np.column_stack((s, 0.02 * np.sin(2.0 * math.pi * s / 1.0)))  # |κ| up to 0.8, period 1 m

@@ -248,10 +248,10 @@ class GridPlanner(Planner):
         passable = _Cells(free, obstacles, discs)
         if not passable(six, siy):
             return PlanStatus.INVALID_START, f"start cell ({six}, {siy}) is blocked"
-        goal_mask, reason = self._goal_cells(request, grid, passable, (six, siy))
-        if goal_mask is None:
+        goals, reason = self._goal_cells(request, grid, passable, (six, siy))
+        if goals is None:
             return PlanStatus.INVALID_GOAL, reason
-        return _Query(request, params, layer, free, obstacles, factor, goal_mask, discs, (six, siy),
+        return _Query(request, params, layer, free, obstacles, factor, goals, discs, (six, siy),
                       siy * grid.width + six, t0)  # fmt: skip
 
     @staticmethod
@@ -395,6 +395,9 @@ class GridPlanner(Planner):
     def _goal_cells(
         request: PlanRequest, grid: OccupancyGrid, cells: _Cells, start_cell: tuple[int, int]
     ) -> tuple[np.ndarray | None, str]:
+        """The goal cells of ``request``: for a goal map its mask of the grid, for a pose the flat cells
+        (row-major order) within the goal tolerance, looked for in the window round the goal (not the whole
+        map); None and why if there is none."""
         goal = request.goal
         if isinstance(goal, GoalMap):
             values = np.asarray(goal.values)
@@ -413,9 +416,9 @@ class GridPlanner(Planner):
         gix, giy = grid.world_to_cell(goal.x, goal.y)
         tol_cells = request.goal_tolerance_m / grid.resolution
         r = math.ceil(tol_cells) + 1
-        mask = np.zeros(cells.free.shape, dtype=bool)
         x0, x1 = max(0, gix - r), min(grid.width, gix + r + 1)
         y0, y1 = max(0, giy - r), min(grid.height, giy + r + 1)
+        found = np.zeros(0, dtype=np.int64)
         if x0 < x1 and y0 < y1:
             lx, ly = grid.origin.to_local(goal.x, goal.y)
             cx, cy = lx / grid.resolution, ly / grid.resolution
@@ -423,12 +426,13 @@ class GridPlanner(Planner):
             near = np.hypot(xx - cx, yy - cy) <= tol_cells
             if x0 <= gix < x1 and y0 <= giy < y1:
                 near[giy - y0, gix - x0] = True
-            mask[y0:y1, x0:x1] = near & cells.window(x0, x1, y0, y1)
-        if not mask.any():
+            iy, ix = np.nonzero(near & cells.window(x0, x1, y0, y1))
+            found = (iy + y0).astype(np.int64) * grid.width + (ix + x0)
+        if not len(found):
             where = "outside the map" if not grid.in_bounds(gix, giy) else f"in blocked cell ({gix}, {giy})"
             tol = request.goal_tolerance_m
             return None, f"goal ({goal.x:g}, {goal.y:g}) is {where}, no free cell within {tol:g} m"
-        return mask, ""
+        return found, ""
 
     @staticmethod
     def _choose(goal: Any, found: np.ndarray, dist: np.ndarray, width: int) -> int:
@@ -444,8 +448,9 @@ class GridPlanner(Planner):
 @dataclass
 class _Query:
     """One request's cells on its layer: the passable cells, obstacles and cost factor (`_passable`), the
-    goal cells, the pads' discs (start, goal), the start cell ((x, y) and flat), and ``t0``, when the time
-    budget started (moved on by what does not count as search)."""
+    goal cells (``goal_cells``: a goal map's mask, or a goal pose's flat cells), the pads' discs (start,
+    goal), the start cell ((x, y) and flat), and ``t0``, when the time budget started (moved on by what
+    does not count as search)."""
 
     request: PlanRequest
     params: GridParams
@@ -453,15 +458,27 @@ class _Query:
     free: np.ndarray
     obstacles: np.ndarray
     factor: CostFactor | None
-    goal_mask: np.ndarray
+    goal_cells: np.ndarray
     discs: list[tuple[float, float, float] | None]
     start_xy: tuple[int, int]
     start_cell: int
     t0: float
 
     @functools.cached_property
+    def goal_mask(self) -> np.ndarray:
+        """The goal cells as a mask of the grid (built only for the searches that read one)."""
+        if self.goal_cells.dtype == np.bool_:
+            return self.goal_cells
+        mask = np.zeros(self.free.shape, dtype=bool)
+        mask.reshape(-1)[self.goal_cells] = True
+        return mask
+
+    @functools.cached_property
     def goals(self) -> np.ndarray:
-        return np.flatnonzero(self.goal_mask.reshape(-1))
+        """The flat goal cells in row-major order."""
+        if self.goal_cells.dtype == np.bool_:
+            return np.flatnonzero(self.goal_cells.reshape(-1))
+        return self.goal_cells
 
     def late(self) -> bool:
         """The time budget is spent."""

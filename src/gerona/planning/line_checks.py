@@ -121,6 +121,71 @@ def cross_section_picks(
         out[i] = near_j if best >= high_m and near_j >= 0 else best_j
 
 
+@njit(cache=True, nogil=True)
+def _sight(
+    dist: np.ndarray, obst: np.ndarray, cost: np.ndarray, ox: float, oy: float, c: float, s: float,
+    res: float, xy: np.ndarray, cum: np.ndarray, i: int, j: int, span_min: float, floor_cap: float,
+    cost_weight: float, step: float, cos_max: float, into_x: float, into_y: float, has_into: bool,
+) -> bool:  # fmt: skip
+    """The straight line from vertex i to vertex j of ``xy`` may replace the vertices between
+    (`gerona.planning.smoother.prune`: the turn from the line before, the clearance floor, the cost)."""
+    if j == i + 1:
+        return True
+    vx, vy = xy[j, 0] - xy[i, 0], xy[j, 1] - xy[i, 1]
+    length = math.hypot(vx, vy)
+    if has_into and cos_max > -1.0:
+        norm = math.hypot(into_x, into_y) * length
+        if norm > 1e-12 and (into_x * vx + into_y * vy) / norm < cos_max:
+            return False
+    dmin, cmean = _line(dist, obst, cost, ox, oy, c, s, res, xy[i, 0], xy[i, 1], xy[j, 0], xy[j, 1], step)
+    if dmin < min(span_min, floor_cap) - 1e-9:
+        return False
+    return length * (1.0 + cost_weight * cmean) <= cum[j] - cum[i] + 1e-9
+
+
+@njit(cache=True, nogil=True)
+def prune_chain(
+    dist: np.ndarray, obst: np.ndarray, cost: np.ndarray, ox: float, oy: float, c: float, s: float,
+    res: float, xy: np.ndarray, d: np.ndarray, cum: np.ndarray, floor_cap: float, cost_weight: float,
+    step: float, cos_max: float, into_x: float, into_y: float, has_into: bool,
+) -> np.ndarray:  # fmt: skip
+    """The indices of the vertices of ``xy`` (N, 2) that `gerona.planning.smoother.prune` keeps (``d`` their
+    clearances, ``cum`` the cumulative cost along the polyline): from each kept vertex a gallop (2, 4, 8, …
+    vertices on) while the line of sight holds (`_sight`), then a bisection between the last good and the
+    first bad vertex; the farthest good one is kept next."""
+    n = xy.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    out[0] = 0
+    m = 1
+    run_min = np.empty(n)
+    i = 0
+    while i < n - 1:
+        run_min[0] = d[i]
+        for t in range(1, n - i):
+            run_min[t] = min(run_min[t - 1], d[i + t])
+        best, k = i + 1, 1
+        while i + 2 * k < n and _sight(dist, obst, cost, ox, oy, c, s, res, xy, cum, i, i + 2 * k,
+                                       run_min[2 * k], floor_cap, cost_weight, step, cos_max, into_x, into_y,
+                                       has_into):  # fmt: skip
+            best, k = i + 2 * k, 2 * k
+        lo, hi = best, min(n - 1, i + 2 * k)
+        if hi > lo and _sight(dist, obst, cost, ox, oy, c, s, res, xy, cum, i, hi, run_min[hi - i], floor_cap,
+                              cost_weight, step, cos_max, into_x, into_y, has_into):  # fmt: skip
+            lo = hi
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if _sight(dist, obst, cost, ox, oy, c, s, res, xy, cum, i, mid, run_min[mid - i], floor_cap,
+                      cost_weight, step, cos_max, into_x, into_y, has_into):  # fmt: skip
+                lo = mid
+            else:
+                hi = mid
+        into_x, into_y, has_into = xy[lo, 0] - xy[i, 0], xy[lo, 1] - xy[i, 1], True
+        i = lo
+        out[m] = i
+        m += 1
+    return out[:m]
+
+
 def line_clearance_cost(
     layer: InflationLayer, a: np.ndarray, b: np.ndarray, step_m: float
 ) -> tuple[float, float]:
@@ -136,13 +201,17 @@ _READY: list[bool] = []
 
 
 def ready() -> None:
-    """Load (or compile) :func:`cross_section_picks` once per process for the layers' array types (read-only
-    and writable), before a plan's time runs (see `gerona.planning.grid_search.ready`)."""
+    """Load (or compile) :func:`cross_section_picks` and :func:`prune_chain` once per process for the layers'
+    array types (read-only and writable), before a plan's time runs (see
+    `gerona.planning.grid_search.ready`)."""
     if _READY:
         return
     pts, out = np.zeros((1, 2)), np.zeros(1, dtype=np.int64)
+    line = np.array([[0.5, 0.5], [1.0, 1.0], [1.5, 1.5]])
     for writable in (False, True):
-        dist, obst = np.ones((2, 2)), np.zeros((2, 2), dtype=bool)
-        dist.flags.writeable = obst.flags.writeable = writable
+        dist, obst, cost = np.ones((2, 2)), np.zeros((2, 2), dtype=bool), np.zeros((2, 2))
+        dist.flags.writeable = obst.flags.writeable = cost.flags.writeable = writable
         cross_section_picks(dist, obst, 0.0, 0.0, 1.0, 0.0, 1.0, pts, pts, 0.5, 1, 0.1, 0.2, out)
+        prune_chain(dist, obst, cost, 0.0, 0.0, 1.0, 0.0, 1.0, line, np.ones(3), np.arange(3.0), 0.5, 0.0,
+                    0.5, -2.0, 0.0, 0.0, False)  # fmt: skip
     _READY.append(True)

@@ -48,7 +48,7 @@ from gerona.planning.car_smoothing import (
     weave_count,
 )
 from gerona.planning.inflation import InflationLayer
-from gerona.planning.line_checks import cross_section_picks, line_clearance_cost
+from gerona.planning.line_checks import cross_section_picks, prune_chain
 from gerona.planning.smoothing_task import (
     FloatArray,
     SmootherParams,
@@ -61,6 +61,7 @@ from gerona.planning.smoothing_task import (
     menger_curvature,
     on_end_arc,
     path_ok,
+    points_ok,
     resample,
     resample_smooth,
 )
@@ -106,46 +107,19 @@ def prune(
     n = len(xy)
     if n <= 2:
         return xy
+    xy = np.array(xy, dtype=np.float64)  # writable and contiguous: one compiled variant of the kernel
     d = layer.clearance_at(xy)
     seg = np.hypot(*np.diff(xy, axis=0).T)
     cost = layer.cost_at(xy)
     cum = np.concatenate(([0.0], np.cumsum(seg * (1.0 + cost_weight * cost[1:]))))
-    step = 0.5 * layer.resolution
     cos_max = math.cos(max_turn_rad) if max_turn_rad is not None else -2.0
-
-    def ok(i: int, j: int, span_min: float, into: FloatArray | None) -> bool:
-        if j == i + 1:
-            return True
-        v = xy[j] - xy[i]
-        length = math.hypot(*v)
-        if into is not None and cos_max > -1.0:
-            norm = math.hypot(*into) * length
-            if norm > 1e-12 and float(into @ v) / norm < cos_max:
-                return False
-        dmin, cmean = line_clearance_cost(layer, xy[i], xy[j], step)
-        if dmin < min(span_min, floor_cap_m) - 1e-9:
-            return False
-        return length * (1.0 + cost_weight * cmean) <= cum[j] - cum[i] + 1e-9
-
-    out = [0]
-    i, into = 0, incoming
-    while i < n - 1:
-        run_min = np.minimum.accumulate(d[i:])
-        best, k = i + 1, 1
-        while i + 2 * k < n and ok(i, i + 2 * k, float(run_min[2 * k]), into):  # gallop
-            best, k = i + 2 * k, 2 * k
-        lo, hi = best, min(n - 1, i + 2 * k)
-        if hi > lo and ok(i, hi, float(run_min[hi - i]), into):
-            lo = hi
-        while hi - lo > 1:  # bisect between the last good and the first bad
-            mid = (lo + hi) // 2
-            if ok(i, mid, float(run_min[mid - i]), into):
-                lo = mid
-            else:
-                hi = mid
-        into = xy[lo] - xy[i]
-        i = lo
-        out.append(i)
+    into = np.zeros(2) if incoming is None else np.asarray(incoming, dtype=np.float64)
+    o = layer.grid.origin
+    line_checks.ready()
+    out = prune_chain(layer.dist_m, layer.obstacles, layer.cost, o.x, o.y, math.cos(o.yaw), math.sin(o.yaw),
+                      layer.resolution, xy, d, cum, float(floor_cap_m), float(cost_weight),
+                      0.5 * layer.resolution, cos_max, float(into[0]), float(into[1]),
+                      incoming is not None)  # fmt: skip
     return xy[out]
 
 
@@ -332,7 +306,7 @@ def _least_squares(
             lost = (layer.clearance_at(p) < floor).any()
             if task.kappa_max is not None:  # strong bending terms let points slide along the curve
                 p = resample_smooth(p, ds)
-            why = "refused: a smoothed point lost clearance" if lost else path_ok(Path(p), task)
+            why = "refused: a smoothed point lost clearance" if lost else points_ok(p, task)
             if not why:
                 note = "" if scale == 1.0 else f" (smoothing length ×{scale:g})"
                 note += f", {int((held & ~fixed).sum())} points held" if attempt else ""

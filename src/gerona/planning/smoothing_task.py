@@ -179,6 +179,14 @@ def arc_lengths(xy: FloatArray) -> FloatArray:
     return np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
 
 
+def points_ok(xy: FloatArray, task: SmoothingTask) -> str:
+    """`path_ok` of the path through the points ``xy``; the path (a spline through them) is only built where
+    the task has something to check (a curvature limit or a footprint)."""
+    if task.kappa_max is None and task.pose_free is None:
+        return ""
+    return path_ok(Path(xy), task)
+
+
 def path_ok(path: Path, task: SmoothingTask) -> str:
     """'' if the path meets the curvature limit and its footprint is free, else why not."""
     if task.kappa_max is not None and path.n >= 3:
