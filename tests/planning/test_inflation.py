@@ -177,3 +177,19 @@ def test_updated_layers_reuse_the_arrays_of_layers_that_are_gone_and_stay_exact(
     assert (view == view_copy).all()
     floats = inflation_buffers._POOL[(base.cost.shape, base.cost.dtype.str)]
     assert len(floats) <= 8  # distances and costs of kept, the view's and the loop's chain: not 32
+
+
+def test_the_update_windows_distances_equal_scipys_distance_transform() -> None:
+    from scipy import ndimage
+
+    from gerona.planning.inflation_edt import marked_distances
+
+    rng = np.random.default_rng(1)
+    for trial in range(200):
+        hh, ww = (int(v) for v in rng.integers(1, 50, 2))
+        k = int(rng.integers(1, max(2, hh * ww // (4 if trial % 3 else 40))))
+        ys, xs = rng.integers(0, hh, k), rng.integers(0, ww, k)
+        window = np.ones((hh, ww), dtype=bool)
+        window[ys, xs] = False
+        want = ndimage.distance_transform_edt(window)
+        np.testing.assert_array_equal(marked_distances(hh, ww, ys, xs), want)

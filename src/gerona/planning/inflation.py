@@ -15,7 +15,8 @@ obstacle (a rolling window must not push plans to its middle); planners that mus
 themselves.
 
 The distance field is one exact Euclidean distance transform (``scipy.ndimage``) per grid, cached per grid
-object (:func:`inflation_layer`). :meth:`InflationLayer.with_points` / :meth:`InflationLayer.with_cells` mark
+object (:func:`inflation_layer`); an update's window has its own (`gerona.planning.inflation_edt`, the same
+values). :meth:`InflationLayer.with_points` / :meth:`InflationLayer.with_cells` mark
 sensed obstacles and return a new layer (and a new grid) recomputing only the window the new obstacles can
 change: distances only shrink when obstacles are added, so new = min(old, distance to the new cells), exact
 up to the window margin ``update_margin_m`` beyond the marked cells (:attr:`InflationLayer.exact_up_to_m`).
@@ -36,6 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
 from gerona.errors import ConfigError
+from gerona.planning import inflation_edt
 from gerona.planning.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from gerona.planning.inflation_buffers import copy_with_window
 
@@ -213,6 +215,7 @@ class InflationLayer:
         if not isinstance(grid, OccupancyGrid):
             raise ConfigError(f"inflation layer: grid must be an OccupancyGrid, got {type(grid).__name__}")
         params = params or InflationParams()
+        inflation_edt.ready()  # the kernel of the layer's updates, loaded before any update is timed
         obstacles = _obstacles(grid, params)
         return cls(grid, params, obstacles, _edt(obstacles, grid.resolution))
 
@@ -283,10 +286,10 @@ class InflationLayer:
         h, w = obstacles.shape
         y0, y1 = max(0, int(ys.min()) - pad), min(h, int(ys.max()) + pad + 1)
         x0, x1 = max(0, int(xs.min()) - pad), min(w, int(xs.max()) + pad + 1)
-        local = np.ones((y1 - y0, x1 - x0), dtype=bool)
-        local[ys - y0, xs - x0] = False
         dist = copy_with_window(self.dist_m, (y0, x0, y1, x1))
-        near = ndimage.distance_transform_edt(local) * res
+        inflation_edt.ready()
+        near = inflation_edt.marked_distances(y1 - y0, x1 - x0, (ys - y0).astype(np.int64),
+                                              (xs - x0).astype(np.int64)) * res  # fmt: skip
         reach = math.ceil(self.params.radius_m / res) + 1
         by0, bx0, by1, bx1 = box
         costs = (max(y0, by0 - reach), max(x0, bx0 - reach), min(y1, by1 + reach), min(x1, bx1 + reach))
