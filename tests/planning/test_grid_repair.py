@@ -255,3 +255,22 @@ def test_an_update_that_invalidates_a_wide_region_leaves_every_rhs_as_defined(cc
     ref = GridSearch(wall, np.array([start]), res=0.1, corner_cutting=cc, target=goal)
     ref.run()
     assert got.cost == pytest.approx(float(ref.g[goal]), abs=1e-9)
+
+
+def test_an_updated_layers_passable_cells_are_its_own_not_its_parents() -> None:
+    from gerona.planning.grid_astar import GridParams
+    from gerona.planning.grid_cells import _passable
+    from gerona.planning.inflation import InflationLayer, InflationParams
+
+    rng = np.random.default_rng(3)
+    occ = rng.random((400, 400)) < 0.02  # above the pool's size: the free cells come from it
+    grid = OccupancyGrid.from_array(occ, 0.05)
+    base = InflationLayer.build(grid, InflationParams(inscribed_radius_m=0.2))
+    params = GridParams()
+    free0 = _passable(base, params, grid, [])[0].copy()
+    layer = base
+    for _ in range(6):  # a lineage of updates, each marking a new obstacle (the pool reuses arrays)
+        layer = layer.with_points(rng.uniform(1.0, 19.0, size=(5, 2)))
+        free = _passable(layer, params, grid, [])[0]
+        np.testing.assert_array_equal(free, ~layer.lethal)
+    np.testing.assert_array_equal(_passable(base, params, grid, [])[0], free0)

@@ -17,6 +17,7 @@ from gerona.planning.grid import OccupancyGrid
 from gerona.planning.grid_fields import Landmarks
 from gerona.planning.grid_search import SQRT2, CostFactor, _factor_args
 from gerona.planning.inflation import InflationLayer
+from gerona.planning.inflation_buffers import copy_with_window
 
 
 def octile(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
@@ -165,7 +166,7 @@ def _passable(
     per_layer = _PASSABLE.setdefault(layer, {})
     key = (params.cost_weight,)
     if key not in per_layer:
-        free = ~np.asarray(layer.lethal)
+        free = _free_cells(layer, key)
         older = (_PASSABLE.get(anc, {}).get(key) for anc in layer.lineage()[1:])
         # costs only rise from a layer to one updated from it: a costed ancestor makes this one costed
         costed = params.cost_weight > 0 and any(e is not None and e[1] is not None for e in older)
@@ -183,6 +184,20 @@ def _passable(
         free = ~inflate(marked, params.inflate_m, keep_free=keep).occupied_mask()
         return free, factor, np.ones_like(free), 0.0
     return free, factor, obstacles, (r_in + res) / res if r_in > 0 else 0.0
+
+
+def _free_cells(layer: InflationLayer, key: tuple) -> np.ndarray:
+    """The non-lethal cells of ``layer``: where its parent's are known (`_PASSABLE`), a copy of those
+    (`gerona.planning.inflation_buffers`: from the pool, restored where it differed) renewed in the
+    window where the lethal zones may differ (``cost_window``), not the map inverted anew."""
+    lineage = layer.lineage()
+    parent = _PASSABLE.get(lineage[1], {}).get(key) if len(lineage) > 1 else None
+    if parent is None or layer.cost_window is None:
+        return ~np.asarray(layer.lethal)
+    y0, x0, y1, x1 = layer.cost_window
+    free = copy_with_window(parent[0], layer.cost_window)
+    free[y0:y1, x0:x1] = ~layer.lethal[y0:y1, x0:x1]
+    return free  # writable, as the root's (the searches' compiled variants take it so)
 
 
 def _disc_cells(grid: OccupancyGrid, pose: Pose2D, r_cells: float) -> tuple[float, float, float]:
