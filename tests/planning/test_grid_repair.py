@@ -274,3 +274,29 @@ def test_an_updated_layers_passable_cells_are_its_own_not_its_parents() -> None:
         free = _passable(layer, params, grid, [])[0]
         np.testing.assert_array_equal(free, ~layer.lethal)
     np.testing.assert_array_equal(_passable(base, params, grid, [])[0], free0)
+
+
+def test_a_lineages_first_update_takes_arrays_reserved_by_its_first_plan() -> None:
+    """The first plan on a kept field pages in one update's arrays (the layer pool), once per lineage: the
+    first sensed obstacle then copies into them instead of faulting in fresh pages during a replan."""
+    from gerona.planning import inflation_buffers
+    from gerona.planning.inflation import InflationLayer
+
+    rng = np.random.default_rng(8)
+    occ = rng.random((400, 400)) < 0.02  # above the pool's size
+    grid = OccupancyGrid.from_array(occ, 0.05)
+    ga.clear_caches()
+    inflation_buffers.clear()
+    planner = GridPlanner({"inscribed_radius_m": 0.1, "smooth": False})
+    req = PlanRequest(Pose2D(1.0, 1.0), Pose2D(18.0, 18.0), grid=grid, goal_tolerance_m=0.1)
+    layer = planner.cost_layer(req)
+    assert planner.plan(req).ok
+    key = (layer.dist_m.shape, layer.dist_m.dtype.str)
+    reserved = [id(e.array) for e in inflation_buffers._POOL.get(key, []) if e.source() is layer.dist_m]
+    assert len(reserved) == 1  # (by id: a reference held here would keep the pool from handing it out)
+    assert planner.plan(PlanRequest(Pose2D(2.0, 1.0), Pose2D(18.0, 17.0), grid=grid)).ok
+    assert sum(e.source() is layer.dist_m for e in inflation_buffers._POOL[key]) == 1  # once per lineage
+    new = layer.with_points(np.array([[10.0, 10.0]]))
+    assert id(new.dist_m) == reserved[0]
+    fresh = InflationLayer.build(grid.with_data(np.asarray(new.grid.data)), layer.params)
+    np.testing.assert_array_equal(new.lethal, fresh.lethal)

@@ -65,7 +65,9 @@ from gerona.planning.grid_cells import (
     _flat_graph,
     _landmarks,
     _passable,
+    goal_cells,
     octile,
+    reserve_update,
 )
 from gerona.planning.grid_fields import Landmarks
 from gerona.planning.grid_search import EXHAUSTED, RUNNING, CostFactor, FieldHint, GridSearch
@@ -248,7 +250,7 @@ class GridPlanner(Planner):
         passable = _Cells(free, obstacles, discs)
         if not passable(six, siy):
             return PlanStatus.INVALID_START, f"start cell ({six}, {siy}) is blocked"
-        goals, reason = self._goal_cells(request, grid, passable, (six, siy))
+        goals, reason = goal_cells(request, grid, passable, (six, siy))
         if goals is None:
             return PlanStatus.INVALID_GOAL, reason
         return _Query(request, params, layer, free, obstacles, factor, goals, discs, (six, siy),
@@ -367,6 +369,8 @@ class GridPlanner(Planner):
         None where it does not apply (the caller searches without it)."""
         params = q.params
         graph = _flat_graph(q.layer, params, q.free, q.obstacles, q.factor)
+        if q.layer.grid.width * q.layer.grid.height <= grid_repair.FIELD_MAX_CELLS:
+            reserve_update(q.layer, q.free)
         res = q.layer.grid.resolution
         alt = _exit_bounds(marks, q.discs[0], q.start_cell, q.factor, res)
         out = grid_repair.field_search(q.layer, graph, q.goals, q.discs, q.start_cell, alt,
@@ -390,49 +394,6 @@ class GridPlanner(Planner):
             return self.params
         merged = {**dataclasses.asdict(self.params), **request.options}
         return make_params(GridParams, merged)
-
-    @staticmethod
-    def _goal_cells(
-        request: PlanRequest, grid: OccupancyGrid, cells: _Cells, start_cell: tuple[int, int]
-    ) -> tuple[np.ndarray | None, str]:
-        """The goal cells of ``request``: for a goal map its mask of the grid, for a pose the flat cells
-        (row-major order) within the goal tolerance, looked for in the window round the goal (not the whole
-        map); None and why if there is none."""
-        goal = request.goal
-        if isinstance(goal, GoalMap):
-            values = np.asarray(goal.values)
-            if values.shape != cells.free.shape:
-                raise ConfigError(
-                    f"grid planner: GoalMap.values has shape {values.shape}, the grid {cells.free.shape}"
-                )
-            mask = (values >= goal.min_value) & cells.window(0, grid.width, 0, grid.height)
-            if goal.min_dist_m > 0:
-                yy, xx = np.mgrid[0 : grid.height, 0 : grid.width]
-                d = np.hypot(xx - start_cell[0], yy - start_cell[1]) * grid.resolution
-                mask &= d >= goal.min_dist_m
-            if not mask.any():
-                return None, f"no free goal-map cell with value ≥ {goal.min_value:g}"
-            return mask, ""
-        gix, giy = grid.world_to_cell(goal.x, goal.y)
-        tol_cells = request.goal_tolerance_m / grid.resolution
-        r = math.ceil(tol_cells) + 1
-        x0, x1 = max(0, gix - r), min(grid.width, gix + r + 1)
-        y0, y1 = max(0, giy - r), min(grid.height, giy + r + 1)
-        found = np.zeros(0, dtype=np.int64)
-        if x0 < x1 and y0 < y1:
-            lx, ly = grid.origin.to_local(goal.x, goal.y)
-            cx, cy = lx / grid.resolution, ly / grid.resolution
-            xx, yy = np.meshgrid(np.arange(x0, x1) + 0.5, np.arange(y0, y1) + 0.5)
-            near = np.hypot(xx - cx, yy - cy) <= tol_cells
-            if x0 <= gix < x1 and y0 <= giy < y1:
-                near[giy - y0, gix - x0] = True
-            iy, ix = np.nonzero(near & cells.window(x0, x1, y0, y1))
-            found = (iy + y0).astype(np.int64) * grid.width + (ix + x0)
-        if not len(found):
-            where = "outside the map" if not grid.in_bounds(gix, giy) else f"in blocked cell ({gix}, {giy})"
-            tol = request.goal_tolerance_m
-            return None, f"goal ({goal.x:g}, {goal.y:g}) is {where}, no free cell within {tol:g} m"
-        return found, ""
 
     @staticmethod
     def _choose(goal: Any, found: np.ndarray, dist: np.ndarray, width: int) -> int:

@@ -1,7 +1,8 @@
-"""The cells a grid plan searches, per layer and setting: the passable cells and cost factors of a layer
-(with the start's and the goal's pads), their flat read-only form for the kept cost-to-goal field
-(`gerona.planning.grid_repair`), and the landmark heuristic (`gerona.planning.grid_fields.Landmarks`) of a
-layer's lineage with its bounds towards a set of cells. Every cache goes with its layer."""
+"""The cells a grid plan searches, per layer and setting: the goal cells of a request, the passable cells and
+cost factors of a layer (with the start's and the goal's pads), their flat read-only form for the kept
+cost-to-goal field (`gerona.planning.grid_repair`), the landmark heuristic
+(`gerona.planning.grid_fields.Landmarks`) of a layer's lineage with its bounds towards a set of cells, and
+the reservation of a lineage's first update in the layer pool. Every cache goes with its layer."""
 
 from __future__ import annotations
 
@@ -11,13 +12,15 @@ from typing import Any
 
 import numpy as np
 
+from gerona.errors import ConfigError
 from gerona.geometry import Pose2D
+from gerona.planning.base import GoalMap
 from gerona.planning.costmap import _disc_mask, inflate
 from gerona.planning.grid import OccupancyGrid
 from gerona.planning.grid_fields import Landmarks
 from gerona.planning.grid_search import SQRT2, CostFactor, _factor_args
 from gerona.planning.inflation import InflationLayer
-from gerona.planning.inflation_buffers import copy_with_window
+from gerona.planning.inflation_buffers import copy_with_window, reserve
 
 
 def octile(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
@@ -152,6 +155,49 @@ class _Cells:
         return bool(self.window(ix, ix + 1, iy, iy + 1)[0, 0])
 
 
+def goal_cells(
+    request: Any, grid: OccupancyGrid, cells: _Cells, start_cell: tuple[int, int]
+) -> tuple[np.ndarray | None, str]:
+    """The goal cells of ``request``: for a goal map its mask of the grid, for a pose the flat cells
+    (row-major order) within the goal tolerance, looked for in the window round the goal (not the whole
+    map); None and why if there is none."""
+    goal = request.goal
+    if isinstance(goal, GoalMap):
+        values = np.asarray(goal.values)
+        if values.shape != cells.free.shape:
+            raise ConfigError(
+                f"grid planner: GoalMap.values has shape {values.shape}, the grid {cells.free.shape}"
+            )
+        mask = (values >= goal.min_value) & cells.window(0, grid.width, 0, grid.height)
+        if goal.min_dist_m > 0:
+            yy, xx = np.mgrid[0 : grid.height, 0 : grid.width]
+            d = np.hypot(xx - start_cell[0], yy - start_cell[1]) * grid.resolution
+            mask &= d >= goal.min_dist_m
+        if not mask.any():
+            return None, f"no free goal-map cell with value ≥ {goal.min_value:g}"
+        return mask, ""
+    gix, giy = grid.world_to_cell(goal.x, goal.y)
+    tol_cells = request.goal_tolerance_m / grid.resolution
+    r = math.ceil(tol_cells) + 1
+    x0, x1 = max(0, gix - r), min(grid.width, gix + r + 1)
+    y0, y1 = max(0, giy - r), min(grid.height, giy + r + 1)
+    found = np.zeros(0, dtype=np.int64)
+    if x0 < x1 and y0 < y1:
+        lx, ly = grid.origin.to_local(goal.x, goal.y)
+        cx, cy = lx / grid.resolution, ly / grid.resolution
+        xx, yy = np.meshgrid(np.arange(x0, x1) + 0.5, np.arange(y0, y1) + 0.5)
+        near = np.hypot(xx - cx, yy - cy) <= tol_cells
+        if x0 <= gix < x1 and y0 <= giy < y1:
+            near[giy - y0, gix - x0] = True
+        iy, ix = np.nonzero(near & cells.window(x0, x1, y0, y1))
+        found = (iy + y0).astype(np.int64) * grid.width + (ix + x0)
+    if not len(found):
+        where = "outside the map" if not grid.in_bounds(gix, giy) else f"in blocked cell ({gix}, {giy})"
+        tol = request.goal_tolerance_m
+        return None, f"goal ({goal.x:g}, {goal.y:g}) is {where}, no free cell within {tol:g} m"
+    return found, ""
+
+
 #: The passable cells and cost factors of a layer, per planner setting (the layer is immutable).
 _PASSABLE: weakref.WeakKeyDictionary[InflationLayer, dict[tuple, tuple]] = weakref.WeakKeyDictionary()
 
@@ -223,3 +269,21 @@ def _flat_graph(
         cost, fab = _factor_args(factor)
         per_layer[key] = (flat(free), flat(obstacles), flat(cost), fab)
     return per_layer[key]
+
+
+def reserve_update(layer: InflationLayer, free: np.ndarray) -> None:
+    """Once per lineage of layers (its oldest alive layer), at its first plan on a kept field: the arrays
+    of one update of ``layer`` (its grid's data, obstacles, distances, costs, lethal zone and the passable
+    cells ``free``) reserved in the layer pool (`gerona.planning.inflation_buffers.reserve`), so that the
+    first replan after a sensed obstacle does not page in ≈ 32 MB (the warehouse: ≈ 11 ms) — this plan
+    does, once."""
+    root = layer.lineage()[-1]
+    if root in _RESERVED:
+        return
+    _RESERVED.add(root)
+    arrays = [layer.grid.data, layer.obstacles, layer.dist_m, layer.cost, layer.lethal, free]
+    reserve([np.asarray(a) for a in arrays])
+
+
+#: The lineages (oldest alive layers) whose first update is reserved (`reserve_update`).
+_RESERVED: weakref.WeakSet[InflationLayer] = weakref.WeakSet()

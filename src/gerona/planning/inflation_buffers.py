@@ -87,6 +87,23 @@ def copy_with_window(parent: np.ndarray, window: Window) -> np.ndarray:
     return entry.array
 
 
+def reserve(parents: list[np.ndarray]) -> None:
+    """A free copy of each of ``parents`` (of at least `POOL_MIN_CELLS` cells) in the pool, as their copy:
+    the first update of the layer that holds them then takes pages already in memory (an array the pool
+    does not have is allocated during the update, its pages faulted in and zeroed: ≈ 11 ms on the
+    warehouse)."""
+    for parent in parents:
+        if parent.size < POOL_MIN_CELLS:
+            continue
+        entries = _POOL.setdefault((parent.shape, parent.dtype.str), [])
+        if any(e.source() is parent for e in entries):
+            continue
+        entry = _Entry(np.array(parent))
+        entry.source = weakref.ref(parent)
+        entries.append(entry)
+    _trim()
+
+
 def _forget_copies_of(array: np.ndarray) -> None:
     """The pooled arrays copied from ``array`` (itself pooled, about to be reused) lose their source."""
     for entries in _POOL.values():
