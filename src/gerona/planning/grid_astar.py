@@ -65,7 +65,9 @@ from gerona.planning.grid_cells import (
     _flat_graph,
     _landmarks,
     _passable,
+    goal_cells,
     octile,
+    reserve_update,
 )
 from gerona.planning.grid_fields import Landmarks
 from gerona.planning.grid_search import EXHAUSTED, RUNNING, CostFactor, FieldHint, GridSearch
@@ -248,10 +250,10 @@ class GridPlanner(Planner):
         passable = _Cells(free, obstacles, discs)
         if not passable(six, siy):
             return PlanStatus.INVALID_START, f"start cell ({six}, {siy}) is blocked"
-        goal_mask, reason = self._goal_cells(request, grid, passable, (six, siy))
-        if goal_mask is None:
+        goals, reason = goal_cells(request, grid, passable, (six, siy))
+        if goals is None:
             return PlanStatus.INVALID_GOAL, reason
-        return _Query(request, params, layer, free, obstacles, factor, goal_mask, discs, (six, siy),
+        return _Query(request, params, layer, free, obstacles, factor, goals, discs, (six, siy),
                       siy * grid.width + six, t0)  # fmt: skip
 
     @staticmethod
@@ -367,6 +369,8 @@ class GridPlanner(Planner):
         None where it does not apply (the caller searches without it)."""
         params = q.params
         graph = _flat_graph(q.layer, params, q.free, q.obstacles, q.factor)
+        if q.layer.grid.width * q.layer.grid.height <= grid_repair.FIELD_MAX_CELLS:
+            reserve_update(q.layer, q.free)
         res = q.layer.grid.resolution
         alt = _exit_bounds(marks, q.discs[0], q.start_cell, q.factor, res)
         out = grid_repair.field_search(q.layer, graph, q.goals, q.discs, q.start_cell, alt,
@@ -392,45 +396,6 @@ class GridPlanner(Planner):
         return make_params(GridParams, merged)
 
     @staticmethod
-    def _goal_cells(
-        request: PlanRequest, grid: OccupancyGrid, cells: _Cells, start_cell: tuple[int, int]
-    ) -> tuple[np.ndarray | None, str]:
-        goal = request.goal
-        if isinstance(goal, GoalMap):
-            values = np.asarray(goal.values)
-            if values.shape != cells.free.shape:
-                raise ConfigError(
-                    f"grid planner: GoalMap.values has shape {values.shape}, the grid {cells.free.shape}"
-                )
-            mask = (values >= goal.min_value) & cells.window(0, grid.width, 0, grid.height)
-            if goal.min_dist_m > 0:
-                yy, xx = np.mgrid[0 : grid.height, 0 : grid.width]
-                d = np.hypot(xx - start_cell[0], yy - start_cell[1]) * grid.resolution
-                mask &= d >= goal.min_dist_m
-            if not mask.any():
-                return None, f"no free goal-map cell with value ≥ {goal.min_value:g}"
-            return mask, ""
-        gix, giy = grid.world_to_cell(goal.x, goal.y)
-        tol_cells = request.goal_tolerance_m / grid.resolution
-        r = math.ceil(tol_cells) + 1
-        mask = np.zeros(cells.free.shape, dtype=bool)
-        x0, x1 = max(0, gix - r), min(grid.width, gix + r + 1)
-        y0, y1 = max(0, giy - r), min(grid.height, giy + r + 1)
-        if x0 < x1 and y0 < y1:
-            lx, ly = grid.origin.to_local(goal.x, goal.y)
-            cx, cy = lx / grid.resolution, ly / grid.resolution
-            xx, yy = np.meshgrid(np.arange(x0, x1) + 0.5, np.arange(y0, y1) + 0.5)
-            near = np.hypot(xx - cx, yy - cy) <= tol_cells
-            if x0 <= gix < x1 and y0 <= giy < y1:
-                near[giy - y0, gix - x0] = True
-            mask[y0:y1, x0:x1] = near & cells.window(x0, x1, y0, y1)
-        if not mask.any():
-            where = "outside the map" if not grid.in_bounds(gix, giy) else f"in blocked cell ({gix}, {giy})"
-            tol = request.goal_tolerance_m
-            return None, f"goal ({goal.x:g}, {goal.y:g}) is {where}, no free cell within {tol:g} m"
-        return mask, ""
-
-    @staticmethod
     def _choose(goal: Any, found: np.ndarray, dist: np.ndarray, width: int) -> int:
         """The goal cell among ``found`` (in the order they were settled, the cheapest first): the first, or
         for a GoalMap preferring "value" the most valued of them (the ``min_candidates`` cheapest)."""
@@ -444,8 +409,9 @@ class GridPlanner(Planner):
 @dataclass
 class _Query:
     """One request's cells on its layer: the passable cells, obstacles and cost factor (`_passable`), the
-    goal cells, the pads' discs (start, goal), the start cell ((x, y) and flat), and ``t0``, when the time
-    budget started (moved on by what does not count as search)."""
+    goal cells (``goal_cells``: a goal map's mask, or a goal pose's flat cells), the pads' discs (start,
+    goal), the start cell ((x, y) and flat), and ``t0``, when the time budget started (moved on by what
+    does not count as search)."""
 
     request: PlanRequest
     params: GridParams
@@ -453,15 +419,27 @@ class _Query:
     free: np.ndarray
     obstacles: np.ndarray
     factor: CostFactor | None
-    goal_mask: np.ndarray
+    goal_cells: np.ndarray
     discs: list[tuple[float, float, float] | None]
     start_xy: tuple[int, int]
     start_cell: int
     t0: float
 
     @functools.cached_property
+    def goal_mask(self) -> np.ndarray:
+        """The goal cells as a mask of the grid (built only for the searches that read one)."""
+        if self.goal_cells.dtype == np.bool_:
+            return self.goal_cells
+        mask = np.zeros(self.free.shape, dtype=bool)
+        mask.reshape(-1)[self.goal_cells] = True
+        return mask
+
+    @functools.cached_property
     def goals(self) -> np.ndarray:
-        return np.flatnonzero(self.goal_mask.reshape(-1))
+        """The flat goal cells in row-major order."""
+        if self.goal_cells.dtype == np.bool_:
+            return np.flatnonzero(self.goal_cells.reshape(-1))
+        return self.goal_cells
 
     def late(self) -> bool:
         """The time budget is spent."""
