@@ -61,7 +61,13 @@ presets). :meth:`CollisionAvoider.set_map` (the navigator calls it with its stat
 occupied cells (their centres) within the box's reach to the cloud while the command backs up
 (`CollisionAvoider.backs_up`), so a reversing robot does not drive into a mapped pillar it cannot see
 (tb3_sandbox, bi-steer pure pursuit, seed 0, query 630: it reversed through a pillar gap into a pillar
-behind it). ``obs.pose`` is then the pose in the map frame. Forward commands check the cloud only.
+behind it). ``obs.pose`` is then the pose in the map frame. Forward commands check the cloud only. The
+mapped cells are checked against the footprint's sweep over its stopping distance plus half a cell (a cell
+centre to its edge), not against the original's length (0.5 m behind the reference point when reversing):
+the planner keeps its plans' footprint 5 cm from the mapped cells (`planning.footprint_plan`), and the
+original length stopped a planned reverse manoeuvre of the Ackermann preset to a cusp 0.41 m short of the
+pillar it saw (tb3_sandbox, pure pursuit and Stanley, seed 0, queries 398 and 832: blocked after 8
+recoveries; both reached with no recovery with the sweep). The cloud keeps the whole box.
 
 Fixes of the original: reversing unicycle / bi-steer / omni commands get a box behind the robot (the
 original's omnidrive detector always pointed along the course of a forward command); out-of-range
@@ -265,6 +271,7 @@ class CollisionAvoider:
         self.last_pieces: list[np.ndarray] = []
         self._map_xy: np.ndarray = np.zeros((0, 2))
         self._map_tree: cKDTree | None = None
+        self._map_margin_m = 0.0
 
     def set_map(self, grid: Any) -> None:
         """Also check the static map's occupied cells (their centres, map frame; ``grid`` an
@@ -273,6 +280,7 @@ class CollisionAvoider:
         if grid is None:
             self._map_xy, self._map_tree = np.zeros((0, 2)), None
             return
+        self._map_margin_m = 0.5 * float(grid.resolution)
         iy, ix = np.nonzero(grid.occupied_mask())
         self._map_xy = grid.cells_to_world(ix, iy)
         self._map_tree = cKDTree(self._map_xy) if len(self._map_xy) else None
@@ -350,12 +358,33 @@ class CollisionAvoider:
         and a unicycle's), across the course (omnidrive shape: the course already turned for reverse)."""
         return (c, s) if shape == "omnidrive" else (direction, 0.0)
 
-    def box_pieces(
+    def map_pieces(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
     ) -> list[np.ndarray]:
+        """The box the mapped cells are checked against (module docstring, "the mapped cells"): with the
+        braking growth the footprint's sweep over its stopping distance plus half a map cell (the cell
+        centre to its edge), without the original's length; with ``growth="original"`` the box itself."""
+        if self.params.growth != "braking":
+            return self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
+        return self.box_pieces(command, obs, robot, margin_m=self._map_margin_m, braking_only=True)
+
+    def box_pieces(
+        self,
+        command: Command,
+        obs: Observation,
+        robot: RobotModel,
+        *,
+        goal_distance_m: float | None = None,
+        margin_m: float | None = None,
+        braking_only: bool = False,
+    ) -> list[np.ndarray]:
         """The collision box for ``command`` as convex polygons (robot frame, m): with the braking growth
-        the footprint's sweep along the commanded arc (`gerona.safety.swept_box`), else one polygon."""
+        the footprint's sweep along the commanded arc (`gerona.safety.swept_box`), else one polygon.
+
+        ``margin_m``: the distance kept beyond the stopping distance (None: ``stop_margin_m``);
+        ``braking_only``: the braking length alone, without the original's (braking growth only)."""
         p = self.params
+        stop_margin = p.stop_margin_m if margin_m is None else margin_m
         v, course = command_motion(command, robot)
         shape = self.shape_for(robot)
         direction = -1.0 if v < 0.0 else 1.0
@@ -371,7 +400,8 @@ class CollisionAvoider:
             side = verts[:, 1] * ux - verts[:, 0] * uy
             width = max(width, 2.0 * float(np.max(np.abs(side))))
             speed = max(abs(v), obs.twist.speed)
-            length = max(length, max(front, 0.0) + self.stopping_distance(speed, robot) + p.stop_margin_m)
+            braking = max(front, 0.0) + self.stopping_distance(speed, robot) + stop_margin
+            length = braking if braking_only else max(length, braking)
             pieces = None
             if self.follows_arc(command, robot):  # the sweep (module docstring)
                 pieces = swept_pieces(verts, command_twist(command, robot), length, self._clip_direction(
@@ -403,13 +433,14 @@ class CollisionAvoider:
         pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
         self.last_pieces = pieces
         self.last_box = pieces[0] if len(pieces) == 1 else convex_hull(np.vstack(pieces))
+        if len(cloud) and any(points_in_convex_polygon(cloud, b).any() for b in pieces):
+            return self._stop(command, robot), ControlStatus.OBSTACLE
         if self._map_tree is not None and self.backs_up(command, robot):
-            mapped = self._mapped_points(obs, pieces)
-            if len(mapped):
-                cloud = np.vstack((np.asarray(cloud, dtype=float).reshape(-1, 2), mapped))
-        if len(cloud) == 0 or not any(points_in_convex_polygon(cloud, b).any() for b in pieces):
-            return command, ControlStatus.OKAY
-        return self._stop(command, robot), ControlStatus.OBSTACLE
+            map_pieces = self.map_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
+            mapped = self._mapped_points(obs, map_pieces)
+            if len(mapped) and any(points_in_convex_polygon(mapped, b).any() for b in map_pieces):
+                return self._stop(command, robot), ControlStatus.OBSTACLE
+        return command, ControlStatus.OKAY
 
     def _stop(self, command: Command, robot: RobotModel) -> Command:
         if self.params.keep_direction:
