@@ -10,16 +10,18 @@ import pytest
 from gerona.core import ControlStatus
 from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
-from gerona.robots import AckermannCommand, OmniCommand, VelocityCommand, get_preset
+from gerona.robots import AckermannCommand, BiSteerCommand, OmniCommand, VelocityCommand, get_preset
 from gerona.safety.collision_box import CollisionAvoider, points_in_convex_polygon
-from gerona.safety.swept_box import clip_ahead, swept_box, swept_pieces, twist_poses
+from gerona.safety.swept_box import clip_ahead, command_twist, swept_box, swept_pieces, twist_poses
 
 CAR = get_preset("ackermann")  # 0.5 m × 0.3 m, rear axle 0.08 m from its back, wheelbase 0.34 m
 R = 1.0  # the arc's radius (m) about the ICR (0, R)
 
 
-def _obs(points: np.ndarray, v: float) -> Observation:
-    return Observation(0.0, Pose2D(), Twist2D(v, 0.0, 0.0), obstacles=np.asarray(points, dtype=float))
+def _obs(points: np.ndarray, v: float, twist: tuple[float, float, float] | None = None) -> Observation:
+    """The robot at the origin driving straight at ``v`` (or with ``twist``, the body's (v_x, v_y, ω))."""
+    tw = Twist2D(*twist) if twist is not None else Twist2D(v, 0.0, 0.0)
+    return Observation(0.0, Pose2D(), tw, obstacles=np.asarray(points, dtype=float))
 
 
 def _on_circle(radius_m: float, angles: np.ndarray) -> np.ndarray:
@@ -32,9 +34,10 @@ def test_a_car_on_a_curve_passes_posts_beside_its_sweep_and_stops_for_one_on_it(
     angles = np.linspace(0.05, 0.8, 16)
     # the footprint sweeps radii 0.85 (the rear axle's inner end) .. 1.22 m (the outer front corner)
     inner, outer = _on_circle(0.80, angles), _on_circle(1.27, angles)
+    on = command_twist(cmd, CAR)  # the car on the arc
     for posts in (inner, outer):
-        assert a.filter(cmd, _obs(posts, 1.0), CAR)[1] is ControlStatus.OKAY
-    assert a.filter(cmd, _obs(_on_circle(1.0, np.array([0.6])), 1.0), CAR)[1] is ControlStatus.OBSTACLE
+        assert a.filter(cmd, _obs(posts, 1.0, on), CAR)[1] is ControlStatus.OKAY
+    assert a.filter(cmd, _obs(_on_circle(1.0, np.array([0.6])), 1.0, on), CAR)[1] is ControlStatus.OBSTACLE
     old = CollisionAvoider({"enlarge_m": 0.5, "width_m": 0.5, "growth": "original"})
     assert old.filter(cmd, _obs(inner, 1.0), CAR)[1] is ControlStatus.OBSTACLE  # what stopped the car
 
@@ -96,9 +99,10 @@ def test_a_differential_robot_on_a_curve_passes_posts_beside_its_sweep() -> None
     angles = np.linspace(0.3, 0.9, 13)
     inner = _on_circle(R - 0.2 - 0.05, angles)  # the side sweeps radii 0.8 .. ≈ 1.23 m
     outer = _on_circle(math.hypot(R + 0.2, 0.25) + 0.05, angles)
+    on = command_twist(cmd, diff)
     for posts in (inner, outer):
-        assert a.filter(cmd, _obs(posts, 1.0), diff)[1] is ControlStatus.OKAY
-    assert a.filter(cmd, _obs(_on_circle(R, np.array([0.6])), 1.0), diff)[1] is ControlStatus.OBSTACLE
+        assert a.filter(cmd, _obs(posts, 1.0, on), diff)[1] is ControlStatus.OKAY
+    assert a.filter(cmd, _obs(_on_circle(R, np.array([0.6])), 1.0, on), diff)[1] is ControlStatus.OBSTACLE
     rectangle = a.box_pieces(cmd, _obs(np.zeros((0, 2)), 1.0), get_preset("summit_xl"))
     assert len(rectangle) == 1 and rectangle[0].shape == (4, 2)
     assert any(points_in_convex_polygon(outer, rectangle[0]))
@@ -116,9 +120,26 @@ def test_an_omni_robot_on_a_curve_passes_posts_beside_its_sweep() -> None:
     centre = np.array([-R * math.sin(beta), R * math.cos(beta)])  # the ICR
     inner = centre + (R - 0.26 - 0.05) * np.column_stack((np.sin(angles), -np.cos(angles)))
     outer = centre + (R + 0.26 + 0.05) * np.column_stack((np.sin(angles), -np.cos(angles)))
+    on = command_twist(cmd, omni)
     for posts in (inner, outer):
-        assert a.filter(cmd, _obs(posts, 1.0), omni)[1] is ControlStatus.OKAY
+        assert a.filter(cmd, _obs(posts, 1.0, on), omni)[1] is ControlStatus.OKAY
     on_arc = centre + R * np.array([[math.sin(0.6 + beta), -math.cos(0.6 + beta)]])
-    assert a.filter(cmd, _obs(on_arc, 1.0), omni)[1] is ControlStatus.OBSTACLE
+    assert a.filter(cmd, _obs(on_arc, 1.0, on), omni)[1] is ControlStatus.OBSTACLE
     rect = CollisionAvoider({"growth": "original", "width_m": 0.52, "max_length_m": 1.2, "min_length_m": 1.2})
     assert rect.filter(cmd, _obs(outer, 1.0), omni)[1] is ControlStatus.OBSTACLE  # the straight box's block
+
+
+def test_the_box_also_sweeps_the_arc_the_body_is_on_while_its_steering_lags() -> None:
+    """Just after a cusp a bi-steer robot's wheels still steer the old way (1.7 rad/s of steering rate):
+    the body drives the measured arc, not the commanded one. A post on the measured arc, beside the
+    commanded one, stops it; the same post with the body already on the commanded arc does not; a body
+    still rolling the other way adds nothing."""
+    bi = get_preset("bi_steer")  # 0.5 m × 0.3 m about its centre
+    cmd = BiSteerCommand(0.5, 0.45, -0.45)  # a tight left turn
+    on, lag = command_twist(cmd, bi), command_twist(BiSteerCommand(0.5, -0.45, 0.45), bi)  # right, late
+    radius = 0.5 / abs(lag[2])  # 0.35 m: the right arc's centre (0, −radius)
+    post = np.array([[radius * math.sin(1.2), -radius + radius * math.cos(1.2)]])  # on the right arc
+    a = CollisionAvoider()
+    assert a.filter(cmd, _obs(post, 0.5, on), bi)[1] is ControlStatus.OKAY
+    assert a.filter(cmd, _obs(post, 0.5, lag), bi)[1] is ControlStatus.OBSTACLE
+    assert a.filter(cmd, _obs(post, 0.5, (-lag[0], 0.0, -lag[2])), bi)[1] is ControlStatus.OKAY

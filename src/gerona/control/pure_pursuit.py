@@ -31,7 +31,8 @@ END_POINT_MARGIN_M = 0.01
 
 @dataclass(frozen=True, slots=True)
 class PurePursuitParams:
-    """- ``lookahead_factor`` (s): l_ah = factor · v_des (original: 0.8 Ackermann, 1.2 bi-steer).
+    """- ``lookahead_factor`` (s): l_ah = factor · min(v_des, v_measured) (original: factor · v_des; 0.8
+      Ackermann, 1.2 bi-steer).
     - ``lookahead_min_m``: floor on l_ah (equations §7.5; the original bi-steer uses 0.4 m).
     - ``factor_steering_angle``: gain on the steering angle (original 1.0)."""
 
@@ -71,9 +72,12 @@ class _PurePursuit(Controller[PurePursuitParams]):
         v = self.desired_speed_mps * self.speed_factor(obs, proj, segment)
         return v if segment.forward else -v
 
-    def _lookahead(self) -> float:
+    def _lookahead(self, obs: Observation) -> float:
+        """l_ah = factor · v (the measured speed, at most the desired one: a robot that a speed limit keeps
+        slow looks no farther ahead than it drives), at least ``lookahead_min_m``."""
         p: PurePursuitParams = self.params
-        return max(p.lookahead_factor * self.desired_speed_mps, p.lookahead_min_m)
+        v = min(self.desired_speed_mps, obs.twist.speed)
+        return max(p.lookahead_factor * v, p.lookahead_min_m)
 
 
 @register
@@ -84,7 +88,7 @@ class BiSteerPurePursuit(_PurePursuit):
     supports = frozenset({Kinematics.BI_STEER})
 
     def compute(self, obs: Observation, proj: Projection, segment: Path, dt: float) -> ControlOutput:
-        alpha, l_ah = self._bearing(obs, proj, segment, self._lookahead())
+        alpha, l_ah = self._bearing(obs, proj, segment, self._lookahead(obs))
         phi = math.atan2(self.robot.wheelbase_m * math.sin(alpha), l_ah) * self.params.factor_steering_angle
         front, rear = (phi, -phi) if segment.forward else (-phi, phi)
         return ControlOutput(
@@ -107,7 +111,7 @@ class AckermannPurePursuit(_PurePursuit):
     def compute(self, obs: Observation, proj: Projection, segment: Path, dt: float) -> ControlOutput:
         if self.robot.kinematics is Kinematics.BI_STEER:
             return BiSteerPurePursuit.compute(self, obs, proj, segment, dt)  # type: ignore[arg-type]
-        alpha, l_ah = self._bearing(obs, proj, segment, self._lookahead())
+        alpha, l_ah = self._bearing(obs, proj, segment, self._lookahead(obs))
         # fold: a point behind the car is steered towards with the sharpest turn on its side
         if alpha > math.pi / 2:
             alpha = math.pi - alpha
@@ -131,7 +135,7 @@ class UnicyclePurePursuit(_PurePursuit):
     steers_icr_axis = True
 
     def compute(self, obs: Observation, proj: Projection, segment: Path, dt: float) -> ControlOutput:
-        alpha, l_ah = self._bearing(obs, proj, segment, self._lookahead())
+        alpha, l_ah = self._bearing(obs, proj, segment, self._lookahead(obs))
         v = self._speed(obs, proj, segment)
         omega = abs(v) * 2.0 * math.sin(alpha) / l_ah
         w_max = self.robot.limits.max_yaw_rate_rps

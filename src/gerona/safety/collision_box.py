@@ -402,12 +402,15 @@ class CollisionAvoider:
             speed = max(abs(v), obs.twist.speed)
             braking = max(front, 0.0) + self.stopping_distance(speed, robot) + stop_margin
             length = braking if braking_only else max(length, braking)
-            pieces = None
             if self.follows_arc(command, robot):  # the sweep (module docstring)
-                pieces = swept_pieces(verts, command_twist(command, robot), length, self._clip_direction(
-                    shape, direction, c, s))  # fmt: skip
-            if pieces is not None:  # the footprint's own sweep along the commanded arc (`swept_box`)
-                return pieces
+                clip = self._clip_direction(shape, direction, c, s)
+                twist = command_twist(command, robot)
+                pieces = swept_pieces(verts, twist, length, clip)
+                if pieces is not None:  # the footprint's own sweep along the commanded arc (`swept_box`)
+                    measured = (obs.twist.vx, obs.twist.vy, obs.twist.omega)
+                    if measured[0] * twist[0] + measured[1] * twist[1] > 0.0:  # moving the commanded way
+                        pieces += swept_pieces(verts, measured, length, clip) or []  # and the arc it is on
+                    return pieces
         hw = 0.5 * width
         if shape == "omnidrive":
             local = np.array([[0.0, -hw], [length, -hw], [length, hw], [0.0, hw]])
