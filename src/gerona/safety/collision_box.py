@@ -69,6 +69,11 @@ original length stopped a planned reverse manoeuvre of the Ackermann preset to a
 pillar it saw (tb3_sandbox, pure pursuit and Stanley, seed 0, queries 398 and 832: blocked after 8
 recoveries; both reached with no recovery with the sweep). The cloud keeps the whole box.
 
+The measured arc. A steered robot's wheels turn at a limited rate (the bi-steer preset: 1.7 rad/s), so
+just after a cusp, or when the command swings the steering, the body still drives the arc of its old
+steering: the sweep along the commanded arc alone does not cover where it goes. When the measured body
+twist (``obs.twist``) moves the commanded way, the box is the union of the sweeps along both arcs.
+
 Fixes of the original: reversing unicycle / bi-steer / omni commands get a box behind the robot (the
 original's omnidrive detector always pointed along the course of a forward command); out-of-range
 parameters raise ``ConfigError`` instead of being clamped at load; the external-error input and the TF
