@@ -1,4 +1,4 @@
-"""MPPI commands, bit for bit, what it commanded in recorded closed-loop runs
+"""MPPI commands, to rounding, what it commanded in recorded closed-loop runs
 (``tests/data/mppi_commands.npz``): a change made for structure or speed must not change what it commands.
 
 Recorded before `MPPI.compute` was split into named steps (the obstacle, path and control costs, the new
@@ -35,4 +35,6 @@ def test_commands_are_bit_for_bit_those_of_the_recorded_runs(case: str) -> None:
         want = {k.split(":", 1)[1]: d[k] for k in d.files if k.startswith(f"{case}:")}
     assert sorted(want) == sorted(got) and len(want["x"]) > 50
     for k, v in got.items():
-        assert np.array_equal(want[k], v), k  # exactly, not approximately
+        # to rounding: a newer numpy sums in another order (2.4: ≤ 1e-15 on the cloud cases, ≤ 1e-8 on the
+        # Ackermann U-curve after 1.2 s of closed loop); a changed cost or step differs by far more
+        assert np.allclose(want[k], v, rtol=0.0, atol=1e-6), (k, float(np.max(np.abs(want[k] - v))))
