@@ -29,7 +29,7 @@ def record() -> None:  # the recording (run once, with MPPI as it stood)
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_commands_are_bit_for_bit_those_of_the_recorded_runs(case: str) -> None:
+def test_commands_are_those_of_the_recorded_runs_to_rounding(case: str) -> None:
     got = commands(case)
     with np.load(DATA) as d:
         want = {k.split(":", 1)[1]: d[k] for k in d.files if k.startswith(f"{case}:")}
