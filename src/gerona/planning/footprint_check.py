@@ -334,19 +334,24 @@ def first_collision(
     origin: Pose2D,
     yaw_offsets: Callable[[Any, np.ndarray], np.ndarray] | None = None,
     margin_m: float = 0.0,
+    headings: Callable[[Any, np.ndarray], np.ndarray] | None = None,
 ) -> tuple[float, float] | None:
     """Where the footprint, posed along ``seq`` (a `gerona.path.PathSequence` in the grid's frame; the
     heading of each segment's tangent, every half map cell, each pose grown to cover the way to the next),
     first meets an obstacle: its (x, y) in m, or None if it never does. Turns on the spot between
     segments are not checked (the navigator checks its own turns). ``yaw_offsets(segment, s)``: headings
     (rad) added to the tangent's at arc lengths ``s`` (the heading the robot holds there, for example).
-    ``margin_m``: the footprint grown by this much all round (m)."""
+    ``margin_m``: the footprint grown by this much all round (m). ``headings(segment, s)``: the headings
+    themselves (rad) at arc lengths ``s``, instead of the tangent's (a plan that carries its body
+    headings)."""
     free = world_poses_free(checker, origin)
     for seg in seq:
         if seg.n < 2:
             continue
         x, y, yaw, h = dense_poses(seg, 0.5 * checker.res)
-        if yaw_offsets is not None:
+        if headings is not None:
+            yaw = np.asarray(headings(seg, np.linspace(0.0, seg.length, len(x))), dtype=float)
+        elif yaw_offsets is not None:
             yaw = yaw + yaw_offsets(seg, np.linspace(0.0, seg.length, len(x)))
         grow = 0.5 * h + margin_m
         if free(x, y, yaw, grow):

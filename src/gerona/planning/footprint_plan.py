@@ -21,11 +21,14 @@ skid-steered robot, x_ICR of thesis eq. 4.3) cannot hold its body along the tang
 slides sideways at −x_ICR·ω (eq. 4.8), and to follow the curve it holds the body at θ_e = asin(x_ICR·K) off
 the tangent, K the curvature ahead averaged over the lever x_ICR (`gerona.path.pivot`; on a circle the
 steady state asin(x_ICR·κ) of eq. 4.12 with ẏ_e = x_e = 0; HBZ's side-slip feed-forward holds exactly
-this). The footprint is checked at that heading (:func:`held_heading_offsets`). Its pivot point
+this). A point planner's path is checked at that heading (:func:`held_heading_offsets`). Its pivot point
 P = q + R(θ)(x_ICR, 0) moves like a unicycle (Ṗ = R(θ)(v_x, 0) by eq. 4.8) and stays put in a turn on the
 spot, so the kinematic planner plans for P with the footprint seen from P (:func:`plan_at_pivot`): its
 motions and turns are then the robot's own; the path handed back is the reference point's,
-q(s) = P(s) − R(θ(s))(x_ICR, 0), along which the body holds P's tangent.
+q(s) = P(s) − R(θ(s))(x_ICR, 0), along which the body holds P's tangent. That path is checked at the
+headings θ the plan carries (:func:`reference_segments`; only the chord smoothing of q is new there), not
+at a heading estimated from q's curvature, which anticipates each turn by the lever and refused free plans
+round the posts of tb3_sandbox.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from __future__ import annotations
 import math
 import time
 import weakref
+from collections.abc import Callable
 from dataclasses import fields, replace
 from typing import Any
 
@@ -131,16 +135,46 @@ def from_pivot_path(seq: PathSequence, pivot_x_m: float, chord_m: float = PIVOT_
     θ(s) the bearing of the chord P(s − d) → P(s + d), d = ``chord_m`` (a sample's own tangent carries
     the planner's sample noise, which the offset would scale into the path's curvature), q averaged over
     ±d of arc length."""
+    return PathSequence([path for path, _ in reference_segments(seq, pivot_x_m, chord_m)])
+
+
+def reference_segments(
+    seq: PathSequence, pivot_x_m: float, chord_m: float = PIVOT_CHORD_M
+) -> list[tuple[Path, Callable[[np.ndarray], np.ndarray]]]:
+    """Per segment of the pivot path ``seq``: the reference point's path (`from_pivot_path`) and the body
+    heading θ the plan carries along it, as a function of the reference path's arc length (rad, unwrapped;
+    + π on a reversed segment: the body's heading, not the direction of travel)."""
     out = []
     for seg in seq:
         s = seg.s
         a, b = np.clip(s - chord_m, 0.0, seg.length), np.clip(s + chord_m, 0.0, seg.length)
         dx = np.interp(b, s, seg.x) - np.interp(a, s, seg.x)
         dy = np.interp(b, s, seg.y) - np.interp(a, s, seg.y)
-        yaw = np.arctan2(dy, dx) + (0.0 if seg.forward else math.pi)
+        yaw = np.unwrap(np.arctan2(dy, dx) + (0.0 if seg.forward else math.pi))
         xy = _smoothed(seg.xy - pivot_x_m * np.column_stack((np.cos(yaw), np.sin(yaw))), s, chord_m)
-        out.append(Path(xy, forward=seg.forward, frame=seg.frame))
-    return PathSequence(out)
+        path = Path(xy, forward=seg.forward, frame=seg.frame)
+        s_ref = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+        out.append((path, _heading_along(s_ref, yaw)))
+    return out
+
+
+def _heading_along(s_ref: np.ndarray, yaw: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    return lambda s_m: np.interp(s_m, s_ref, yaw)
+
+
+def first_collision_planned(
+    segments: list[tuple[Path, Callable[[np.ndarray], np.ndarray]]],
+    checker: FootprintChecker,
+    origin: Pose2D,
+    margin_m: float = 0.0,
+) -> tuple[float, float] | None:
+    """Where the footprint posed along the reference paths of ``segments`` (`reference_segments`) at the
+    body heading the plan carries there (every half map cell, each pose grown to cover the way to the
+    next) first meets an obstacle: its (x, y) in m, or None."""
+    heading = {id(path): along for path, along in segments}
+    seq = PathSequence([path for path, _ in segments])
+    return first_collision(seq, checker, origin, margin_m=margin_m,
+                           headings=lambda seg, s: heading[id(seg)](s))  # fmt: skip
 
 
 def _smoothed(xy: np.ndarray, s: np.ndarray, half_m: float) -> np.ndarray:
@@ -211,15 +245,18 @@ def _free_reference_path(
     res: PlanResult, pivot_x_m: float, checker: FootprintChecker, grid: OccupancyGrid
 ) -> PlanResult | tuple[float, float]:
     """``res`` with its pivot path moved to the reference point with the first chord of `PIVOT_CHORDS_M`
-    whose path is free for the footprint at the held heading, or where the last one first meets the map."""
+    whose path is free for the footprint at the body headings the plan carries (the chord's bearing: the
+    search checked the footprint at P's own headings, so only the chord's smoothing is checked here; a
+    heading estimated from the reference path's curvature disagrees with the plan's in turns on the spot
+    and sharp turns), or where the last one first meets the map."""
     assert res.path is not None
     hit: tuple[float, float] = (math.nan, math.nan)
     for chord in PIVOT_CHORDS_M:
-        path = from_pivot_path(res.path, pivot_x_m, chord)
-        found = first_collision_held(path, checker, grid.origin, pivot_x_m)
+        segments = reference_segments(res.path, pivot_x_m, chord)
+        found = first_collision_planned(segments, checker, grid.origin)
         if found is None:
             res.diagnostics["pivot_chord_m"] = chord
-            return replace(res, path=path)
+            return replace(res, path=PathSequence([path for path, _ in segments]))
         hit = found
     return hit
 
@@ -354,12 +391,14 @@ def _grid_circumscribed(request: PlanRequest, radius_m: float) -> PlanResult | N
 __all__ = [
     "FALLBACK_MARGINS_M",
     "first_collision_held",
+    "first_collision_planned",
     "footprint_checker",
     "from_pivot_path",
     "held_heading_offsets",
     "pivot_robot",
     "plan_at_pivot",
     "plan_grid",
+    "reference_segments",
     "to_pivot",
     "with_footprint",
 ]
