@@ -23,7 +23,13 @@ import numpy as np
 from gerona.geometry import Pose2D
 from gerona.observation import Observation
 from gerona.planning.base import PlanRequest, PlanResult, PlanStatus
-from gerona.planning.footprint_plan import FALLBACK_MARGINS_M, plan_at_pivot, with_footprint
+from gerona.planning.footprint_plan import (
+    EARLY_MARGIN_SHARE,
+    FALLBACK_MARGINS_M,
+    GUARD_S,
+    plan_at_pivot,
+    with_footprint,
+)
 from gerona.robots import RobotModel
 
 PlanFn = Callable[[Pose2D, Pose2D, dict[str, Any], Observation], PlanResult]
@@ -34,6 +40,10 @@ MAPPED_POINT_M = 0.1
 #: Clearance (m) the kinematic planner's footprint check keeps on top of the footprint; where no plan keeps
 #: it, the navigation planner tries the smaller margins of `FALLBACK_MARGINS_M` after it.
 KINEMATIC_COLLISION_MARGIN_M = FALLBACK_MARGINS_M[0]
+#: The navigation planner's budget of kinematic search expansions at the footprint's own margin (measured:
+#: 12–16 k between the posts of tb3_sandbox with the Summit XL, ≈ 0.45 ms of process time each; a few
+#: hundred on open maps).
+KINEMATIC_EXPANSIONS = 20_000
 #: Planners that plan for a point (their paths are checked with the footprint).
 POINT_PLANNERS = ("grid",)
 #: Plan statuses after which the kinematic planner is tried again with a smaller footprint margin.
@@ -76,6 +86,7 @@ def planner_function(
     request_defaults: dict[str, Any] | None = None,
     footprint_check: bool = True,
     pivot_x_m: float = 0.0,
+    expansions: int | None = None,
 ) -> PlanFn:
     """The usual ``plan`` callable of a Navigator: ``planner`` (a `gerona.planning.Planner`) on ``grid``, with
     the sensed obstacles the map does not explain marked into its cost layer first (``mark_obstacles``;
@@ -84,25 +95,39 @@ def planner_function(
     `gerona.planning.footprint_plan.with_footprint`). ``pivot_x_m``: where on its body x axis the robot
     turns on the spot (`gerona.navigation.motion.rotation_pivot_x`); a point planner's path is checked at
     the heading such a robot holds on it, and the kinematic planner plans for the pivot
-    (`gerona.planning.footprint_plan.plan_at_pivot`)."""
+    (`gerona.planning.footprint_plan.plan_at_pivot`). ``expansions``: the footprint check's kinematic
+    searches run on that budget of expansions instead of the request's time budget; the plan is then a
+    function of the request, and a request that failed is answered with the same failure while nothing
+    changed (start and goal pose, options, the unmapped points marked) instead of searching again (the
+    navigator asked six times, 78 s of process time, for one Summit XL query on tb3_sandbox)."""
 
     defaults = dict(request_defaults or {})
+    failed: list[Any] = []  # (the last failed request's key, its sensed points, its result)
 
     def plan(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> Any:
         req = _request(start, goal, options, obs)
+        key = (start.as_tuple(), goal.as_tuple(), start.frame, repr(sorted(options.items())))
+        points = sensed[0] if sensed else np.zeros((0, 2))
+        if expansions is not None and failed and failed[0] == key and np.array_equal(failed[1], points):
+            return failed[2]  # the same request on an expansion budget: the same failure, not planned again
         point = planner.name in POINT_PLANNERS
         res = planner.plan(req) if point else plan_at_pivot(planner, req, pivot_x_m)
         if footprint_check and point:
             own_unknown = getattr(planner.params, "unknown_is_occupied", False)
             unknown = bool(req.options.get("unknown_is_occupied", own_unknown))
-            res = with_footprint(res, req, unknown_is_occupied=unknown, pivot_x_m=pivot_x_m)
+            res = with_footprint(res, req, unknown_is_occupied=unknown, pivot_x_m=pivot_x_m,
+                                 expansions=expansions)  # fmt: skip
+        failed[:] = [] if res.ok else [key, points, res]
         return res
+
+    sensed: list[np.ndarray] = []  # the unmapped points the last request marked
 
     def _request(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> PlanRequest:
         kw = {**defaults, **options}
         kw.pop(MANOEUVRE_OPTION, None)  # the planner this callable has is the one that plans
         req_opts = kw.pop("options", {})
         req = PlanRequest(start=start, goal=goal, grid=grid, robot=robot, options=req_opts, **kw)
+        sensed[:] = []
         if grid is None or not mark_obstacles or not len(obs.obstacles):
             return req
         from gerona.geometry import transform_points
@@ -110,6 +135,7 @@ def planner_function(
         own_unknown = getattr(planner.params, "unknown_is_occupied", False)
         unknown = bool(req_opts.get("unknown_is_occupied", own_unknown))
         pts = unmapped_points(transform_points(obs.obstacles, obs.pose), grid, unknown_is_occupied=unknown)
+        sensed[:] = [pts]
         if not len(pts) or not hasattr(planner, "cost_layer"):
             if len(pts):  # a planner without a cost layer: mark the points into a copy of the grid
                 from gerona.planning.costmap import mark_points
@@ -137,6 +163,7 @@ def navigation_planner(
     time_budget_s: float = 5.0,
     goal_tolerance_m: float = 0.05,
     goal_heading_tolerance_rad: float = 0.1,
+    expansions: int | None = KINEMATIC_EXPANSIONS,
 ) -> PlanFn:
     """The navigator's plan callable for ``robot`` on ``grid`` with planner ``name`` (module docstring):
     the planner's cost layer and post-processing (its defaults), unknown cells blocking as the map's
@@ -147,6 +174,10 @@ def navigation_planner(
     off its reference point (`gerona.navigation.motion.rotation_pivot_x`) has its grid plans checked at
     the heading it holds on them and its kinematic plans made for the pivot.
 
+    The kinematic searches run on a budget of ``expansions`` (the last margin's; the earlier margins get
+    `EARLY_MARGIN_SHARE` of it), not of time: a plan does not depend on the machine's load (the time
+    budget then only guards; None: the time budget as before).
+
     The options of a call may hold ``MANOEUVRE_OPTION`` (True): that plan is the kinematic planner's from
     the start *pose* whatever ``name`` is (a manoeuvre out of a place where the robot cannot turn on the
     spot; the Navigator asks for it)."""
@@ -155,10 +186,10 @@ def navigation_planner(
     pivot = rotation_pivot_x(robot)
     own_pivot = pivot if name in POINT_PLANNERS else 0.0  # the kinematic planner's own plans as before
     own = _margin_chain(name, robot, grid, unknown_is_occupied, time_budget_s, goal_tolerance_m,
-                        goal_heading_tolerance_rad, own_pivot)  # fmt: skip
+                        goal_heading_tolerance_rad, own_pivot, expansions)  # fmt: skip
     manoeuvre = None if name == "kinematic" else _margin_chain(
         "kinematic", robot, grid, unknown_is_occupied, time_budget_s, goal_tolerance_m,
-        goal_heading_tolerance_rad, pivot,
+        goal_heading_tolerance_rad, pivot, expansions,
     )  # fmt: skip
 
     def plan(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> Any:
@@ -179,9 +210,10 @@ def _margin_chain(
     goal_tolerance_m: float,
     goal_heading_tolerance_rad: float,
     pivot_x_m: float,
+    expansions: int | None = None,
 ) -> PlanFn:
     """`navigation_planner`'s plan callable of planner ``name`` (the kinematic planner with its margins in
-    turn)."""
+    turn; on ``expansions`` per margin if given)."""
     from gerona.planning import make_planner
 
     opts: dict[str, Any] = {"unknown_is_occupied": unknown_is_occupied}
@@ -191,6 +223,10 @@ def _margin_chain(
         o = dict(opts) if margin is None else {**opts, "collision_margin_m": margin}
         # the first margin gets half the budget, the others share what it left
         budget = time_budget_s * (0.5 if k < len(margins) - 1 else 1.0)
+        if expansions is not None and margin is not None:
+            last = k == len(margins) - 1
+            o["max_expansions"] = expansions if last else max(1, round(EARLY_MARGIN_SHARE * expansions))
+            budget = GUARD_S
         fns.append(
             planner_function(
                 make_planner(name),
@@ -203,6 +239,7 @@ def _margin_chain(
                     "options": o,
                 },
                 pivot_x_m=pivot_x_m,
+                expansions=expansions,
             )
         )
     if len(fns) == 1:
@@ -215,10 +252,11 @@ def _margin_chain(
         t0, res = time.perf_counter(), None
         tried: list[str] = []
         for k, fn in enumerate(fns):
-            left = time_budget_s - (time.perf_counter() - t0)
+            total = time_budget_s if expansions is None else GUARD_S
+            left = total - (time.perf_counter() - t0)
             if res is not None and left <= 0:
                 break
-            extra = {} if k == 0 else {"time_budget_s": left / (len(fns) - k)}
+            extra = {} if k == 0 or expansions is not None else {"time_budget_s": left / (len(fns) - k)}
             res = fn(start, goal, {**options, **extra}, obs)
             if res.ok or res.status not in RETRY_STATUSES:
                 if tried:

@@ -60,6 +60,13 @@ FALLBACK_MARGINS_M = (0.15, 0.05, 0.0)
 KEEP_MARGIN_M = 0.05
 #: The share of the time budget the search for more room may take when the plan is free without it.
 ROOM_BUDGET_SHARE = 0.25
+#: The share of an expansion budget the kinematic planner's search may take at each margin but the last
+#: (measured round the posts of tb3_sandbox: a search with a 5 cm margin that finds nothing runs its open
+#: list dry after 2.8–5.8 k expansions, 1.5–2.5 s of process time; the footprint's own margin needs 12–16 k).
+EARLY_MARGIN_SHARE = 0.25
+#: The wall-clock guard (s) of searches that run on an expansion budget (it never ends one on a working
+#: machine: the budget does).
+GUARD_S = 600.0
 #: Options a grid planner request may carry that mean the same to the kinematic planner.
 _SHARED = {f.name for f in fields(CostOptions)} | {"unknown_is_occupied"}
 #: Half chord (m) of the heading with which a pivot path is moved to the reference point.
@@ -268,6 +275,7 @@ def with_footprint(
     unknown_is_occupied: bool = True,
     margins_m: tuple[float, ...] = FALLBACK_MARGINS_M,
     pivot_x_m: float = 0.0,
+    expansions: int | None = None,
 ) -> PlanResult:
     """``result`` if its path is free for ``request.robot``'s footprint posed along it (at the heading a
     robot with its pivot ``pivot_x_m`` ahead holds), else the kinematic planner's plan for the footprint
@@ -301,11 +309,14 @@ def with_footprint(
                 return wide
     budget_s = max(0.0, request.time_budget_s - result.time_s)
     deadline = t0 + (ROOM_BUDGET_SHARE * budget_s if tight else budget_s)
+    if expansions is not None:  # a budget of expansions, not of time: the same plan at any machine load
+        deadline = t0 + GUARD_S
+        expansions = max(1, round(ROOM_BUDGET_SHARE * expansions)) if tight else expansions
     where = f"({hit[0]:.2f}, {hit[1]:.2f})"
     if tight:
         margins_m = tuple(m for m in margins_m if m >= KEEP_MARGIN_M)
     out, margin, tried = _kinematic_for_footprint(request, grid, margins_m, pivot_x_m, deadline,
-                                                  unknown_is_occupied)  # fmt: skip
+                                                  unknown_is_occupied, expansions)  # fmt: skip
     if out is not None:
         out.diagnostics["footprint"] = {
             "status": "replanned",
@@ -345,10 +356,13 @@ def _kinematic_for_footprint(
     pivot_x_m: float,
     deadline: float,
     unknown_is_occupied: bool,
+    expansions: int | None = None,
 ) -> tuple[PlanResult | None, float, list[str]]:
     """(plan, margin, tries): the kinematic planner's plan for the footprint with the first of ``margins_m``
     that gives one before ``deadline`` (`time.perf_counter`; the time left shared among the margins still
-    to try) and that margin, else (None, nan); and what each try gave."""
+    to try) and that margin, else (None, nan); and what each try gave. ``expansions``: instead of a time
+    budget, each try's search expansions (`EARLY_MARGIN_SHARE` of them for every margin but the last, the
+    footprint's own), so that the outcome does not depend on the machine's load."""
     from gerona.planning import make_planner
 
     planner = make_planner("kinematic")
@@ -361,6 +375,9 @@ def _kinematic_for_footprint(
             break
         budget = left / (len(margins_m) - k) if k < len(margins_m) - 1 else left
         o = {**opts, "collision_margin_m": margin}
+        if expansions is not None:
+            last = k == len(margins_m) - 1
+            o["max_expansions"] = expansions if last else max(1, round(EARLY_MARGIN_SHARE * expansions))
         req = replace(request, grid=grid, options=o, time_budget_s=budget)
         out = plan_at_pivot(planner, req, pivot_x_m)  # its motions the robot's own (module docstring)
         tried.append(f"margin {margin:g} m: {out.status.value} ({out.reason})")
