@@ -331,7 +331,8 @@ class _HybridAStar:
         last_steer = STEER[nid]
         sc_row = self.steer_change[last_steer]
         after_turn = last_steer >= self.motion.n_steer
-        table, turns = ch.turn_table(), None
+        table = ch.turn_table()
+        turns: list[float] | None = None  # free turn each way (table, then checked), failed turn each way
         for prim in self.prims:
             d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi, plen, rot, _ = prim
             if rot and after_turn:
@@ -353,10 +354,15 @@ class _HybridAStar:
             if not (0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep):
                 if rot:  # how far it may turn each way, once per node; the poses beyond that checked
                     if turns is None:
-                        turns = table.free_turns(x, y, th)
-                    known = turns[0] if eth > 0 else turns[1]
-                    if abs(eth) > known and not ch.turn_free(x, y, th, probe, known):
-                        continue
+                        turns = [*table.free_turns(x, y, th), math.inf, math.inf]
+                    side, angle = (0 if eth > 0 else 1), abs(eth)
+                    if angle >= turns[2 + side]:
+                        continue  # a shorter turn this way met the map: this one sweeps through it too
+                    if angle > turns[side]:
+                        if not ch.turn_free(x, y, th, probe, turns[side]):
+                            turns[2 + side] = angle
+                            continue
+                        turns[side] = angle  # free up to here: a longer turn checks only beyond it
                 elif not ch.arc_free(x, y, th, probe):
                     continue
             hcell = int(ny * hinv) * hw + int(nx * hinv)
