@@ -21,6 +21,7 @@ from gerona.geometry import Pose2D
 from gerona.observation import Observation
 from gerona.param_types import ParamError
 from gerona.path import Path, PathSequence, Projection, Projector
+from gerona.path.pivot import pivot_segment
 from gerona.robots import Command, ICRParams, Kinematics, RobotModel, VelocityCommand, stop_command
 from gerona.robots.saturation import command_limiter
 
@@ -202,7 +203,9 @@ class Controller(ABC, Generic[P]):
         self._segment = seg
         self._curv_window = (seg.curvature_window(self.speed_law.look_ahead_dist), seg.s.tolist())
         self._projector = Projector(seg)
-        self._steer_projector = Projector(seg) if self.steer_offset_m else None
+        # the steered point is the pivot: it runs along the pivot's path at the heading the plan holds
+        self._steer_segment = pivot_segment(seg, self.steer_offset_m) if self.steer_offset_m else seg
+        self._steer_projector = Projector(self._steer_segment) if self.steer_offset_m else None
         self._remaining_after = sum(p.length for p in self._seq.segments[self._seg_index + 1 :])
         self._stop_after, self._cusp_ahead = 0.0, False
         for nxt in self._seq.segments[self._seg_index + 1 :]:
@@ -255,8 +258,12 @@ class Controller(ABC, Generic[P]):
 
         On a skid-steered robot the reference point slips sideways at v_y = −x_ICR·ω (eq. 4.3); the point
         x_ICR ahead on the body axis does not (its velocity is v_x along the heading), so it moves as the
-        unicycle the law was made for: the law gets that point's pose and projection (the segment's end is
-        still tested at the reference point, so the follower's rules are unchanged). Its (v, ω) is sent as
+        unicycle the law was made for: the law gets that point's pose and its projection onto the pivot's
+        path (`gerona.path.pivot.pivot_segment`: the segment moved by x_ICR along the heading the body
+        holds on it, tangent plus asin(x_ICR·K), the heading a plan's footprint is checked at — steering
+        the pivot along the reference point's own path held the body on that path's tangent instead and
+        swung its rear outwards in tight turns); the segment's end is still tested at the reference point,
+        so the follower's rules are unchanged. Its (v, ω) is sent as
         the `VelocityCommand` whose nominal treads (v ∓ w·ω, w the half track) are the ICR model's treads
         for (v, ω), eq. (4.2), so that the robot turns at ω where the model holds (as HBZ's
         ``velocity_from_icr``).
@@ -269,7 +276,7 @@ class Controller(ABC, Generic[P]):
             c, s = math.cos(pose.yaw), math.sin(pose.yaw)
             x, y = pose.x + self.steer_offset_m * c, pose.y + self.steer_offset_m * s
             proj = self._steer_projector.update(x, y, pose.yaw)
-            out = self.compute(obs._replace(pose=Pose2D(x, y, pose.yaw)), proj, seg, dt)
+            out = self.compute(obs._replace(pose=Pose2D(x, y, pose.yaw)), proj, self._steer_segment, dt)
         cmd = out.command
         if not isinstance(cmd, VelocityCommand):
             return out

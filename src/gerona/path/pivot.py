@@ -17,12 +17,22 @@ The bounded solution of the linearised equation θ_e′ = θ_e/x − κ is θ_e 
 the curvature ahead averaged over the pivot's lever (behind it for a pivot behind the reference point):
 the body anticipates a curve by about |x|. Its rate is K′ = (K − κ)/x, with no derivative of the sampled
 curvature (which carries a planner's sample noise). :func:`preview_curvature` is K per sample (exact for κ
-linear between samples), :func:`held_offset` the offset asin(x·K) the robot holds.
+linear between samples), :func:`held_offset` the offset asin(x·K) the robot holds, :func:`held_heading` the
+body heading on a segment (the tangent plus that offset: the heading a planner checks the footprint at and
+HBZ's side-slip feed-forward holds), and :func:`pivot_segment` the path P(s) = q(s) + R(θ(s))(x, 0) the
+pivot runs along at that heading — the path a unicycle law that steers the pivot (pure pursuit on a
+skid-steered robot) must follow for the body to hold the heading the plan was checked at. On a reversed
+segment the body is turned by π: the lever is −x in the frame of travel.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from gerona.path.core import Path
 
 #: Clamp on |x·K| in asin(x·K) (HBZ's side-slip feed-forward clamps at 0.9).
 HELD_SIN_MAX = 0.9
@@ -70,4 +80,34 @@ def preview_rate(kappa: np.ndarray, k_preview: np.ndarray, x_m: float) -> np.nda
     return (np.asarray(k_preview, dtype=float) - np.asarray(kappa, dtype=float)) / x_m
 
 
-__all__ = ["HELD_SIN_MAX", "held_offset", "preview_curvature", "preview_rate"]
+def held_heading(segment: Path, pivot_x_m: float, sin_max: float = HELD_SIN_MAX) -> np.ndarray:
+    """Per sample of ``segment``: the heading of travel (rad) the body holds, θ_t + asin(x·K) with x the
+    pivot's lever in the frame of travel (``pivot_x_m``, or −``pivot_x_m`` on a reversed segment)."""
+    x = pivot_x_m if segment.forward else -pivot_x_m
+    if x == 0.0:
+        return np.asarray(segment.theta, dtype=float).copy()
+    return segment.theta + held_offset(preview_curvature(segment.s, segment.kappa, x), x, sin_max)
+
+
+def pivot_segment(segment: Path, pivot_x_m: float) -> Path:
+    """The path of the pivot, P(s) = q(s) + R(θ(s))(x, 0) with θ = :func:`held_heading` and x the lever in
+    the frame of travel, for a robot whose reference point runs along ``segment`` (module docstring);
+    ``segment`` itself where the pivot is the reference point. Same direction and frame."""
+    from gerona.path.core import Path
+
+    x = pivot_x_m if segment.forward else -pivot_x_m
+    if x == 0.0:
+        return segment
+    th = held_heading(segment, pivot_x_m)
+    xy = segment.xy + x * np.column_stack((np.cos(th), np.sin(th)))
+    return Path(xy, forward=segment.forward, frame=segment.frame)
+
+
+__all__ = [
+    "HELD_SIN_MAX",
+    "held_heading",
+    "held_offset",
+    "pivot_segment",
+    "preview_curvature",
+    "preview_rate",
+]
