@@ -51,12 +51,12 @@ class Once:
         return None
 
 
-def navigator(*, avoider: bool = True, supervisors=(), options=None):  # type: ignore[no-untyped-def]
+def navigator(*, avoider: bool = True, supervisors=(), options=None, plan=None):  # type: ignore[no-untyped-def]
     ctrl = make_controller("unicycle_purepursuit", ROBOT)
     ctrl.set_desired_speed(0.8)
     box = CollisionAvoider() if avoider else None
     fol = Follower(ROBOT, ctrl, avoider=box, supervisors=tuple(supervisors))
-    return Navigator(ROBOT, fol, plan=StraightPlanner(), options=options, replan_period_s=0.1)
+    return Navigator(ROBOT, fol, plan=plan or StraightPlanner(), options=options, replan_period_s=0.1)
 
 
 def drive(nav, bot, goal=None, *, path=None, failure_mode="replan", t_max=200.0):  # type: ignore[no-untyped-def]
@@ -171,3 +171,35 @@ def test_every_status_has_an_action_result_code() -> None:
     from gerona.ros.convert import FOLLOW_RESULT_CODE, NAV_RESULT_CODE
 
     assert set(NAV_RESULT_CODE) == set(NavStatus) == set(FOLLOW_RESULT_CODE)
+
+
+class FirstOnly(StraightPlanner):
+    """Plans the straight line once; every later request finds no path."""
+
+    def __call__(self, start, goal, options, obs):  # type: ignore[no-untyped-def]
+        if self.calls:
+            self.calls += 1
+            return PlanResult(PlanStatus.NO_PATH_FOUND, None, "no way round (test)")
+        return super().__call__(start, goal, options, obs)
+
+
+def test_no_plan_again_from_where_a_plan_failed_when_a_recovery_could_not_move() -> None:
+    """Boxed in (a wall ahead, one close behind and at the sides: no room to back up or turn): the rotate
+    and backup behaviours fail where they stand, so a plan from there would see what the failed plan saw.
+    The navigator goes on to the next behaviour instead, and ends BLOCKED by name within the timeout.
+    Before, it planned after every behaviour (9 requests, 4 now: on a real map each failed one spends the
+    planner's whole time budget)."""
+    pts = np.concatenate([wall(0.45, -0.28, 0.45, 0.28), wall(-0.3, -0.28, -0.3, 0.28),
+                          wall(-0.3, 0.28, 0.45, 0.28), wall(-0.3, -0.28, 0.45, -0.28)])  # fmt: skip
+    bot = SyntheticRobot(ROBOT, Pose2D(0.0, 0.0, 0.0), pts)
+    planner = FirstOnly()
+    res, _, _ = drive(navigator(plan=planner), bot, Pose2D(5.0, 0.0, 0.0))
+    assert res.status is NavStatus.BLOCKED and res.reason.startswith("stuck after recovery")
+    assert res.t < NavigatorOptions().recovery.timeout_s
+    failed = [r.behaviour for r in res.recoveries if r.outcome == "failed" and r.behaviour != "wait"]
+    assert failed, "the box leaves no room to rotate or back up"
+    # the first plan, then one plan after the first replan and one after each wait (the world may change)
+    waits = sum(r.behaviour == "wait" for r in res.recoveries)
+    replans = sum(r.behaviour == "replan" for r in res.recoveries)
+    assert planner.calls <= 1 + replans + waits < 1 + len(res.recoveries)
+    assert "did not move" in res.reason

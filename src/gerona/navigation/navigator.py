@@ -29,7 +29,9 @@ States::
   ``failure_mode="replan"`` the next behaviour of ``options.recovery.sequence`` runs (RECOVERING:
   `gerona.navigation.recovery`, one ``Feedback.RECOVERY`` event as it starts, one as it ends), then the
   Navigator plans again with the obstacles sensed meanwhile; a plan that fails during recovery is blocked
-  progress too. When ``rounds`` passes of the sequence or ``timeout_s`` are used up the task ends
+  progress too; a behaviour other than ``wait`` that failed where the last plan failed (it could not move
+  the robot) is followed by the next behaviour, not by a plan that would see what that plan saw. When
+  ``rounds`` passes of the sequence or ``timeout_s`` are used up the task ends
   ``NavStatus.BLOCKED`` ("stuck after recovery"). With ``failure_mode="abort"`` (and for ``follow_path``)
   a block ends the task at once: the follower's status (OBSTACLE, TIMEOUT) or BLOCKED.
 * ALIGNING_GOAL: at the goal position a robot that can turn on the spot turns to the goal's heading
@@ -71,7 +73,7 @@ from gerona.navigation.recovery import (
     make_behaviour,
 )
 from gerona.navigation.start import split_legs
-from gerona.navigation.start_and_goal import StartAndGoal
+from gerona.navigation.start_and_goal import NO_MANOEUVRE_SAME_M, NO_MANOEUVRE_SAME_RAD, StartAndGoal
 from gerona.navigation.status import Attempt, NavEvent, NavResult, Recovery
 from gerona.navigation.task import (
     AVOIDER_STOP_REASON,
@@ -177,6 +179,7 @@ class Navigator(StartAndGoal):
         self._blockers = np.zeros((0, 2))  # world points that stopped the robot in this blocked episode
         self._blocked_path: PathSequence | None = None  # the path the robot was blocked on
         self._same_way_followed = False  # a replan of the blocked way was followed in this episode
+        self._failed_plan: tuple[Pose2D, str] | None = None  # where the last plan failed, and why
 
     # -- tasks -------------------------------------------------------------------------------------
     @property
@@ -357,9 +360,11 @@ class Navigator(StartAndGoal):
             reason = res.reason or "planning failed"
             status = res.status.value
             self._attempts.append(Attempt(index, status, None, f"planning: {reason}"))
+            self._failed_plan = (obs.pose, f"{status}: {reason}")
             if self._episode_t0 is not None:  # planning again after a recovery: still blocked
                 return self._blocked(t, f"no path around the obstacle: {reason}", events, after_plan=True)
             return self._failed(t, NavStatus.NO_PATH_FOUND, f"no path found: {reason}", events)
+        self._failed_plan = None
         path: PathSequence = self._icr_compensated(res.path, obs, t)
         self._attempts.append(Attempt(index, "success", None, "planned", path.total_length))
         last = self._recoveries[-1].behaviour if self._recoveries and self._episode_t0 is not None else ""
@@ -504,6 +509,13 @@ class Navigator(StartAndGoal):
         )  # fmt: skip
         return NavOutput(self._stop, events)
 
+    def _failed_here(self, pose: Pose2D) -> bool:
+        """The last plan failed from (nearly) ``pose`` (within the manoeuvre check's 5 cm and 0.1 rad)."""
+        f = self._failed_plan
+        if f is None or math.hypot(pose.x - f[0].x, pose.y - f[0].y) >= NO_MANOEUVRE_SAME_M:
+            return False
+        return abs(wrap_angle(pose.yaw - f[0].yaw)) < NO_MANOEUVRE_SAME_RAD
+
     def _goal_distance(self, obs: Observation | None) -> float:
         """Distance (m) from the robot (``obs``, else the last pose seen) to the goal; inf without one."""
         pose = obs.pose if obs is not None else self._last_pose
@@ -578,6 +590,11 @@ class Navigator(StartAndGoal):
             NavEvent(t, Feedback.RECOVERY, f"{b.name} {out.status.value}: {out.reason}",
                      {"behaviour": b.name, "outcome": out.status.value})
         )  # fmt: skip
+        if out.status is Outcome.FAILED and b.name != "wait" and self._failed_here(obs.pose):
+            # the behaviour could not move the robot from where the last plan failed: the next one
+            assert self._failed_plan is not None
+            why = f"no path around the obstacle: {self._failed_plan[1]} (the robot did not move)"
+            return self._blocked(t, why, events, after_plan=True)
         self._state = _State.PLANNING
         self._last_plan_t = -math.inf
         return NavOutput(self._stop, events)

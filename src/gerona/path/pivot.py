@@ -10,23 +10,33 @@ body's offset θ_e = θ − θ_t (body frame of P′ = dP/ds: (cos θ_e, −sin 
 On a circle this is the steady state sin θ_e = x κ (HBZ's side-slip feed-forward, equations §3.3 REC). Where
 κ changes, the local form lags: the body turns only when the curvature has changed, and the turn itself
 moves q outwards by ≈ x·Δθ_e (0.3 m within a second for the RMP 440's x = 0.6 m, eq. 4.62, on an S-bend).
-The bounded solution of the linearised equation θ_e′ = θ_e/x − κ is θ_e = x·K with
+The equation, θ_e′ = sin θ_e / x − κ, is unstable in the direction of travel for x > 0 and stable against
+it: its bounded solution is found by integrating from the path's end backwards (from its start forwards for
+x < 0), dθ_e/dσ = (x κ − sin θ_e)/|x| with σ the arc length in that direction, from the steady state at
+that end. Linearised (sin θ_e ≈ θ_e) the solution is θ_e = x·K with
 
     K(s) = (1/|x|) ∫ exp(−|σ − s|/|x|) κ(σ) dσ   over σ ≥ s for x > 0 (over σ ≤ s for x < 0),
 
 the curvature ahead averaged over the pivot's lever (behind it for a pivot behind the reference point):
-the body anticipates a curve by about |x|. Its rate is K′ = (K − κ)/x, with no derivative of the sampled
-curvature (which carries a planner's sample noise). :func:`preview_curvature` is K per sample (exact for κ
-linear between samples), :func:`held_offset` the offset asin(x·K) the robot holds, :func:`held_heading` the
-body heading on a segment (the tangent plus that offset: the heading a planner checks the footprint at and
-HBZ's side-slip feed-forward holds), and :func:`pivot_segment` the path P(s) = q(s) + R(θ(s))(x, 0) the
-pivot runs along at that heading — the path a unicycle law that steers the pivot (pure pursuit on a
-skid-steered robot) must follow for the body to hold the heading the plan was checked at. On a reversed
-segment the body is turned by π: the lever is −x in the frame of travel.
+the body anticipates a curve by about |x|. The linearised form turns the body early where x κ is not
+small: on the reference path of a pivot plan's arcs of radius 2 x (x κ ≈ 0.45) the pivot it implies lay
+up to 1.2 cm off the plan's pivot path, 4.7 cm on arcs of radius 1.25 x (0.5 and 1.7 cm with the full
+equation). So the full equation is integrated (the midpoint rule, steps of at most |x|/4, κ linear
+between samples) and K = sin θ_e / x is returned, the curvature whose steady offset asin(x·K) is θ_e.
+Its rate along s is K′ = (K − κ) cos θ_e / x (from θ_e′ = K − κ), with no derivative of the sampled
+curvature (which carries a planner's sample noise); |x·K| is held within `HELD_SIN_MAX`.
+:func:`preview_curvature` is K per sample, :func:`held_offset` the offset asin(x·K) the robot holds,
+:func:`held_heading` the body heading on a segment (the tangent plus that offset: the heading a planner
+checks the footprint at and HBZ's side-slip feed-forward holds), and :func:`pivot_segment` the path
+P(s) = q(s) + R(θ(s))(x, 0) the pivot runs along at that heading — the path a unicycle law that steers
+the pivot (pure pursuit on a skid-steered robot) must follow for the body to hold the heading the plan
+was checked at. On a reversed segment the body is turned by π: the lever is −x in the frame of travel.
 """
 
 from __future__ import annotations
 
+import itertools
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -45,26 +55,25 @@ def preview_curvature(s: np.ndarray, kappa: np.ndarray, x_m: float) -> np.ndarra
     if x_m == 0.0 or len(k) < 2:
         return k.copy()
     lam = abs(x_m)
-    s = np.asarray(s, dtype=float)
-    ds = np.maximum(np.diff(s), 1e-12)
-    a = np.exp(-ds / lam)
-    w = lam * (1.0 - a) - ds * a  # ∫₀^Δ τ e^{−τ/λ} dτ / λ
-    ks, out = k.tolist(), [0.0] * len(k)
-    al, wl, dl = a.tolist(), w.tolist(), ds.tolist()
-    n = len(k)
-    if x_m > 0.0:  # look ahead: from the end backwards
-        acc = ks[-1]
-        out[-1] = acc
-        for i in range(n - 2, -1, -1):
-            acc = al[i] * acc + (1.0 - al[i]) * ks[i] + (ks[i + 1] - ks[i]) / dl[i] * wl[i]
-            out[i] = acc
-    else:  # look behind: from the start forwards
-        acc = ks[0]
-        out[0] = acc
-        for i in range(1, n):
-            j = i - 1
-            acc = al[j] * acc + (1.0 - al[j]) * ks[i] + (ks[j] - ks[i]) / dl[j] * wl[j]
-            out[i] = acc
+    lim = math.asin(HELD_SIN_MAX)
+    ks = k.tolist()
+    ss = np.asarray(s, dtype=float).tolist()
+    n = len(ks)
+    order = range(n - 1, -1, -1) if x_m > 0.0 else range(n)  # against the unstable direction
+    idx = list(order)
+    th = max(-lim, min(lim, math.asin(max(-HELD_SIN_MAX, min(HELD_SIN_MAX, x_m * ks[idx[0]])))))
+    out = [0.0] * n
+    out[idx[0]] = math.sin(th) / x_m
+    for a, b in itertools.pairwise(idx):
+        length = abs(ss[b] - ss[a])
+        m = max(1, math.ceil(length / (0.25 * lam)))
+        h = length / m
+        ka, dk = ks[a], (ks[b] - ks[a]) / m
+        for j in range(m):  # the midpoint rule on dθ/dσ = (x κ − sin θ)/|x|, κ linear over the step
+            f1 = (x_m * (ka + j * dk) - math.sin(th)) / lam
+            th = th + h * (x_m * (ka + (j + 0.5) * dk) - math.sin(th + 0.5 * h * f1)) / lam
+            th = -lim if th < -lim else (lim if th > lim else th)
+        out[b] = math.sin(th) / x_m
     return np.asarray(out)
 
 
@@ -74,10 +83,12 @@ def held_offset(k_preview: np.ndarray, x_m: float, sin_max: float = HELD_SIN_MAX
 
 
 def preview_rate(kappa: np.ndarray, k_preview: np.ndarray, x_m: float) -> np.ndarray:
-    """K′ = (K − κ)/x per sample (1/m²); zeros where ``x_m`` is 0."""
+    """K′ = (K − κ) cos θ_e / x per sample (1/m², θ_e = asin(x·K)); zeros where ``x_m`` is 0."""
     if x_m == 0.0:
         return np.zeros(len(kappa))
-    return (np.asarray(k_preview, dtype=float) - np.asarray(kappa, dtype=float)) / x_m
+    kp = np.asarray(k_preview, dtype=float)
+    cos_e = np.sqrt(np.clip(1.0 - (x_m * kp) ** 2, 0.0, 1.0))
+    return (kp - np.asarray(kappa, dtype=float)) * cos_e / x_m
 
 
 def held_heading(segment: Path, pivot_x_m: float, sin_max: float = HELD_SIN_MAX) -> np.ndarray:
