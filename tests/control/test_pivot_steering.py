@@ -34,9 +34,9 @@ def pivot_points(radius_m: float = 1.0, ds: float = 0.02) -> np.ndarray:
     return np.array(pts)
 
 
-def reference_path() -> Path:
+def reference_path(radius_m: float = 1.0) -> Path:
     """q(s) = P(s) − R(θ_P)(x_ICR, 0) as the planner hands it over (`from_pivot_path`)."""
-    return from_pivot_path(PathSequence([Path(pivot_points())]), X_ICR)[0]
+    return from_pivot_path(PathSequence([Path(pivot_points(radius_m))]), X_ICR)[0]
 
 
 def held_body_heading(q: Path) -> np.ndarray:
@@ -58,9 +58,8 @@ def test_the_pivot_path_of_a_reference_path_is_the_pivot_s_path() -> None:
     assert np.allclose(back.xy[0], q.xy[0] - X_ICR * np.array([math.cos(q.theta[0]), math.sin(q.theta[0])]))
 
 
-@pytest.mark.parametrize("controller", ["unicycle_purepursuit"])
-def test_pivot_steering_holds_the_checked_heading(controller: str) -> None:
-    q = reference_path()
+def follow(q: Path, controller: str) -> tuple[float, float]:
+    """Worst |heading − held heading| (rad) and |lateral error| (m) following ``q`` at 0.5 m/s."""
     body = held_body_heading(q)
     data = {
         "name": "pivot_s_bend",
@@ -82,5 +81,18 @@ def test_pivot_steering_holds_the_checked_heading(controller: str) -> None:
         want = float(np.interp(pr.s, q.s, body))
         heading_err.append(abs(math.remainder(float(yaw) - want, 2.0 * math.pi)))
         pos_err.append(abs(pr.lateral_error))
-    assert math.degrees(max(heading_err)) < 2.5  # 3.8° on q's own path
-    assert max(pos_err) < 0.025  # 4.2 cm on q's own path
+    return max(heading_err), max(pos_err)
+
+
+@pytest.mark.parametrize("controller", ["unicycle_purepursuit"])
+def test_pivot_steering_holds_the_checked_heading(controller: str) -> None:
+    heading_err, pos_err = follow(reference_path(), controller)
+    assert math.degrees(heading_err) < 2.5  # 3.8° on q's own path
+    assert pos_err < 0.025  # 4.2 cm on q's own path
+
+
+def test_hbz_holds_a_tight_pivot_plan() -> None:
+    """Pivot arcs of 0.35 m (1.25 x_ICR): on the linearised preview curvature the body turned early and
+    the centre left the path by 4.2 cm; on the full pivot equation 1.9 cm."""
+    _, pos_err = follow(reference_path(0.35), "kinematic_hbz")
+    assert pos_err < 0.03
