@@ -84,11 +84,13 @@ def test_ekf_converges_to_the_true_icr_from_the_differential_guess() -> None:
 def test_tilt_compensation_removes_the_side_slip_offset() -> None:
     robot = get_preset("summit_xl").with_overrides(icr=GRASS_A1, icr_by_terrain={"a1": GRASS_A1})
     circle = generators.circle(radius_m=3.0)
-    _, plain, _ = run(robot, "a1", circle, {})
+    _, plain, _ = run(robot, "a1", circle, {"pivot_path": False})
     _, tilted, _ = run(robot, "a1", circle, {"tilt_compensation": True})
-    # the thesis's P′ leaves ≈ c x_ICR² = 2.6 cm on R = 3 m; the tilt compensation removes it
+    _, pivot, _ = run(robot, "a1", circle, {})
+    # the thesis's P′ leaves ≈ c x_ICR² = 2.6 cm on R = 3 m; the tilt compensation removes it, and so does
+    # the default, M on the pivot's path at the held heading
     assert 0.015 < plain < 0.04
-    assert tilted < 0.01
+    assert tilted < 0.01 and pivot < 0.01
 
 
 def test_estimating_alpha_on_grass() -> None:

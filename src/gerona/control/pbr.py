@@ -59,6 +59,11 @@ Choices, where the original differs (original-framework §4.13, §12.1):
     model of eq. 4.3) and divides the tread commands by them. Alone, the tilt compensation makes the
     α-less estimate's error worse (it removes a partly cancelling term); with both, the grass runs of
     the conformance check settle below 2 cm instead of up to 4.1 cm.
+  * ``pivot_path`` (on by default, ignored with ``tilt_compensation``): M follows the *pivot's* path
+    (the segment moved by x_ICR along the held heading, ``path.pivot.pivot_segment``) with the rest of
+    q, so the body holds the heading a planned footprint was checked at and the reference point stays
+    on the path, as with the tilt compensation (< 1 cm on R = 3 m on grass, test_pbr); off, M on P′
+    as in the thesis.
 
 - Reverse driving: a forward virtual drive with heading θ + π; in its frame q becomes −q (the same
   physical M), the speed of M flips sign, ω is unchanged.
@@ -82,6 +87,7 @@ from gerona.estimation import ICREstimator
 from gerona.geometry import wrap_angle
 from gerona.observation import Observation
 from gerona.path import Path, Projection
+from gerona.path.pivot import pivot_segment
 from gerona.robots import ICRParams, Kinematics, RobotModel, TrackCommand, VelocityCommand
 
 _OUTPUTS = ("velocity", "track", "body")
@@ -107,6 +113,7 @@ class PBRParams:
     - ``offset``: "centre" (q_y = (y_l + y_r)/2, default) or "printed" ((y_l − y_r)/2, the original).
     - ``curvature_feedforward``: add ω_ff (REC; False is the original).
     - ``tilt_compensation``: translate the path by R(θ_t + asin(x_ICR c)) q (REC, module docstring).
+    - ``pivot_path``: translate the pivot's path instead of the reference point's (module docstring).
     - ``estimate_alpha``: estimate α_l, α_r too (REC, module docstring); ``q_alpha_ps`` (1/s) and
       ``p0_alpha`` are their process noise std per second and initial std.
     - ``min_velocity_mps``: floor on |v| (original ``~min_velocity`` 0.4), never above the desired speed.
@@ -124,6 +131,7 @@ class PBRParams:
     offset: str = "centre"
     curvature_feedforward: bool = True
     tilt_compensation: bool = False
+    pivot_path: bool = True
     estimate_alpha: bool = False
     min_velocity_mps: float = 0.4
     output: str = "track"
@@ -198,9 +206,15 @@ class PBR(Controller[PBRParams]):
         )
         self._t_last: float | None = None
         self._s_prime: float | None = None
+        self._pivot_x = 0.0  # the lever of the pivot path M follows (0: the thesis's P′)
+        self._pivot: Path | None = None
 
     def on_segment_start(self, segment: Path) -> None:
         self._s_prime = None
+        x = self.robot.icr.x_icr if self.robot.icr is not None else 0.0
+        use = self.params.pivot_path and x != 0.0 and not self.params.tilt_compensation
+        self._pivot_x = x if use else 0.0
+        self._pivot = pivot_segment(segment, x) if use else segment
 
     # -- the estimate ------------------------------------------------------------------------------
     @property
@@ -337,7 +351,11 @@ class PBR(Controller[PBRParams]):
         s0 = self._s_prime
         if s0 is None or abs(s0 - proj.s) > WARM_START_MAX_M:
             s0 = proj.s
-        s, d, theta_p, c_p, theta_t = self._project(segment, mx, my, s0, qvx, qvy)
+        if self._pivot is not None and self._pivot_x:  # the pivot's path, moved by the rest of q
+            segment = self._pivot
+            s, d, theta_p, c_p, theta_t = self._project(segment, mx, my, s0, qvx - sg * self._pivot_x, qvy)
+        else:
+            s, d, theta_p, c_p, theta_t = self._project(segment, mx, my, s0, qvx, qvy)
         self._s_prime = s
         theta_e = wrap_angle(yaw_v - theta_p)
         v = self._speed(obs, proj, segment, s, theta_t)
