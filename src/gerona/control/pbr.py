@@ -63,7 +63,8 @@ Choices, where the original differs (original-framework §4.13, §12.1):
     (the segment moved by x_ICR along the held heading, ``path.pivot.pivot_segment``) with the rest of
     q, so the body holds the heading a planned footprint was checked at and the reference point stays
     on the path, as with the tilt compensation (< 1 cm on R = 3 m on grass, test_pbr); off, M on P′
-    as in the thesis.
+    as in the thesis. Forward segments only: reversed, the pivot's path left 8.3 cm of settled lateral
+    error on the conformance lemniscate (P′ stays within 5 cm), so reverse driving keeps P′.
 
 - Reverse driving: a forward virtual drive with heading θ + π; in its frame q becomes −q (the same
   physical M), the speed of M flips sign, ω is unchanged.
@@ -212,7 +213,7 @@ class PBR(Controller[PBRParams]):
     def on_segment_start(self, segment: Path) -> None:
         self._s_prime = None
         x = self.robot.icr.x_icr if self.robot.icr is not None else 0.0
-        use = self.params.pivot_path and x != 0.0 and not self.params.tilt_compensation
+        use = self.params.pivot_path and x != 0.0 and not self.params.tilt_compensation and segment.forward
         self._pivot_x = x if use else 0.0
         self._pivot = pivot_segment(segment, x) if use else segment
 
