@@ -9,6 +9,7 @@ import numpy as np
 from gerona.bench.navigate import scenario_data
 from gerona.geometry import Pose2D
 from gerona.planning import OccupancyGrid, save_map
+from gerona.robots import get_preset
 from gerona.sim.navigate import navigate
 from gerona.sim.scenario import parse_scenario
 
@@ -44,7 +45,9 @@ def test_the_summit_xl_passes_a_gap_of_4_5_cm_a_side_slowly_without_touching(tmp
     s = run.summary
     assert s["collisions"] == 0 and s["reached_goal"], s["reason"]
     tr = run.trajectory
-    in_gap = (tr["x"] > CX - POST_M / 2 - 0.4) & (tr["x"] < CX + POST_M / 2 + 0.4)
+    # the body between the posts: its centre within half its length of the posts' x-extent
+    half = float(np.max(np.abs(get_preset("summit_xl").footprint.vertices[:, 0])))
+    in_gap = (tr["x"] > CX - POST_M / 2 - half) & (tr["x"] < CX + POST_M / 2 + half)
     assert in_gap.any()
     assert float(np.max(np.abs(tr["speed"][in_gap]))) < 0.35  # old: 0.78 m/s between the posts
 
