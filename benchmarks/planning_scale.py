@@ -402,8 +402,12 @@ def checks(summary: dict[str, Any]) -> dict[str, Any]:
                             "median_wall_ms": summary["warehouse_replan_median_wall_ms"],
                             "mid_median_ms": summary["warehouse_replan_mid_median_ms"],
                             "corner_ms": summary["warehouse_replan_corner_ms"],
+                            "worst_ms": summary["warehouse_replan_worst_ms"],
                             "exact": summary["replans_exact"],
-                            "ok": med <= TARGETS["replan_ms"] and summary["replans_exact"]}  # fmt: skip
+                            "ok": med <= TARGETS["replan_ms"] and summary["replans_exact"],
+                            # the strict reading: every replan of the run (corner and mid), not the median
+                            "every_replan_ok": summary["warehouse_replan_worst_ms"] <= TARGETS["replan_ms"]
+                            and summary["replans_exact"]}  # fmt: skip
     if "memory4000_mib" in summary:
         mib = summary["memory4000_mib"]
         out["memory4000_mib"] = {"target": TARGETS["memory4000_mib"], "peak_mib": mib,
