@@ -57,6 +57,22 @@ def test_kinematic_plan_leaves_a_start_inside_the_margin() -> None:
         assert math.hypot(first.x[0] - start.x, first.y[0] - start.y) < 1e-6
 
 
+def test_a_plan_that_leaves_by_an_escape_is_not_smoothed() -> None:
+    """The escape is driven as it was checked: straight along the start heading, 0.5 mm beside the post
+    (the smoother bent a Summit XL's escape by 3° at 7 mm from a post of tb3_sandbox: it hit the post)."""
+    grid, start = post_room(), touching_start()
+    req = PlanRequest(start=start, goal=Pose2D(1.0, 1.0, math.pi), grid=grid, robot=ROBOT, time_budget_s=30.0,
+                      options={"collision_margin_m": 0.05, "max_expansions": 20_000})  # fmt: skip
+    res = make_planner("kinematic").plan(req)
+    assert res.ok and res.diagnostics["start_escape"] is True
+    first = res.path[0]
+    k = np.searchsorted(first.s, 0.04)  # the first few cm: along the start heading, to the millimetre
+    dx, dy = first.x[: k + 1] - start.x, first.y[: k + 1] - start.y
+    off = -dx * math.sin(start.yaw) + dy * math.cos(start.yaw)
+    assert np.abs(off).max() < 1e-3
+    assert "smoothing" not in res.diagnostics
+
+
 def test_kinematic_plan_still_refuses_a_colliding_start() -> None:
     grid = post_room()
     start = Pose2D(2.45, 2.0 - 0.305 + 0.01, 0.0)  # the footprint 1 cm into the post

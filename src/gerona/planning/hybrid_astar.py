@@ -460,6 +460,10 @@ class _HybridAStar:
             return _Outcome(st.status, why, st.expansions, diagnostics=diag)
         cost, nid, shot = best
         diag["goal_reached_by"] = "analytic shot" if shot is not None else ("lattice" if nid else "start")
+        lead = nid
+        while lead > 0 and nodes.PAR[lead] != 0:
+            lead = nodes.PAR[lead]
+        diag["start_escape"] = lead > 0 and nodes.PRIM[lead] >= len(self.lattice)  # the plan leaves by one
         how = "an analytic curve shot" if shot is not None else "the lattice"
         note = " (time budget exhausted; best candidate so far)" if st.status is PlanStatus.TIMEOUT else ""
         why = f"goal reached via {how} after {st.expansions} expansions{note}"

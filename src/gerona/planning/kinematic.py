@@ -26,7 +26,8 @@ IJRR 29(5)) adds:
   occupied (or unknown, by default) cell.
 
 A start whose footprint is free but lies inside the margin, or closer to the map than the growth of the
-motion checks, is left by escape motions checked for the bare footprint (:mod:`gerona.planning.start_escape`).
+motion checks, is left by escape motions checked for the bare footprint (:mod:`gerona.planning.start_escape`);
+such a plan is not post-processed (``diagnostics["start_escape"]``: driven as it was checked).
 The search never raises: INVALID_START / INVALID_GOAL (footprint in collision or outside the grid, goal
 map unusable), NO_PATH_FOUND (open list exhausted, goal unreachable even for a point, ``max_expansions``),
 TIMEOUT (``request.time_budget_s``; the best candidate so far is returned as a success if there is one).
@@ -367,7 +368,7 @@ class KinematicPlanner(Planner):
         p, robot, layer, diag = ctx.p, ctx.robot, ctx.layer, ctx.diag
         c0 = time.process_time()
         seq = raw
-        if p.smooth is None or p.smooth:
+        if (p.smooth is None or p.smooth) and not diag.get("start_escape"):  # an escape driven as checked
             keep = max(ctx.step, p.smoothing_length_m) if ctx.kappa_max is None else 1.0 / ctx.kappa_max
             task = SmoothingTask(
                 layer,

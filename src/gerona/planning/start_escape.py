@@ -11,7 +11,8 @@ the turns of :data:`ESCAPE_TURNS_RAD`, each checked for the **bare** footprint (
 start short where the start's clearance is small and double in length away from it (:func:`motion_free`:
 each piece's sample pose grown to cover its piece, so the check stays conservative and exact in the
 limit), and kept only where it ends at a pose free with the search's margin; the search goes on from
-there as usual.
+there as usual. A plan that leaves its start by an escape is not smoothed: at millimetres from a post the
+escape must be driven as it was checked (the smoother bent one by 3°, and the robot hit the post).
 """
 
 from __future__ import annotations
