@@ -200,10 +200,12 @@ def test_reverse_driving_uses_a_box_behind(name: str, reverse: object, forward: 
     robot = get_preset(name)
     for growth in ("braking", "original"):
         a = CollisionAvoider({"growth": growth})
-        behind, ahead = _obs([[-0.4, 0.0]], v=1.0), _obs([[0.4, 0.0]], v=1.0)
+        # measured moving the commanded way (a skid-steered body's box also holds its measured motion)
+        behind, ahead = _obs([[-0.4, 0.0]], v=-1.0), _obs([[0.4, 0.0]], v=-1.0)
         assert a.box(reverse, behind, robot)[:, 0].max() <= 1e-12
         assert a.filter(reverse, behind, robot)[1] is ControlStatus.OBSTACLE
         assert a.filter(reverse, ahead, robot)[1] is ControlStatus.OKAY
+        behind, ahead = _obs([[-0.4, 0.0]], v=1.0), _obs([[0.4, 0.0]], v=1.0)
         assert a.filter(forward, ahead, robot)[1] is ControlStatus.OBSTACLE
         assert a.filter(forward, behind, robot)[1] is ControlStatus.OKAY
 

@@ -56,6 +56,18 @@ the Summit XL with HBZ, depot query 22 of seed 0, reaches its goal with the rect
 t = 8.3 s with the sweep, with or without the ICR's sideways slip in the swept twist). The original box,
 unchanged, is ``growth="original"``.
 
+The swing of a skid-steered body. A skid-steered body turns about its ICR, x_ICR ahead of the centre
+(0.28 m on the Summit XL), so its rear swings out sideways at |ω|·(x_ICR + rear overhang): beside and
+behind the box ahead of the reference point, and in the lidar's blind sector (the Summit XL's rear corners
+lie at ±140°, its lidar sees ±135°). With the braking growth a skid-steer command therefore also gets the
+whole footprint's sweep (`swept_box.body_sweep`, not cut at the reference point) along the ICR model's
+body twist of the command (`swept_box.icr_twist`, with the centre's slip −x_ICR·ω) and along the measured
+twist, until its fastest vertex has moved its stopping distance plus ``stop_margin_m``
+(:meth:`CollisionAvoider.swing_pieces`); the cloud and the corners of the mapped cells within reach (a
+cell's edge is where the body touches) are checked against it, in either driving direction. Measured on
+tb3_sandbox, seed 0: all 8 collisions of the Summit XL (HBZ, PBR, pure pursuit) were a rear corner swung
+into a pillar while turning in a gap (at 121–140° from the heading); with the swing none (the robot stops).
+
 The mapped cells. The box sees the lidar cloud, and a lidar has blind sectors (behind the robot on the
 presets). :meth:`CollisionAvoider.set_map` (the navigator calls it with its static map) adds the map's
 occupied cells (their centres) within the box's reach to the cloud while the command backs up
@@ -106,7 +118,7 @@ from gerona.robots.kinematics import (
     stop_command,
 )
 from gerona.robots.model import RobotModel
-from gerona.safety.swept_box import command_twist, swept_pieces
+from gerona.safety.swept_box import body_sweep, command_twist, icr_twist, swept_pieces, vertex_speed
 
 __all__ = ["GROWTHS", "SHAPES", "CollisionAvoider", "CollisionBoxParams"]
 
@@ -240,7 +252,7 @@ class CollisionAvoider:
 
     Attributes:
         last_pieces: the convex pieces (robot frame, M×2 each, m) of the box of the last :meth:`filter`
-            call (`box_pieces`), empty before.
+            call (`box_pieces`, then a skid-steered body's `swing_pieces`), empty before.
         last_box: robot-frame convex polygon (M×2, m; the pieces' outline) of the last :meth:`filter`
             call, None before.
     """
@@ -260,6 +272,7 @@ class CollisionAvoider:
         self._map_xy: np.ndarray = np.zeros((0, 2))
         self._map_tree: cKDTree | None = None
         self._map_margin_m = 0.0
+        self._corner_offsets = np.zeros((4, 2))
 
     def set_map(self, grid: Any) -> None:
         """Also check the static map's occupied cells (their centres, map frame; ``grid`` an
@@ -269,19 +282,28 @@ class CollisionAvoider:
             self._map_xy, self._map_tree = np.zeros((0, 2)), None
             return
         self._map_margin_m = 0.5 * float(grid.resolution)
+        h, yaw = self._map_margin_m, float(grid.origin.yaw)
+        rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+        self._corner_offsets = np.array([[h, h], [-h, h], [-h, -h], [h, -h]]) @ rot.T
         iy, ix = np.nonzero(grid.occupied_mask())
         self._map_xy = grid.cells_to_world(ix, iy)
         self._map_tree = cKDTree(self._map_xy) if len(self._map_xy) else None
 
-    def _mapped_points(self, obs: Observation, pieces: list[np.ndarray]) -> np.ndarray:
-        """The mapped occupied cells within reach of the box (robot frame, N×2)."""
+    def _mapped_points(
+        self, obs: Observation, pieces: list[np.ndarray], *, corners: bool = False
+    ) -> np.ndarray:
+        """The mapped occupied cells within reach of the box (robot frame, N×2): their centres, or with
+        ``corners`` their four corners each (a cell's edge, not its centre, is where the body touches)."""
         if self._map_tree is None:
             return np.zeros((0, 2))
-        reach = max(float(np.max(np.hypot(b[:, 0], b[:, 1]))) for b in pieces)
+        reach = max(float(np.max(np.hypot(b[:, 0], b[:, 1]))) for b in pieces) + self._map_margin_m * 1.5
         idx = self._map_tree.query_ball_point((obs.pose.x, obs.pose.y), reach)
         if not len(idx):
             return np.zeros((0, 2))
-        return inverse_transform_points(self._map_xy[np.asarray(idx, dtype=int)], obs.pose)
+        xy = self._map_xy[np.asarray(idx, dtype=int)]
+        if corners:
+            xy = (xy[:, None, :] + self._corner_offsets[None, :, :]).reshape(-1, 2)
+        return inverse_transform_points(xy, obs.pose)
 
     def shape_for(self, robot: RobotModel) -> str:
         """The box shape used for ``robot`` (``"omnidrive"`` or ``"ackermann"``)."""
@@ -419,6 +441,22 @@ class CollisionAvoider:
         dx, dy = direction * length * c, direction * length * s
         return [np.array([[0.0, py], [0.0, qy], [dx, qy + dy], [dx, py + dy]])]
 
+    def swing_pieces(self, command: Command, obs: Observation, robot: RobotModel) -> list[np.ndarray]:
+        """The whole footprint's sweep (`body_sweep`, robot frame) along a skid-steered body's commanded twist
+        under its ICR model and along its measured twist, until its fastest vertex has moved its stopping
+        distance plus ``stop_margin_m`` (module docstring, "the swing of a skid-steered body"); empty for
+        other robots and with ``growth="original"``."""
+        if self.params.growth != "braking" or robot.kinematics is not Kinematics.SKID_STEER:
+            return []
+        twists = [(obs.twist.vx, obs.twist.vy, obs.twist.omega)]
+        commanded = icr_twist(command, robot)
+        if commanded is not None:
+            twists.append(commanded)
+        verts = robot.footprint.vertices
+        fastest = max(vertex_speed(verts, tw) for tw in twists)
+        travel = self.stopping_distance(fastest, robot) + self.params.stop_margin_m
+        return [piece for tw in twists for piece in (body_sweep(verts, tw, travel) or [])]
+
     def filter(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
     ) -> tuple[Command, ControlStatus]:
@@ -430,9 +468,14 @@ class CollisionAvoider:
         """
         cloud = obs.obstacles
         pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
-        self.last_pieces, self._last_box = pieces, None
-        if any_point_inside(cloud, pieces):
+        swing = self.swing_pieces(command, obs, robot)
+        self.last_pieces, self._last_box = pieces + swing, None
+        if any_point_inside(cloud, self.last_pieces):
             return self._stop(command, robot), ControlStatus.OBSTACLE
+        if self._map_tree is not None and swing:
+            corners = self._mapped_points(obs, swing, corners=True)
+            if len(corners) and any_point_inside(corners, swing):
+                return self._stop(command, robot), ControlStatus.OBSTACLE
         if self._map_tree is not None and self.backs_up(command, robot):
             map_pieces = self.map_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
             mapped = self._mapped_points(obs, map_pieces)

@@ -69,6 +69,52 @@ def command_twist(command: Command, robot: RobotModel) -> tuple[float, float, fl
     raise ConfigError(f"collision avoider: unsupported command type {type(command).__name__}")
 
 
+def icr_twist(command: Command, robot: RobotModel) -> tuple[float, float, float] | None:
+    """The body twist (v_x, v_y, ω) a skid-steered robot's track or velocity command drives under its ICR
+    model (eq. 4.3), with the centre's sideways slip v_y = −x_ICR·ω: a velocity command through the base
+    driver's nominal differential model to tread speeds first; None for other commands or without a model."""
+    if robot.icr is None:
+        return None
+    if isinstance(command, TrackCommand):
+        return robot.icr.body_velocity(command.v_left, command.v_right)
+    if isinstance(command, VelocityCommand):
+        return robot.icr.body_velocity(*robot.nominal_icr.track_speeds(command.v, command.omega))
+    return None
+
+
+def vertex_speed(vertices: np.ndarray, twist: tuple[float, float, float]) -> float:
+    """The speed (m/s) of the fastest of the footprint's ``vertices`` under the body ``twist``."""
+    vx, vy, w = twist
+    verts = np.asarray(vertices, dtype=float)
+    return float(np.max(np.hypot(vx - w * verts[:, 1], vy + w * verts[:, 0])))
+
+
+def body_sweep(
+    vertices: np.ndarray, twist: tuple[float, float, float], travel_m: float
+) -> list[np.ndarray] | None:
+    """The area the whole footprint ``vertices`` sweeps along the constant body ``twist`` until its
+    fastest vertex has moved ``travel_m``, as convex pieces (the hull of two consecutive poses each, robot
+    frame, not cut at the reference point: the rear of a skid-steered body that turns about its ICR swings
+    out sideways); None when no vertex moves."""
+    verts = np.asarray(vertices, dtype=float)
+    fastest = vertex_speed(verts, twist)
+    if fastest < MIN_SWEEP_SPEED_MPS or not math.isfinite(travel_m) or travel_m <= 0.0:
+        return None
+    dur = travel_m / fastest
+    n = min(
+        MAX_PIECES,
+        max(1, math.ceil(abs(twist[2]) * dur / SWEEP_STEP_RAD), math.ceil(travel_m / SWEEP_STEP_M)),
+    )
+    poses = twist_poses(twist, np.linspace(0.0, dur, n + 1))
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
+    ys = poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
+    pieces = [
+        convex_hull(np.column_stack((np.r_[xs[i], xs[i + 1]], np.r_[ys[i], ys[i + 1]]))) for i in range(n)
+    ]
+    return [p for p in pieces if len(p) >= 3] or None
+
+
 def twist_poses(twist: tuple[float, float, float], times_s: np.ndarray) -> np.ndarray:
     """Poses (N×3: x, y, yaw; start frame) after ``times_s`` of the constant body twist."""
     vx, vy, w = twist
@@ -120,4 +166,12 @@ def swept_pieces(
     return hulls_of_consecutive(xs, ys, u) or None
 
 
-__all__ = ["command_twist", "swept_box", "swept_pieces", "twist_poses"]
+__all__ = [
+    "body_sweep",
+    "command_twist",
+    "icr_twist",
+    "swept_box",
+    "swept_pieces",
+    "twist_poses",
+    "vertex_speed",
+]

@@ -1,0 +1,80 @@
+"""The collision box of a skid-steered robot also holds its whole body's sweep: turning about its ICR (ahead
+of the centre) the rear swings out sideways, beside and behind the box ahead of the reference point, and in
+the lidar's blind sector behind it (the Summit XL on tb3_sandbox touched a pillar with a rear corner)."""
+
+import math
+
+import numpy as np
+
+from gerona.core import ControlStatus
+from gerona.geometry import Pose2D, Twist2D
+from gerona.observation import Observation
+from gerona.planning.grid import OccupancyGrid
+from gerona.robots import TrackCommand, VelocityCommand, get_preset
+from gerona.safety.collision_box import CollisionAvoider
+from gerona.safety.swept_box import body_sweep, icr_twist, vertex_speed
+
+#: Beside the Summit XL's rear-left side (half width 0.305 m), 1.5 cm out.
+REAR_LEFT = (-0.30, 0.32)
+
+
+def _obs(points: object = (), pose: Pose2D | None = None, twist: Twist2D | None = None) -> Observation:
+    cloud = np.asarray(points, dtype=float).reshape(-1, 2)
+    return Observation(0.0, pose or Pose2D(), twist or Twist2D(0.12, 0.0, 0.0), obstacles=cloud)
+
+
+def test_the_rear_swinging_towards_a_point_beside_it_stops_a_skid_steered_turn() -> None:
+    robot = get_preset("summit_xl")
+    a = CollisionAvoider()
+    right = VelocityCommand(0.12, -0.2)  # turning right about the ICR ahead: the rear swings left
+    assert a.filter(right, _obs([REAR_LEFT]), robot)[1] is ControlStatus.OBSTACLE
+    assert a.filter(VelocityCommand(0.12, 0.0), _obs([REAR_LEFT]), robot)[1] is ControlStatus.OKAY
+    assert a.filter(VelocityCommand(0.12, 0.2), _obs([REAR_LEFT]), robot)[1] is ControlStatus.OKAY
+    assert a.filter(right, _obs([(-0.30, 0.60)]), robot)[1] is ControlStatus.OKAY  # out of reach
+
+
+def test_the_swing_counts_the_measured_turn_too() -> None:
+    robot = get_preset("summit_xl")
+    turning = Twist2D(0.12, 0.28 * 0.2, -0.2)  # still turning right, with the centre's slip
+    obs = _obs([REAR_LEFT], twist=turning)
+    assert CollisionAvoider().filter(VelocityCommand(0.12, 0.0), obs, robot)[1] is ControlStatus.OBSTACLE
+
+
+def test_a_mapped_cell_beside_the_rear_stops_the_swing_the_lidar_cannot_see() -> None:
+    robot = get_preset("summit_xl")
+    occ = np.zeros((80, 80), dtype=bool)  # 4 m × 4 m at 5 cm; the robot at (2, 1.99) facing +x
+    occ[46, 33] = True  # the cell (1.65–1.70, 2.30–2.35): 0.5 cm beside the rear-left side, at 135–145°
+    grid = OccupancyGrid.from_array(occ, 0.05)
+    pose = Pose2D(2.0, 1.99, 0.0)
+    a = CollisionAvoider()
+    right = VelocityCommand(0.12, -0.2)
+    assert a.filter(right, _obs(pose=pose), robot)[1] is ControlStatus.OKAY  # no cloud point: blind
+    a.set_map(grid)
+    assert a.filter(right, _obs(pose=pose), robot)[1] is ControlStatus.OBSTACLE
+    assert a.filter(VelocityCommand(0.12, 0.0), _obs(pose=pose), robot)[1] is ControlStatus.OKAY
+
+
+def test_only_skid_steered_robots_get_the_swing() -> None:
+    a = CollisionAvoider()
+    diff = get_preset("differential")
+    assert a.swing_pieces(VelocityCommand(0.12, -0.2), _obs(), diff) == []
+    assert (
+        CollisionAvoider({"growth": "original"}).swing_pieces(
+            VelocityCommand(0.12, -0.2), _obs(), get_preset("summit_xl")
+        )
+        == []
+    )
+
+
+def test_icr_twist_has_the_centres_slip_and_the_sweep_covers_the_turn_about_the_icr() -> None:
+    robot = get_preset("summit_xl")
+    assert robot.icr is not None
+    vx, vy, w = icr_twist(TrackCommand(-0.5, 0.5), robot) or (0.0, 0.0, 0.0)
+    assert w > 0.0 and math.isclose(vy, -robot.icr.x_icr * w) and abs(vx) < 0.05
+    assert icr_twist(VelocityCommand(0.0, 1.0), get_preset("ackermann")) is None
+    verts = robot.footprint.vertices
+    twist = (0.0, -0.28, 1.0)  # on the spot about (0.28, 0): the rear corners are the fastest, 0.71 m/s
+    assert math.isclose(vertex_speed(verts, twist), math.hypot(0.645, 0.305), rel_tol=1e-9)
+    pieces = body_sweep(verts, twist, 0.2)
+    assert pieces is not None and all(len(p) >= 3 for p in pieces)
+    assert body_sweep(verts, (0.0, 0.0, 0.0), 0.2) is None
