@@ -109,9 +109,10 @@ def body_sweep(
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
     xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
     ys = poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
-    pieces = [
-        convex_hull(np.column_stack((np.r_[xs[i], xs[i + 1]], np.r_[ys[i], ys[i + 1]]))) for i in range(n)
-    ]
+    shift = 1.0 - float(np.min(xs))  # every vertex ahead of x = 0: `hulls_of_consecutive` then cuts nothing
+    pieces = hulls_of_consecutive(xs + shift, ys, (1.0, 0.0))
+    for piece in pieces:
+        piece[:, 0] -= shift
     return [p for p in pieces if len(p) >= 3] or None
 
 
