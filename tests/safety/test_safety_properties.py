@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from gerona.convex import points_in_convex_polygon
+from gerona.convex import convex_hull, points_in_convex_polygon
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, Twist2D
@@ -140,8 +140,12 @@ def test_the_collision_box_stops_exactly_for_points_inside(
     out, status = avoider.filter(cmd, obs, robot, goal_distance_m=goal)
     box = avoider.last_box
     assert box.shape[1] == 2 and len(box) >= 3 and np.all(np.isfinite(box)) and out.is_finite()
-    pieces = avoider.last_pieces  # the braking box: the footprint's sweep, one convex piece per step
+    swing = avoider.swing_pieces(cmd, obs, robot)  # a skid-steered body's whole sweep (its last pieces)
+    pieces = avoider.last_pieces[: len(avoider.last_pieces) - len(swing)]  # the footprint's sweep ahead
     inside = bool(len(cloud)) and any(bool(points_in_convex_polygon(cloud, b).any()) for b in pieces)
+    if swing and len(cloud):  # … and the points of the swing beside the body where it stands
+        beside = cloud[~points_in_convex_polygon(cloud, convex_hull(robot.footprint.vertices))]
+        inside = inside or any(bool(points_in_convex_polygon(beside, b).any()) for b in swing)
     assert (status is ControlStatus.OBSTACLE) == inside
     if inside:
         assert command_motion(out, robot)[0] == 0.0  # a stop (a steered robot keeps its steering)

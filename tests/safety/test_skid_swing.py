@@ -5,13 +5,15 @@ the lidar's blind sector behind it (the Summit XL on tb3_sandbox touched a pilla
 import math
 
 import numpy as np
+import pytest
 
 from gerona.core import ControlStatus
+from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, Twist2D
 from gerona.observation import Observation
 from gerona.planning.grid import OccupancyGrid
 from gerona.robots import TrackCommand, VelocityCommand, get_preset
-from gerona.safety.collision_box import CollisionAvoider
+from gerona.safety.collision_box import CollisionAvoider, CollisionBoxParams
 from gerona.safety.swept_box import body_sweep, icr_twist, vertex_speed
 
 #: Beside the Summit XL's rear-left side (half width 0.305 m), 1.5 cm out.
@@ -78,3 +80,20 @@ def test_icr_twist_has_the_centres_slip_and_the_sweep_covers_the_turn_about_the_
     pieces = body_sweep(verts, twist, 0.2)
     assert pieces is not None and all(len(p) >= 3 for p in pieces)
     assert body_sweep(verts, (0.0, 0.0, 0.0), 0.2) is None
+
+
+def test_a_point_under_the_body_does_not_stop_the_swing() -> None:
+    robot = get_preset("summit_xl")  # the lidar's noise beside a pillar 2 cm away: no stop avoids it
+    assert CollisionAvoider().filter(VelocityCommand(0.12, -0.2), _obs([(-0.30, 0.30)]), robot)[1] is (
+        ControlStatus.OKAY
+    )
+
+
+def test_the_swing_reaches_its_stopping_distance_plus_its_own_small_margin() -> None:
+    robot = get_preset("summit_xl")
+    right, obs = VelocityCommand(0.12, -0.2), _obs([(-0.30, 0.33)])  # 2.5 cm beside the rear-left side
+    assert CollisionAvoider().filter(right, obs, robot)[1] is ControlStatus.OKAY  # 3 cm margin: not yet
+    wide = CollisionAvoider({"swing_margin_m": 0.1})
+    assert wide.filter(right, obs, robot)[1] is ControlStatus.OBSTACLE
+    with pytest.raises(ConfigError):
+        CollisionBoxParams(swing_margin_m=-0.01)

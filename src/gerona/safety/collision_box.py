@@ -62,11 +62,16 @@ behind the box ahead of the reference point, and in the lidar's blind sector (th
 lie at ±140°, its lidar sees ±135°). With the braking growth a skid-steer command therefore also gets the
 whole footprint's sweep (`swept_box.body_sweep`, not cut at the reference point) along the ICR model's
 body twist of the command (`swept_box.icr_twist`, with the centre's slip −x_ICR·ω) and along the measured
-twist, until its fastest vertex has moved its stopping distance plus ``stop_margin_m``
+twist, until its fastest vertex has moved its stopping distance plus ``swing_margin_m``
 (:meth:`CollisionAvoider.swing_pieces`); the cloud and the corners of the mapped cells within reach (a
-cell's edge is where the body touches) are checked against it, in either driving direction. Measured on
-tb3_sandbox, seed 0: all 8 collisions of the Summit XL (HBZ, PBR, pure pursuit) were a rear corner swung
-into a pillar while turning in a gap (at 121–140° from the heading); with the swing none (the robot stops).
+cell's edge is where the body touches) are checked against it, in either driving direction, except the
+points under the body where it stands (a contact, or the lidar's noise beside an obstacle a centimetre or
+two away, which no stop avoids: they stopped the Summit XL driving straight past a pillar 2 cm away every
+few tenths of a second). The swing's margin is small (3 cm, against the front's 10 cm): beside the body
+the sweep reaches out only by the swing's sideways share of the travel, and its map check is exact to
+the cell. Measured on tb3_sandbox, seed 0: all 10 collisions of the Summit XL (HBZ 5, PBR 1, pure
+pursuit 4) were a rear corner swung into a pillar while turning in a gap (at 121–140° from the heading);
+with the swing none (the robot stops).
 
 The mapped cells. The box sees the lidar cloud, and a lidar has blind sectors (behind the robot on the
 presets). :meth:`CollisionAvoider.set_map` (the navigator calls it with its static map) adds the map's
@@ -102,7 +107,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree
 
-from gerona.convex import any_point_inside, convex_hull
+from gerona.convex import any_point_inside, convex_hull, points_in_convex_polygon
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
 from gerona.geometry import inverse_transform_points
@@ -155,6 +160,8 @@ class CollisionBoxParams:
       ``2·control_period_s + robot.actuator_time_constant_s``.
     - ``control_period_s`` 0.02: the follower's cycle (50 Hz, original-framework §0) (s).
     - ``stop_margin_m`` 0.1: distance (m) the braking growth keeps between the stopped robot and the point.
+    - ``swing_margin_m`` 0.03: the travel (m) beyond its stopping distance of the fastest vertex of a
+      skid-steered body's whole sweep (module docstring, "the swing of a skid-steered body").
     - ``keep_direction`` True: the stop keeps the steering angle of a steered robot (original-framework §5
       step 7, "direction kept"); False returns :func:`~gerona.robots.kinematics.stop_command`.
 
@@ -177,6 +184,7 @@ class CollisionBoxParams:
     latency_s: float | None = None
     control_period_s: float = 0.02
     stop_margin_m: float = 0.1
+    swing_margin_m: float = 0.03
     keep_direction: bool = True
 
     def __post_init__(self) -> None:
@@ -187,7 +195,8 @@ class CollisionBoxParams:
         for name in ("width_m", "min_length_m", "crit_length_m", "max_length_m", "control_period_s"):
             if not getattr(self, name) > 0.0:
                 raise ConfigError(f"collision_box.{name} must be > 0, got {getattr(self, name)}")
-        for name in ("velocity_factor", "min_velocity_mps", "enlarge_m", "goal_extra_m", "stop_margin_m"):
+        margins = ("enlarge_m", "goal_extra_m", "stop_margin_m", "swing_margin_m")
+        for name in ("velocity_factor", "min_velocity_mps", *margins):
             if getattr(self, name) < 0.0:
                 raise ConfigError(f"collision_box.{name} must be >= 0, got {getattr(self, name)}")
         if self.max_length_m < self.min_length_m:
@@ -444,7 +453,7 @@ class CollisionAvoider:
     def swing_pieces(self, command: Command, obs: Observation, robot: RobotModel) -> list[np.ndarray]:
         """The whole footprint's sweep (`body_sweep`, robot frame) along a skid-steered body's commanded twist
         under its ICR model and along its measured twist, until its fastest vertex has moved its stopping
-        distance plus ``stop_margin_m`` (module docstring, "the swing of a skid-steered body"); empty for
+        distance plus ``swing_margin_m`` (module docstring, "the swing of a skid-steered body"); empty for
         other robots and with ``growth="original"``."""
         if self.params.growth != "braking" or robot.kinematics is not Kinematics.SKID_STEER:
             return []
@@ -454,8 +463,25 @@ class CollisionAvoider:
             twists.append(commanded)
         verts = robot.footprint.vertices
         fastest = max(vertex_speed(verts, tw) for tw in twists)
-        travel = self.stopping_distance(fastest, robot) + self.params.stop_margin_m
+        travel = self.stopping_distance(fastest, robot) + self.params.swing_margin_m
         return [piece for tw in twists for piece in (body_sweep(verts, tw, travel) or [])]
+
+    def _swing_hits(self, obs: Observation, robot: RobotModel, swing: list[np.ndarray]) -> bool:
+        """Whether a cloud point or a mapped cell's corner within reach lies inside the ``swing`` pieces
+        and outside the footprint where it stands (a point under the body is a contact or the lidar's
+        noise beside it, which no stop avoids: at 2 cm beside a pillar the noise stopped the Summit XL
+        driving straight every few tenths of a second)."""
+        hull = convex_hull(robot.footprint.vertices)
+        sets = [obs.obstacles]
+        if self._map_tree is not None:
+            sets.append(self._mapped_points(obs, swing, corners=True))
+        for pts in sets:
+            pts = np.asarray(pts, dtype=float).reshape(-1, 2)
+            if len(pts):
+                beside = pts[~points_in_convex_polygon(pts, hull)]
+                if len(beside) and any_point_inside(beside, swing):
+                    return True
+        return False
 
     def filter(
         self, command: Command, obs: Observation, robot: RobotModel, *, goal_distance_m: float | None = None
@@ -470,12 +496,8 @@ class CollisionAvoider:
         pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
         swing = self.swing_pieces(command, obs, robot)
         self.last_pieces, self._last_box = pieces + swing, None
-        if any_point_inside(cloud, self.last_pieces):
+        if any_point_inside(cloud, pieces) or (swing and self._swing_hits(obs, robot, swing)):
             return self._stop(command, robot), ControlStatus.OBSTACLE
-        if self._map_tree is not None and swing:
-            corners = self._mapped_points(obs, swing, corners=True)
-            if len(corners) and any_point_inside(corners, swing):
-                return self._stop(command, robot), ControlStatus.OBSTACLE
         if self._map_tree is not None and self.backs_up(command, robot):
             map_pieces = self.map_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
             mapped = self._mapped_points(obs, map_pieces)
