@@ -7,16 +7,16 @@ import math
 
 import numpy as np
 
-from gerona.core import Feedback, NavStatus, PlanStatus
-from gerona.geometry import Pose2D, Twist2D, inverse_transform_points, transform_points
+from gerona.core import Feedback, NavStatus
+from gerona.geometry import Pose2D, Twist2D, inverse_transform_points
 from gerona.navigation import NavigatorOptions
 from gerona.navigation.plan import navigation_planner
 from gerona.navigation.progress import BLOCKER_HALO_M, blocker_points, same_way
 from gerona.observation import Observation
-from gerona.planning import OccupancyGrid, PlanResult
+from gerona.planning import OccupancyGrid
 from gerona.robots import get_preset
 from navigation.synthetic import SyntheticRobot, wall
-from navigation.test_navigator_recovery import ROBOT, drive, line, navigator
+from navigation.test_navigator_recovery import ROBOT, drive, navigator
 
 RES = 0.05
 
@@ -82,34 +82,3 @@ def test_a_replan_that_takes_the_blocked_way_is_not_followed_twice() -> None:
     rec = NavigatorOptions().recovery
     assert [r.behaviour for r in res.recoveries] == list(rec.sequence) * rec.rounds
     assert math.isfinite(res.t) and res.t < rec.timeout_s
-
-
-class RingShy:
-    """Plans the straight line, except through the ring points round what stopped the robot (points off the
-    wall at x = 2 m): then no path, as where the rings close a narrow gap between two mapped posts."""
-
-    def __init__(self) -> None:
-        self.calls: list[tuple[float, bool, bool]] = []  # (t, rings seen, planned)
-
-    def __call__(self, start, goal, options, obs):  # type: ignore[no-untyped-def]
-        pts = transform_points(np.asarray(obs.obstacles).reshape(-1, 2), obs.pose)
-        rings = bool(len(pts)) and bool((np.abs(pts[:, 0] - 2.0) > 0.1).any())
-        self.calls.append((obs.t, rings, not rings))
-        if rings:
-            return PlanResult(PlanStatus.NO_PATH_FOUND, None, "the rings close the way (test)")
-        return PlanResult(PlanStatus.SUCCESS, line(start, goal), "ok")
-
-
-def test_where_no_plan_keeps_clear_of_the_rings_the_replan_is_made_without_them() -> None:
-    """The rings round what stopped the robot are a preference: where they close the only way (the posts of
-    a gap the footprint just fits), the recovery's plan is made without them, not reported as no path
-    round the obstacle (before: every replan of the Summit XL stopped in a gap of tb3_sandbox failed so)."""
-    bot = SyntheticRobot(ROBOT, Pose2D(0.0, 0.0, 0.0), wall(2.0, -3.0, 2.0, 3.0))
-    planner = RingShy()
-    res, ev, _ = drive(navigator(plan=planner), bot, Pose2D(5.0, 0.0, 0.0))
-    with_rings = [k for k, c in enumerate(planner.calls) if c[1]]
-    assert with_rings, "the replans saw the rings"
-    for k in with_rings:  # each failed plan with the rings is followed, at once, by one without them
-        assert planner.calls[k + 1][2] and planner.calls[k + 1][0] == planner.calls[k][0]
-    assert not any("no path around the obstacle" in e.reason for e in ev if e.kind is Feedback.BLOCKED)
-    assert res.status is NavStatus.BLOCKED  # the wall does not go away

@@ -177,7 +177,6 @@ class FirstOnly(StraightPlanner):
     """Plans the straight line once; every later request finds no path."""
 
     def __call__(self, start, goal, options, obs):  # type: ignore[no-untyped-def]
-        self.times = [*getattr(self, "times", []), obs.t]
         if self.calls:
             self.calls += 1
             return PlanResult(PlanStatus.NO_PATH_FOUND, None, "no way round (test)")
@@ -202,7 +201,5 @@ def test_no_plan_again_from_where_a_plan_failed_when_a_recovery_could_not_move()
     # the first plan, then one plan after the first replan and one after each wait (the world may change)
     waits = sum(r.behaviour == "wait" for r in res.recoveries)
     replans = sum(r.behaviour == "replan" for r in res.recoveries)
-    # (a plan that failed with the rings round what stopped the robot is asked again at once without them)
-    assert len(set(planner.times)) <= 1 + replans + waits < 1 + len(res.recoveries)
-    assert planner.calls <= 2 * len(set(planner.times))
+    assert planner.calls <= 1 + replans + waits < 1 + len(res.recoveries)
     assert "did not move" in res.reason

@@ -59,25 +59,3 @@ def test_the_start_heading_of_a_pivot_robot_is_the_one_it_finds_after_turning() 
     h = pivot_path_heading(path, pose, 0.8, px)
     assert path_heading(path, turned(h), 0.8) == pytest.approx(h, abs=1e-3)
     assert pivot_path_heading(path, pose, 0.8, 0.0) == pytest.approx(plain)
-
-
-def test_the_summit_xl_has_a_plan_between_the_posts_of_tb3_sandbox() -> None:
-    """Bench query 11988 of tb3_sandbox (start and goal joined in the bare footprint's configuration space):
-    at 15 and 5 cm no plan exists (gaps of 0.70–0.75 m), the plan at 0 m came within millimetres of a post
-    and its reference-point path met it; the 2 cm margin gives a plan whose footprint is free. Before:
-    NO_PATH_FOUND at the very first plan for every controller."""
-    from gerona.geometry import Twist2D
-    from gerona.navigation.plan import navigation_planner
-    from gerona.observation import Observation
-    from gerona.planning.footprint_plan import margin_expansions
-    from gerona.planning.maps import builtin_map, load_map
-
-    grid, robot = load_map(builtin_map("tb3_sandbox")), get_preset("summit_xl")
-    start = Pose2D(-0.416518709624631, 1.852351040265404, -1.459788923786719)
-    goal = Pose2D(-1.8451035678681347, 0.2361935803123636, 1.7092197392526582)
-    plan = navigation_planner("grid", robot, grid, unknown_is_occupied=True, time_budget_s=20.0)
-    res = plan(start, goal, {}, Observation(0.0, start, Twist2D()))
-    assert res.ok and res.path is not None, res.reason
-    assert res.diagnostics["footprint"]["collision_margin_m"] == 0.02
-    assert res.diagnostics["pivot_x_m"] == 0.28  # its reference-point path checked with the footprint
-    assert margin_expansions(0.02, 20_000) == 20_000 and margin_expansions(0.15, 20_000) == 5_000

@@ -45,9 +45,8 @@ def test_each_margin_runs_on_an_expansion_budget(monkeypatch) -> None:
     assert res.status is PlanStatus.NO_PATH_FOUND
     got = [(r.options["collision_margin_m"], r.options["max_expansions"]) for p in made for r in p.requests]
     early = round(EARLY_MARGIN_SHARE * KINEMATIC_EXPANSIONS)
-    # the roomy margins (≥ 5 cm) a share, the tight ones (2 cm, the footprint's own) the whole budget
-    assert got == [(m, early if m >= 0.05 else KINEMATIC_EXPANSIONS) for m in FALLBACK_MARGINS_M]
-    assert [m for m, n in got if n == KINEMATIC_EXPANSIONS] == [0.02, 0.0]
+    last = (FALLBACK_MARGINS_M[-1], KINEMATIC_EXPANSIONS)
+    assert got == [(m, early) for m in FALLBACK_MARGINS_M[:-1]] + [last]
     # the wall clock only guards: no search is cut short by the caller's 0.5 s at a high machine load
     assert all(r.time_budget_s > 60.0 for p in made for r in p.requests)
 

@@ -28,14 +28,12 @@ States::
   ended the attempt with OBSTACLE or TIMEOUT. A ``Feedback.BLOCKED`` event says why. With
   ``failure_mode="replan"`` the next behaviour of ``options.recovery.sequence`` runs (RECOVERING:
   `gerona.navigation.recovery`, one ``Feedback.RECOVERY`` event as it starts, one as it ends), then the
-  Navigator plans again with the obstacles sensed meanwhile and rings round what stopped it
-  (`gerona.navigation.progress.blocker_points`; where no plan keeps clear of them — the posts of a narrow gap
-  — without the rings); a plan that fails during recovery is blocked progress too; a behaviour other than
-  ``wait`` that failed where the last plan failed (it could not move the robot) is followed by the next
-  behaviour, not by a plan that would see what that plan saw. When ``rounds`` passes of the sequence or
-  ``timeout_s`` are used up the task ends ``NavStatus.BLOCKED`` ("stuck after recovery"). With
-  ``failure_mode="abort"`` (and for ``follow_path``) a block ends the task at once: the follower's status
-  (OBSTACLE, TIMEOUT) or BLOCKED.
+  Navigator plans again with the obstacles sensed meanwhile; a plan that fails during recovery is blocked
+  progress too; a behaviour other than ``wait`` that failed where the last plan failed (it could not move
+  the robot) is followed by the next behaviour, not by a plan that would see what that plan saw. When
+  ``rounds`` passes of the sequence or ``timeout_s`` are used up the task ends
+  ``NavStatus.BLOCKED`` ("stuck after recovery"). With ``failure_mode="abort"`` (and for ``follow_path``)
+  a block ends the task at once: the follower's status (OBSTACLE, TIMEOUT) or BLOCKED.
 * ALIGNING_GOAL: at the goal position a robot that can turn on the spot turns to the goal's heading
   (within ``goal_heading_tolerance_rad``); a skid-steered robot, which turns about its ICR, is sent to
   where that turn ends on the goal. A car-like robot ends with its plan's final heading. Every result of
@@ -321,14 +319,13 @@ class Navigator(StartAndGoal):
         return self._behaviour_step(obs, t, events)
 
     # -- planning ------------------------------------------------------------------------------------
-    def _planning_obs(self, obs: Observation, t: float, rings: bool = True) -> Observation:
+    def _planning_obs(self, obs: Observation, t: float) -> Observation:
         """The observation the planner marks: in a blocked episode with the remembered obstacle points too
-        (those under the robot's footprint circle left out: a passing obstacle may have been there) and,
-        if ``rings``, the blockers' rings."""
+        (those under the robot's footprint circle left out: a passing obstacle may have been there)."""
         if self._episode_t0 is None:
             return obs
         r = self.robot.footprint.radius
-        mem, ring = self._memory.points(t), self._blockers if rings else np.zeros((0, 2))
+        mem, ring = self._memory.points(t), self._blockers
         if not len(mem) and not len(ring):
             return obs
         local, ring = inverse_transform_points(mem, obs.pose), inverse_transform_points(ring, obs.pose)
@@ -349,8 +346,6 @@ class Navigator(StartAndGoal):
         self._manoeuvre_plan = bool(extra)
         opts = {**self._planner_options, **extra}
         res = self._plan(obs.pose, self._goal, opts, self._planning_obs(obs, t))
-        if not res.ok and self._episode_t0 is not None and len(self._blockers):  # no way keeps clear of them
-            res = self._plan(obs.pose, self._goal, opts, self._planning_obs(obs, t, rings=False))
         if extra and not (res.ok and res.path is not None) and self._path is not None:
             # no manoeuvre found: the turn the path needs does not fit, so the path is not followed either
             events.append(NavEvent(t, Feedback.ROTATING, f"no manoeuvre: {res.reason}"))
@@ -388,8 +383,14 @@ class Navigator(StartAndGoal):
         """Start the next leg of the plan (its turn on the spot first, `_start_path`)."""
         path = self._legs.pop(0)
         self._path = path
-        info = {"length_m": path.total_length, "segments": len(path), "legs_left": len(self._legs)}
-        events.append(NavEvent(t, Feedback.PATH_READY, f"path of {path.total_length:.1f} m", info))
+        events.append(
+            NavEvent(
+                t,
+                Feedback.PATH_READY,
+                f"path of {path.total_length:.1f} m",
+                {"length_m": path.total_length, "segments": len(path), "legs_left": len(self._legs)},
+            )
+        )
         self._start_follower(path)
         self._start_path(path, obs, t, events)
 
@@ -402,9 +403,13 @@ class Navigator(StartAndGoal):
         if restart:  # after a rotation: the follower's supervisors and controller start afresh
             self._start_follower(path)
         o = self.options
-        self._monitor = ProgressMonitor(path, t, obstacle_stop_s=o.obstacle_stop_s,
-                                        no_progress_s=o.no_progress_timeout_s,
-                                        progress_min_m=o.progress_min_m)  # fmt: skip
+        self._monitor = ProgressMonitor(
+            path,
+            t,
+            obstacle_stop_s=o.obstacle_stop_s,
+            no_progress_s=o.no_progress_timeout_s,
+            progress_min_m=o.progress_min_m,
+        )
         self._state = _State.FOLLOWING
 
     # -- following -----------------------------------------------------------------------------------

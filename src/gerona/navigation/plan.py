@@ -24,9 +24,9 @@ from gerona.geometry import Pose2D
 from gerona.observation import Observation
 from gerona.planning.base import PlanRequest, PlanResult, PlanStatus
 from gerona.planning.footprint_plan import (
+    EARLY_MARGIN_SHARE,
     FALLBACK_MARGINS_M,
     GUARD_S,
-    margin_expansions,
     plan_at_pivot,
     with_footprint,
 )
@@ -174,9 +174,9 @@ def navigation_planner(
     off its reference point (`gerona.navigation.motion.rotation_pivot_x`) has its grid plans checked at
     the heading it holds on them and its kinematic plans made for the pivot.
 
-    The kinematic searches run on a budget of ``expansions`` (the tight margins' below 5 cm; the roomy
-    ones get a share of it: `gerona.planning.footprint_plan.margin_expansions`), not of time: a plan does
-    not depend on the machine's load (the time budget then only guards; None: the time budget as before).
+    The kinematic searches run on a budget of ``expansions`` (the last margin's; the earlier margins get
+    `EARLY_MARGIN_SHARE` of it), not of time: a plan does not depend on the machine's load (the time
+    budget then only guards; None: the time budget as before).
 
     The options of a call may hold ``MANOEUVRE_OPTION`` (True): that plan is the kinematic planner's from
     the start *pose* whatever ``name`` is (a manoeuvre out of a place where the robot cannot turn on the
@@ -224,7 +224,8 @@ def _margin_chain(
         # the first margin gets half the budget, the others share what it left
         budget = time_budget_s * (0.5 if k < len(margins) - 1 else 1.0)
         if expansions is not None and margin is not None:
-            o["max_expansions"] = margin_expansions(margin, expansions)
+            last = k == len(margins) - 1
+            o["max_expansions"] = expansions if last else max(1, round(EARLY_MARGIN_SHARE * expansions))
             budget = GUARD_S
         fns.append(
             planner_function(

@@ -12,9 +12,8 @@ them), so a robot whose collision box stopped it beside a mapped pillar would ge
 again. :func:`blocker_points` therefore takes the points that stopped it — the sensed points in the
 corridor ahead of the footprint (behind, when reversing) — with a ring of `BLOCKER_HALO_M` round each,
 which lies off the mapped cells and is marked: the next plan keeps that much farther from what blocked
-it where the map allows (where no plan does — the posts of a gap the footprint just fits —, the Navigator
-plans without the rings). :func:`same_way` tells whether a new plan still takes the way that was blocked
-(the Navigator then goes on with the next recovery step instead of following it).
+it. :func:`same_way` tells whether a new plan still takes the way that was blocked (the Navigator then
+goes on with the next recovery step instead of following it).
 """
 
 from __future__ import annotations

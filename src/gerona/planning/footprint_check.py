@@ -186,21 +186,9 @@ class FootprintChecker:
     def pose_free_exact(self, x: float, y: float, yaw: float, inflate_m: float = 0.0) -> bool:
         """The exact test: no blocked cell square intersects the rotated rectangle grown by ``inflate_m``,
         and the rectangle lies inside the grid (separating-axis theorem, touching = collision)."""
-        return self._box_free(x, y, yaw, self.hl + inflate_m, self.hw + inflate_m, self.cx)
-
-    def straight_free_exact(
-        self, x: float, y: float, yaw: float, sigma_m: float, inflate_m: float = 0.0
-    ) -> bool:
-        """The exact test of the area the footprint (grown by ``inflate_m``) sweeps driving ``sigma_m`` (m,
-        < 0 backwards) straight along its heading from pose (x, y, yaw): the box stretched along its axis."""
-        hl, hw = self.hl + 0.5 * abs(sigma_m) + inflate_m, self.hw + inflate_m
-        return self._box_free(x, y, yaw, hl, hw, self.cx + 0.5 * sigma_m)
-
-    def _box_free(self, x: float, y: float, yaw: float, hl: float, hw: float, cx: float) -> bool:
-        """No blocked cell square meets the box of half sizes (``hl``, ``hw``) centred at (``cx``,
-        ``self.cy``) in the body frame of pose (x, y, yaw), and the box lies inside the grid."""
         c, s = math.cos(yaw), math.sin(yaw)
-        bx, by = x + c * cx - s * self.cy, y + s * cx + c * self.cy
+        hl, hw = self.hl + inflate_m, self.hw + inflate_m
+        bx, by = x + c * self.cx - s * self.cy, y + s * self.cx + c * self.cy
         ex = hl * abs(c) + hw * abs(s)  # half extents of the rectangle along the grid axes
         ey = hl * abs(s) + hw * abs(c)
         if bx - ex < 0.0 or by - ey < 0.0 or bx + ex > self.size_x or by + ey > self.size_y:
@@ -355,8 +343,7 @@ def first_collision(
     (rad) added to the tangent's at arc lengths ``s`` (the heading the robot holds there, for example).
     ``margin_m``: the footprint grown by this much all round (m). ``headings(segment, s)``: the headings
     themselves (rad) at arc lengths ``s``, instead of the tangent's (a plan that carries its body
-    headings). A segment that starts straight at its first heading (an escape from a start by an
-    obstacle) has that run checked as its swept box, exactly, where that is free."""
+    headings)."""
     free = world_poses_free(checker, origin)
     for seg in seq:
         if seg.n < 2:
@@ -367,11 +354,7 @@ def first_collision(
         elif yaw_offsets is not None:
             yaw = yaw + yaw_offsets(seg, np.linspace(0.0, seg.length, len(x)))
         grow = 0.5 * h + margin_m
-        k0, sigma = _straight_lead(x, y, yaw)
-        lx, ly = origin.to_local(float(x[0]), float(y[0]))
-        if k0 and checker.straight_free_exact(lx, ly, float(yaw[0]) - origin.yaw, sigma, margin_m):
-            x, y, yaw = x[k0:], y[k0:], yaw[k0:]  # a straight start free (its swept box, exactly)
-        if len(x) < 2 or free(x, y, yaw, grow):
+        if free(x, y, yaw, grow):
             continue
         lo, hi = 0, len(x)  # bisect for the first pose (with its neighbours) that collides
         while hi - lo > 1:
@@ -383,18 +366,6 @@ def first_collision(
         k = min(hi, len(x) - 1)
         return float(x[k]), float(y[k])
     return None
-
-
-def _straight_lead(x: np.ndarray, y: np.ndarray, yaw: np.ndarray) -> tuple[int, float]:
-    """(index of the last pose, signed length along the heading) of the straight run of poses at the first
-    one's heading that starts a sampled segment; (0, 0) if the second pose leaves it."""
-    c, s = math.cos(float(yaw[0])), math.sin(float(yaw[0]))
-    dx, dy = x - x[0], y - y[0]
-    on = (np.abs(yaw - yaw[0]) < 1e-9) & (np.abs(c * dy - s * dx) < 1e-6)
-    k0 = len(x) - 1 if on.all() else int(np.argmin(on)) - 1
-    if k0 < 1:
-        return 0, 0.0
-    return k0, float(c * dx[k0] + s * dy[k0])
 
 
 class TurnTable:

@@ -54,29 +54,19 @@ from gerona.robots.footprint import Footprint
 #: Clearance margins (m) round the footprint the kinematic planner tries in turn where a plan's footprint
 #: meets the map: the navigation planner's own margin first, then smaller ones for narrow places (the last:
 #: the footprint itself).
-FALLBACK_MARGINS_M = (0.15, 0.05, 0.02, 0.0)
+FALLBACK_MARGINS_M = (0.15, 0.05, 0.0)
 #: The clearance (m) a plan's footprint keeps round it for the tracking error: a plan that is free only
 #: with less is planned again for more room where the map has it (else kept, and driven slowly where tight).
 KEEP_MARGIN_M = 0.05
 #: The share of the time budget the search for more room may take when the plan is free without it.
 ROOM_BUDGET_SHARE = 0.25
-#: The share of an expansion budget the kinematic planner's search may take at each roomy margin (≥ 5 cm)
+#: The share of an expansion budget the kinematic planner's search may take at each margin but the last
 #: (measured round the posts of tb3_sandbox: a search with a 5 cm margin that finds nothing runs its open
 #: list dry after 2.8–5.8 k expansions, 1.5–2.5 s of process time; the footprint's own margin needs 12–16 k).
 EARLY_MARGIN_SHARE = 0.25
 #: The wall-clock guard (s) of searches that run on an expansion budget (it never ends one on a working
 #: machine: the budget does).
 GUARD_S = 600.0
-
-
-def margin_expansions(margin_m: float, expansions: int) -> int:
-    """The kinematic search's budget of expansions at footprint margin ``margin_m`` out of ``expansions``:
-    all of it below `KEEP_MARGIN_M` (the tight margins, where a narrow place leaves the search the most
-    to explore: 14.4 k expansions at 2 cm between the posts of tb3_sandbox), `EARLY_MARGIN_SHARE` of it
-    above."""
-    return expansions if margin_m < KEEP_MARGIN_M else max(1, round(EARLY_MARGIN_SHARE * expansions))
-
-
 #: Options a grid planner request may carry that mean the same to the kinematic planner.
 _SHARED = {f.name for f in fields(CostOptions)} | {"unknown_is_occupied"}
 #: Half chord (m) of the heading with which a pivot path is moved to the reference point.
@@ -371,8 +361,8 @@ def _kinematic_for_footprint(
     """(plan, margin, tries): the kinematic planner's plan for the footprint with the first of ``margins_m``
     that gives one before ``deadline`` (`time.perf_counter`; the time left shared among the margins still
     to try) and that margin, else (None, nan); and what each try gave. ``expansions``: instead of a time
-    budget, each try's search expansions (`margin_expansions`: `EARLY_MARGIN_SHARE` of them for the roomy
-    margins, all of them for the tight ones), so that the outcome does not depend on the machine's load."""
+    budget, each try's search expansions (`EARLY_MARGIN_SHARE` of them for every margin but the last, the
+    footprint's own), so that the outcome does not depend on the machine's load."""
     from gerona.planning import make_planner
 
     planner = make_planner("kinematic")
@@ -386,7 +376,8 @@ def _kinematic_for_footprint(
         budget = left / (len(margins_m) - k) if k < len(margins_m) - 1 else left
         o = {**opts, "collision_margin_m": margin}
         if expansions is not None:
-            o["max_expansions"] = margin_expansions(margin, expansions)
+            last = k == len(margins_m) - 1
+            o["max_expansions"] = expansions if last else max(1, round(EARLY_MARGIN_SHARE * expansions))
         req = replace(request, grid=grid, options=o, time_budget_s=budget)
         out = plan_at_pivot(planner, req, pivot_x_m)  # its motions the robot's own (module docstring)
         tried.append(f"margin {margin:g} m: {out.status.value} ({out.reason})")

@@ -26,7 +26,6 @@ from gerona.planning.heuristics import curve_cost, nonholonomic_lower_bound
 from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
 from gerona.planning.motion_models import LineShot, MotionSet, _rotation_probe, rotation_cost
-from gerona.planning.start_escape import escape_motions, motion_free, output_samples, pose_clearance
 
 #: Largest factor by which failing shots stretch ``shot_interval``.
 _MAX_BACKOFF = 8
@@ -120,7 +119,6 @@ class _HybridAStar:
         goal_values: np.ndarray | None,
         deadline: float,
         cost: tuple[Any, float, int] | None = None,
-        escape: tuple[FootprintChecker, bool] | None = None,
     ) -> None:
         self.p, self.checker, self.start, self.goal_pose = p, checker, start, goal_pose
         self.goal_map: Any = request.goal if goal_pose is None else None
@@ -133,12 +131,7 @@ class _HybridAStar:
         self.h_field, self.h_res_m = h_field, h_res_m
         #: (flat array of w·cost per layer cell, 1 / cell size, row width), or None without a cost layer
         self.cost = cost
-        #: the lattice's primitives; `prims` also holds the escape motions from the start (their samples)
-        self.lattice = motion.prims
-        self.prims = list(motion.prims)
-        #: (the bare footprint's checker, whether the start lies inside the margin): escape motions from a
-        #: tight start (`gerona.planning.start_escape`); None: none
-        self.escape = escape
+        self.prims = motion.prims
         self.steer_change = motion.steer_change
         self.shot_inflate = 0.5 * self.coll_step_m * (1.0 + checker.rho_max / max(self.r_min, 1e-9))
         nh_range = p.nonholonomic_range_m
@@ -220,8 +213,6 @@ class _HybridAStar:
         heappush, heappop, perf = heapq.heappush, heapq.heappop, time.perf_counter
         st = _SearchState()
         heap = nodes.heap
-        if self.escape is not None:
-            self._escape_start(nodes)
         while heap:
             f, hf, nid = heappop(heap)
             if nid < 0:  # a shot's solution, under f = cost / w: no open node promises less
@@ -245,8 +236,6 @@ class _HybridAStar:
             if max_exp is not None and st.expansions > max_exp:
                 st.reason = f"expansion limit max_expansions={max_exp} reached"
                 break
-            if nid == 0 and self.escape is not None and self.escape[1]:
-                continue  # a start inside the margin: only the escape motions leave it
             if goal is None:
                 if self._map_goal(nodes, nid, st):
                     break
@@ -344,7 +333,7 @@ class _HybridAStar:
         after_turn = last_steer >= self.motion.n_steer
         table = ch.turn_table()
         turns: list[float] | None = None  # free turn each way (table, then checked), failed turn each way
-        for prim in self.lattice:
+        for prim in self.prims:
             d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi, plen, rot, _ = prim
             if rot and after_turn:
                 continue  # never two turns on the spot in a row
@@ -396,46 +385,6 @@ class _HybridAStar:
             EVAL.append(False)
             push(heap, (g2 + w * h2n, w * h2n, len(X) - 1))
 
-    def _escape_start(self, nodes: _Nodes) -> None:
-        """Push the escape motions from the start that are free for the bare footprint and end at a pose
-        free with the margin (`gerona.planning.start_escape`)."""
-        assert self.escape is not None, "escapes"
-        bare, p = self.escape[0], self.p
-        x, y, th = self.start
-        clear = pose_clearance(bare, x, y, th)
-        c, s = math.cos(th), math.sin(th)
-        binv, nh, two_pi = 1.0 / self.cell_m, p.heading_bins, 2.0 * math.pi
-        nxb, hinv, hw = math.ceil(self.checker.size_x * binv) + 1, 1.0 / self.h_res_m, self.h_field.width
-        straight = 0 if self.unicycle else p.steer_samples // 2
-        for d, sigma, angle in escape_motions(self.allow_reverse, self.unicycle):
-            nx, ny, nth = x + c * sigma, y + s * sigma, th + angle
-            if not (0.0 <= nx < self.checker.size_x and 0.0 <= ny < self.checker.size_y):
-                continue
-            if not self.checker.pose_free_exact(nx, ny, nth):
-                continue
-            if not motion_free(bare, self.start, 0.0, sigma, angle, clear, self.coll_step_m):
-                continue
-            h2 = self.h_field.at(int(ny * hinv) * hw + int(nx * hinv))
-            if h2 == math.inf:
-                continue
-            g = rotation_cost(p, angle) if angle else abs(sigma) * (p.penalty_backward if d < 0 else 1.0)
-            key = ((int(ny * binv) * nxb + int(nx * binv)) * nh + int((nth % two_pi) * nh / two_pi) % nh) * 2
-            key += d < 0
-            if nodes.best_g.get(key, math.inf) <= g:
-                continue
-            out = output_samples(sigma, angle, p.path_step_m)
-            si = self.motion.n_steer if angle else straight
-            self.prims.append((d, si, 0.0, sigma, 0.0, angle, 0.0, 0.0, 0.0, None, g, 0.0, len(self.prims),
-                               abs(sigma), angle != 0.0, out))  # fmt: skip
-            nodes.best_g[key] = g
-            lists: tuple[list[Any], ...] = (nodes.X, nodes.Y, nodes.TH, nodes.G, nodes.PAR, nodes.PRIM,
-                                            nodes.DIR, nodes.STEER, nodes.KEY, nodes.H2D, nodes.EVAL)
-            values = (nx, ny, nth, g, 0, len(self.prims) - 1, d, si, key, h2, False)
-            for lst, v in zip(lists, values, strict=True):
-                lst.append(v)
-            w = p.heuristic_weight
-            heapq.heappush(nodes.heap, (g + w * h2, w * h2, len(nodes.X) - 1))
-
     def _outcome(self, nodes: _Nodes, st: _SearchState) -> _Outcome:
         """The search's result: the cheapest candidate's samples, or why there is none."""
         diag: dict[str, Any] = {
@@ -460,10 +409,6 @@ class _HybridAStar:
             return _Outcome(st.status, why, st.expansions, diagnostics=diag)
         cost, nid, shot = best
         diag["goal_reached_by"] = "analytic shot" if shot is not None else ("lattice" if nid else "start")
-        lead = nid
-        while lead > 0 and nodes.PAR[lead] != 0:
-            lead = nodes.PAR[lead]
-        diag["start_escape"] = lead > 0 and nodes.PRIM[lead] >= len(self.lattice)  # the plan leaves by one
         how = "an analytic curve shot" if shot is not None else "the lattice"
         note = " (time budget exhausted; best candidate so far)" if st.status is PlanStatus.TIMEOUT else ""
         why = f"goal reached via {how} after {st.expansions} expansions{note}"

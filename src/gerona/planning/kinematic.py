@@ -25,9 +25,6 @@ IJRR 29(5)) adds:
   sample poses are grown to cover the area swept between them, so a returned path never touches an
   occupied (or unknown, by default) cell.
 
-A start whose footprint is free but lies inside the margin, or closer to the map than the growth of the
-motion checks, is left by escape motions checked for the bare footprint (:mod:`gerona.planning.start_escape`);
-such a plan is not post-processed (``diagnostics["start_escape"]``: driven as it was checked).
 The search never raises: INVALID_START / INVALID_GOAL (footprint in collision or outside the grid, goal
 map unusable), NO_PATH_FOUND (open list exhausted, goal unreachable even for a point, ``max_expansions``),
 TIMEOUT (``request.time_budget_s``; the best candidate so far is returned as a success if there is one).
@@ -64,6 +61,7 @@ from gerona.planning.cost_options import (
     layer_summary,
     request_grid,
     request_layer,
+    robot_radii,
 )
 from gerona.planning.footprint_check import FootprintChecker, world_poses_free
 from gerona.planning.grid import OccupancyGrid
@@ -78,11 +76,10 @@ from gerona.planning.heuristics import (
 from gerona.planning.hybrid_astar import Samples, _HybridAStar
 from gerona.planning.inflation import InflationLayer
 from gerona.planning.kinematic_field import FixedField, LazyGoalField
-from gerona.planning.kinematic_params import KinematicParams, lattice
+from gerona.planning.kinematic_params import KinematicParams
 from gerona.planning.metrics import plan_metrics
 from gerona.planning.motion_models import car_primitives, unicycle_primitives
 from gerona.planning.smoother import SmootherParams, SmoothingTask, drivable_sequence
-from gerona.planning.start_escape import start_escape
 
 #: The 2-D heuristic field is settled at most where g + octile to the start ≤ α·d(start) + β (m), a lower
 #: bound beyond (`LazyGoalField`).
@@ -263,7 +260,7 @@ class KinematicPlanner(Planner):
         layer = request_layer(request, grid, p, robot, p.unknown_is_occupied)
         kappa_max = _car_kappa_max(robot) if model == "car" else None
         r_car = (1.0 + p.turning_radius_margin) / kappa_max if kappa_max is not None else None
-        step, cell, radius = lattice(p, res, model, r_car, robot)
+        step, cell, radius = _lattice(p, res, model, r_car, robot)
         checker, free_h, h_factor, h_graph, cached = self._prepared(grid, robot, p, cell, layer)
         h_res = h_factor * checker.clear_res
         shot_dist = p.shot_distance_m
@@ -287,9 +284,7 @@ class KinematicPlanner(Planner):
         when the start or goal is unusable or the goal provably out of reach."""
         o, checker, grid, res = ctx.grid.origin, ctx.checker, ctx.grid, ctx.grid.resolution
         start = (*o.to_local(request.start.x, request.start.y), wrap_angle(request.start.yaw - o.yaw))
-        escape = self._escape(ctx, start)  # a start by an obstacle: escape motions (`start_escape`)
-        inside = escape is not None and escape[1]
-        if escape is None and not checker.pose_free_exact(*start):
+        if not checker.pose_free_exact(*start):
             why = f"start pose {request.start.as_tuple()} puts the footprint into an obstacle or off the grid"
             return PlanStatus.INVALID_START, why
         goal_pose, goal_values = None, None
@@ -313,33 +308,17 @@ class KinematicPlanner(Planner):
         start_cell = _cell(ctx.free_h, ctx.h_res, start)
         h_field = self._goal_field(grid, ctx.free_h, ctx.h_res, src, ctx.h_graph, start_cell, goal_pose)
         ctx.diag["time_prepare_s"], ctx.diag["time_heuristic_s"] = t1 - t0, time.perf_counter() - t1
-        if not inside and not math.isfinite(h_field.at(start_cell[0] * ctx.free_h.shape[1] + start_cell[1])):
+        if not math.isfinite(h_field.at(start_cell[0] * ctx.free_h.shape[1] + start_cell[1])):
             why = "the goal cannot be reached even by a disc of the footprint's inscribed radius (2-D field)"
             return PlanStatus.NO_PATH_FOUND, why
-        if not inside and goal_pose is not None and _disc_cannot_pass(
-            grid, ctx.layer, checker, ctx.p, start, goal_pose, ctx.model
-        ):
+        if goal_pose is not None and _disc_cannot_pass(grid, ctx.layer, checker, ctx.p, start, goal_pose,
+                                                       ctx.model):  # fmt: skip
             why = (
                 "the goal cannot be reached: a disc inside the footprint (half its smaller side, "
                 f"{min(checker.hl, checker.hw):.3f} m with the margin) finds no way there"
             )
             return PlanStatus.NO_PATH_FOUND, why
-        return _Ends(start, goal_pose, goal_values, h_field, escape)
-
-    @staticmethod
-    def _escape(ctx: _Context, start: tuple[float, float, float]) -> tuple[FootprintChecker, bool] | None:
-        """`start_escape.start_escape` for the search of ``ctx`` (the bare checker cached per grid)."""
-        p, checker = ctx.p, ctx.checker
-        bare = checker
-        if p.collision_margin_m > 0:
-            key = (np.asarray(ctx.robot.footprint.vertices).tobytes(), 0.0, p.unknown_is_occupied)
-            per_grid = _GRID_CACHE.setdefault(ctx.grid, {})
-            if key not in per_grid:
-                per_grid[key] = FootprintChecker(ctx.grid, ctx.robot.footprint,
-                                                 unknown_is_occupied=p.unknown_is_occupied)  # fmt: skip
-            bare = per_grid[key]
-        grow = 0.5 * ctx.diag["collision_step_m"] * (1.0 + checker.rho_max / ctx.radius)
-        return start_escape(checker, bare, start, grow)
+        return _Ends(start, goal_pose, goal_values, h_field)
 
     def _search(self, request: PlanRequest, ctx: _Context, ends: _Ends) -> _HybridAStar:
         """The Hybrid-A* search of the request, with the robot's motion model."""
@@ -359,7 +338,7 @@ class KinematicPlanner(Planner):
             coll_step_m=coll_step, shot_distance_m=ctx.shot_dist, h_field=ends.h_field, h_res_m=ctx.h_res,
             goal_values=ends.goal_values,
             deadline=time.perf_counter() + request.time_budget_s,
-            cost=self._cost_table(ctx.grid, ctx.layer, ctx.weight), escape=ends.escape,
+            cost=self._cost_table(ctx.grid, ctx.layer, ctx.weight),
         )  # fmt: skip
 
     def _shape(self, request: PlanRequest, ctx: _Context, raw: PathSequence, t_search: float) -> PathSequence:
@@ -368,7 +347,7 @@ class KinematicPlanner(Planner):
         p, robot, layer, diag = ctx.p, ctx.robot, ctx.layer, ctx.diag
         c0 = time.process_time()
         seq = raw
-        if (p.smooth is None or p.smooth) and not diag.get("start_escape"):  # an escape driven as checked
+        if p.smooth is None or p.smooth:
             keep = max(ctx.step, p.smoothing_length_m) if ctx.kappa_max is None else 1.0 / ctx.kappa_max
             task = SmoothingTask(
                 layer,
@@ -433,7 +412,6 @@ class _Ends:
     goal_pose: tuple[float, float, float] | None
     goal_values: np.ndarray | None
     h_field: LazyGoalField | FixedField
-    escape: tuple[FootprintChecker, bool] | None = None
 
 
 def _fit_cells(grid: OccupancyGrid, robot: Any, p: KinematicParams, checker: FootprintChecker) -> np.ndarray:
@@ -554,6 +532,37 @@ def _goal_cells(gm: GoalMap, grid: OccupancyGrid, checker: FootprintChecker, sta
             f"goal map has no free cell with value ≥ {gm.min_value} at ≥ {gm.min_dist_m} m from the start",
         )
     return np.where(cells, vals, -np.inf), ""
+
+
+def _lattice(
+    p: KinematicParams, res: float, model: str, r_car: float | None, robot: Any
+) -> tuple[float, float, float]:
+    """(step_m, cell_m, turning radius of the search) from the options, the map resolution and the robot
+    (see `KinematicParams`).
+
+    Raises:
+        ConfigError: a motion at the tightest curvature would not leave its cell (chord < cell·√2): the
+            search would prune its own successors.
+    """
+    assert r_car is not None or model != "car", "a car's turning radius"
+    step = p.step_m
+    if step is None:
+        if r_car is not None and model == "car":
+            step = min(2.0, max(1.5 * res, 0.35 * r_car))
+        else:
+            step = max(1.5 * res, min(0.5, max(0.2, robot_radii(robot)[0])))
+        if p.cell_m is not None:
+            step = max(step, 1.5 * p.cell_m)
+    radius = r_car if r_car is not None and model == "car" else (p.unicycle_radius_m or 2.0 * step)
+    cell = p.cell_m if p.cell_m is not None else max(res, step / 1.5)
+    a = step / radius
+    chord = 2.0 * radius * abs(math.sin(0.5 * a)) if a < math.pi else 0.0
+    if chord < math.sqrt(2.0) * cell * (1.0 - 1e-9):
+        raise ConfigError(
+            f"kinematic planner: step_m {step:.3f} m (chord {chord:.3f} m at full steering) must exceed "
+            f"cell_m·√2 = {math.sqrt(2.0) * cell:.3f} m so that every motion leaves its cell"
+        )
+    return step, cell, radius
 
 
 #: A heading change between consecutive path chords above this (rad) is a turn on the spot, and splits

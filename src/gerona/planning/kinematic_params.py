@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gerona.errors import ConfigError
-from gerona.planning.cost_options import CostOptions, robot_radii
+from gerona.planning.cost_options import CostOptions
 
 
 def _number(v: Any) -> bool:
@@ -120,35 +120,4 @@ class KinematicParams(CostOptions):
         self._check_cost_options("kinematic planner")
 
 
-def lattice(
-    p: KinematicParams, res: float, model: str, r_car: float | None, robot: Any
-) -> tuple[float, float, float]:
-    """(step_m, cell_m, turning radius of the search) from the options, the map resolution and the robot
-    (see `KinematicParams`).
-
-    Raises:
-        ConfigError: a motion at the tightest curvature would not leave its cell (chord < cell·√2): the
-            search would prune its own successors.
-    """
-    assert r_car is not None or model != "car", "a car's turning radius"
-    step = p.step_m
-    if step is None:
-        if r_car is not None and model == "car":
-            step = min(2.0, max(1.5 * res, 0.35 * r_car))
-        else:
-            step = max(1.5 * res, min(0.5, max(0.2, robot_radii(robot)[0])))
-        if p.cell_m is not None:
-            step = max(step, 1.5 * p.cell_m)
-    radius = r_car if r_car is not None and model == "car" else (p.unicycle_radius_m or 2.0 * step)
-    cell = p.cell_m if p.cell_m is not None else max(res, step / 1.5)
-    a = step / radius
-    chord = 2.0 * radius * abs(math.sin(0.5 * a)) if a < math.pi else 0.0
-    if chord < math.sqrt(2.0) * cell * (1.0 - 1e-9):
-        raise ConfigError(
-            f"kinematic planner: step_m {step:.3f} m (chord {chord:.3f} m at full steering) must exceed "
-            f"cell_m·√2 = {math.sqrt(2.0) * cell:.3f} m so that every motion leaves its cell"
-        )
-    return step, cell, radius
-
-
-__all__ = ["KinematicParams", "lattice"]
+__all__ = ["KinematicParams"]
