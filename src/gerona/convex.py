@@ -145,7 +145,9 @@ def points_in_convex_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndar
 
 
 @njit(cache=True, nogil=True)
-def _pair_pieces(xs: np.ndarray, ys: np.ndarray, ux: float, uy: float) -> tuple[np.ndarray, np.ndarray]:
+def _pair_pieces(
+    xs: np.ndarray, ys: np.ndarray, ux: float, uy: float, cut: bool
+) -> tuple[np.ndarray, np.ndarray]:
     n, v = xs.shape
     flat = np.empty((max(n - 1, 0) * 4 * v, 2))
     counts = np.zeros(max(n - 1, 0), dtype=np.int64)
@@ -155,20 +157,25 @@ def _pair_pieces(xs: np.ndarray, ys: np.ndarray, ux: float, uy: float) -> tuple[
         for i in range(v):
             pair[i, 0], pair[i, 1] = xs[k, i], ys[k, i]
             pair[v + i, 0], pair[v + i, 1] = xs[k + 1, i], ys[k + 1, i]
-        piece = _clip(_hull(np.round(pair, HULL_DECIMALS)), ux, uy)
+        piece = _hull(np.round(pair, HULL_DECIMALS))
+        if cut:
+            piece = _clip(piece, ux, uy)
         counts[k] = piece.shape[0]
         flat[r : r + piece.shape[0]] = piece
         r += piece.shape[0]
     return flat[:r], counts
 
 
-def hulls_of_consecutive(xs: np.ndarray, ys: np.ndarray, direction: tuple[float, float]) -> list[np.ndarray]:
+def hulls_of_consecutive(
+    xs: np.ndarray, ys: np.ndarray, direction: tuple[float, float] | None
+) -> list[np.ndarray]:
     """The hull of each two consecutive rows of vertex coordinates (``xs``, ``ys``: poses × vertices, the
-    same polygon at successive poses), each cut to the part ahead along ``direction`` (`clip_ahead`); the
-    pieces of fewer than three vertices left out."""
+    same polygon at successive poses), each cut to the part ahead along ``direction`` (`clip_ahead`; None:
+    not cut); the pieces of fewer than three vertices left out."""
     xa = np.ascontiguousarray(xs, dtype=float)
     ya = np.ascontiguousarray(ys, dtype=float)
-    flat, counts = _pair_pieces(xa, ya, float(direction[0]), float(direction[1]))
+    ux, uy = (0.0, 0.0) if direction is None else (float(direction[0]), float(direction[1]))
+    flat, counts = _pair_pieces(xa, ya, ux, uy, direction is not None)
     ends = np.cumsum(counts)
     return [flat[e - c : e] for c, e in zip(counts, ends, strict=True) if c >= 3]
 

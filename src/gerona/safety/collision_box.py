@@ -282,6 +282,7 @@ class CollisionAvoider:
         self._map_tree: cKDTree | None = None
         self._map_margin_m = 0.0
         self._corner_offsets = np.zeros((4, 2))
+        self._body_hull: tuple[np.ndarray | None, np.ndarray] = (None, np.zeros((0, 2)))
 
     def set_map(self, grid: Any) -> None:
         """Also check the static map's occupied cells (their centres, map frame; ``grid`` an
@@ -471,7 +472,10 @@ class CollisionAvoider:
         and outside the footprint where it stands (a point under the body is a contact or the lidar's
         noise beside it, which no stop avoids: at 2 cm beside a pillar the noise stopped the Summit XL
         driving straight every few tenths of a second)."""
-        hull = convex_hull(robot.footprint.vertices)
+        verts = robot.footprint.vertices
+        if self._body_hull[0] is not verts:  # the footprint's hull, once per footprint
+            self._body_hull = (verts, convex_hull(verts))
+        hull = self._body_hull[1]
         sets = [obs.obstacles]
         if self._map_tree is not None:
             sets.append(self._mapped_points(obs, swing, corners=True))

@@ -100,20 +100,21 @@ def body_sweep(
     fastest = vertex_speed(verts, twist)
     if fastest < MIN_SWEEP_SPEED_MPS or not math.isfinite(travel_m) or travel_m <= 0.0:
         return None
-    dur = travel_m / fastest
-    n = min(
-        MAX_PIECES,
-        max(1, math.ceil(abs(twist[2]) * dur / SWEEP_STEP_RAD), math.ceil(travel_m / SWEEP_STEP_M)),
-    )
-    poses = twist_poses(twist, np.linspace(0.0, dur, n + 1))
+    xs, ys = _vertex_tracks(verts, twist, travel_m / fastest, travel_m)
+    return hulls_of_consecutive(xs, ys, None) or None
+
+
+def _vertex_tracks(
+    verts: np.ndarray, twist: tuple[float, float, float], dur_s: float, dist_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The footprint's vertex coordinates (poses × vertices: x, y; start frame) at the poses of ``twist``
+    over ``dur_s``, one pose per `SWEEP_STEP_RAD` of turn or `SWEEP_STEP_M` of ``dist_m`` (at most
+    `MAX_PIECES` steps)."""
+    steps = max(1, math.ceil(abs(twist[2]) * dur_s / SWEEP_STEP_RAD), math.ceil(dist_m / SWEEP_STEP_M))
+    poses = twist_poses(twist, np.linspace(0.0, dur_s, min(MAX_PIECES, steps) + 1))
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
     xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
-    ys = poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
-    shift = 1.0 - float(np.min(xs))  # every vertex ahead of x = 0: `hulls_of_consecutive` then cuts nothing
-    pieces = hulls_of_consecutive(xs + shift, ys, (1.0, 0.0))
-    for piece in pieces:
-        piece[:, 0] -= shift
-    return [p for p in pieces if len(p) >= 3] or None
+    return xs, poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
 
 
 def twist_poses(twist: tuple[float, float, float], times_s: np.ndarray) -> np.ndarray:
@@ -150,19 +151,14 @@ def swept_pieces(
     frame; the hull of two consecutive poses each, so the inside of a tight turn is not filled as one
     hull's chord would), each cut to the part ahead of the reference point along ``ahead`` (a unit vector;
     None: the twist's direction); None when the twist does not translate (a turn on the spot, a stop)."""
-    vx, vy, w = twist
+    vx, vy, _ = twist
     speed = math.hypot(vx, vy)
     if speed < MIN_SWEEP_SPEED_MPS or not math.isfinite(length_m):
         return None
     verts = np.asarray(vertices, dtype=float)
     front = float(np.max(verts @ np.array([vx / speed, vy / speed])))
     dist = max(length_m - max(front, 0.0), 0.0)
-    dur = dist / speed
-    n = min(MAX_PIECES, max(1, math.ceil(abs(w) * dur / SWEEP_STEP_RAD), math.ceil(dist / SWEEP_STEP_M)))
-    poses = twist_poses(twist, np.linspace(0.0, dur, n + 1))
-    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-    xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
-    ys = poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
+    xs, ys = _vertex_tracks(verts, twist, dist / speed, dist)
     u = ahead if ahead is not None else (vx / speed, vy / speed)
     return hulls_of_consecutive(xs, ys, u) or None
 
