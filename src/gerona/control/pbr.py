@@ -207,15 +207,14 @@ class PBR(Controller[PBRParams]):
         )
         self._t_last: float | None = None
         self._s_prime: float | None = None
-        self._pivot_x = 0.0  # the lever of the pivot path M follows (0: the thesis's P′)
-        self._pivot: Path | None = None
+        # the pivot's path M follows and its lever x_ICR (None: the thesis's P′ on the segment itself)
+        self._pivot: tuple[Path, float] | None = None
 
     def on_segment_start(self, segment: Path) -> None:
         self._s_prime = None
         x = self.robot.icr.x_icr if self.robot.icr is not None else 0.0
         use = self.params.pivot_path and x != 0.0 and not self.params.tilt_compensation and segment.forward
-        self._pivot_x = x if use else 0.0
-        self._pivot = pivot_segment(segment, x) if use else segment
+        self._pivot = (pivot_segment(segment, x), x) if use else None
 
     # -- the estimate ------------------------------------------------------------------------------
     @property
@@ -352,9 +351,9 @@ class PBR(Controller[PBRParams]):
         s0 = self._s_prime
         if s0 is None or abs(s0 - proj.s) > WARM_START_MAX_M:
             s0 = proj.s
-        if self._pivot is not None and self._pivot_x:  # the pivot's path, moved by the rest of q
-            segment = self._pivot
-            s, d, theta_p, c_p, theta_t = self._project(segment, mx, my, s0, qvx - sg * self._pivot_x, qvy)
+        if self._pivot is not None:  # the pivot's path, moved by the rest of q
+            segment, lever = self._pivot
+            s, d, theta_p, c_p, theta_t = self._project(segment, mx, my, s0, qvx - sg * lever, qvy)
         else:
             s, d, theta_p, c_p, theta_t = self._project(segment, mx, my, s0, qvx, qvy)
         self._s_prime = s
