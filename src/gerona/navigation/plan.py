@@ -105,9 +105,8 @@ def planner_function(
     failed: list[Any] = []  # (the last failed request's key, its sensed points, its result)
 
     def plan(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> Any:
-        req = _request(start, goal, options, obs)
+        req, points = _request(start, goal, options, obs)
         key = (start.as_tuple(), goal.as_tuple(), start.frame, repr(sorted(options.items())))
-        points = sensed[0] if sensed else np.zeros((0, 2))
         if expansions is not None and failed and failed[0] == key and np.array_equal(failed[1], points):
             return failed[2]  # the same request on an expansion budget: the same failure, not planned again
         point = planner.name in POINT_PLANNERS
@@ -120,36 +119,37 @@ def planner_function(
         failed[:] = [] if res.ok else [key, points, res]
         return res
 
-    sensed: list[np.ndarray] = []  # the unmapped points the last request marked
-
-    def _request(start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation) -> PlanRequest:
+    def _request(
+        start: Pose2D, goal: Pose2D, options: dict[str, Any], obs: Observation
+    ) -> tuple[PlanRequest, np.ndarray]:
+        """The planner's request and the unmapped points (map frame) marked into it."""
         kw = {**defaults, **options}
         kw.pop(MANOEUVRE_OPTION, None)  # the planner this callable has is the one that plans
         req_opts = kw.pop("options", {})
         req = PlanRequest(start=start, goal=goal, grid=grid, robot=robot, options=req_opts, **kw)
-        sensed[:] = []
         if grid is None or not mark_obstacles or not len(obs.obstacles):
-            return req
+            return req, np.zeros((0, 2))
         from gerona.geometry import transform_points
 
         own_unknown = getattr(planner.params, "unknown_is_occupied", False)
         unknown = bool(req_opts.get("unknown_is_occupied", own_unknown))
         pts = unmapped_points(transform_points(obs.obstacles, obs.pose), grid, unknown_is_occupied=unknown)
-        sensed[:] = [pts]
         if not len(pts) or not hasattr(planner, "cost_layer"):
             if len(pts):  # a planner without a cost layer: mark the points into a copy of the grid
                 from gerona.planning.costmap import mark_points
 
                 marked = mark_points(grid, pts)
-                return PlanRequest(start=start, goal=goal, grid=marked, robot=robot, options=req_opts, **kw)
-            return req
+                return PlanRequest(
+                    start=start, goal=goal, grid=marked, robot=robot, options=req_opts, **kw
+                ), pts
+            return req, pts
         layer = planner.cost_layer(req).with_points(pts)
         # the grid planner blocks by the layer alone (its grid only places cells); the kinematic planner
         # checks the footprint against the grid, so it plans on the layer's grid with the points marked
         marked_grid = layer.grid if planner.name != "grid" else grid
         return PlanRequest(
             start=start, goal=goal, grid=marked_grid, robot=robot, options=req_opts, costmap=layer, **kw
-        )
+        ), pts
 
     return plan
 
