@@ -59,7 +59,8 @@ class FootprintChecker:
     lower bound in m, padded by one blocked ring), ``clear_inv_res``, ``clear_w``, ``clear_h``; the box
     ``cx``, ``cy`` (centre in the body frame), ``hl``, ``hw`` (half sizes), ``r_box`` (half diagonal),
     ``rho_max`` (largest distance of a box corner from the reference point) and ``r_inscribed`` (largest
-    disc about the reference point inside the box; 0 if the point is outside it).
+    disc about the reference point inside the box; 0 if the point is outside it); ``margin_m`` the margin
+    the box was grown by.
     """
 
     def __init__(
@@ -78,6 +79,7 @@ class FootprintChecker:
         self.cx, self.cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
         self.hl, self.hw = 0.5 * (x1 - x0), 0.5 * (y1 - y0)
         self.r_box = math.hypot(self.hl, self.hw)
+        self.margin_m = float(margin_m)
         self.rho_max = max(math.hypot(px, py) for px in (x0, x1) for py in (y0, y1))
         self.r_inscribed = max(0.0, min(-x0, x1, -y0, y1))
         self.res = float(grid.resolution)

@@ -19,9 +19,11 @@ import numpy as np
 
 from gerona.core import PlanStatus
 from gerona.geometry import wrap_angle
+from gerona.planning import footprint_clearance
 from gerona.planning import reeds_shepp as rs
 from gerona.planning.base import PlanRequest
 from gerona.planning.footprint_check import FootprintChecker
+from gerona.planning.footprint_clearance import box_clearance, checker_clearances, clearance_penalty
 from gerona.planning.heuristics import curve_cost, nonholonomic_lower_bound
 from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
@@ -143,6 +145,10 @@ class _HybridAStar:
         }
         #: the field's values as Python floats (UNSETTLED until `h_field.at` settles a cell)
         self.hfield: Any = h_field.values  # a memoryview (indexing gives Python floats)
+        #: the footprint clearance cost: w_f, c₀, and the box-centre clearance from which it is 0
+        self.fp_w, self.fp_c0 = p.footprint_cost_weight, p.footprint_clearance_m
+        self.fp_quick = checker.r_box + self.fp_c0
+        footprint_clearance.ready()  # compiled once per process (a no-op after)
 
     def _goal_heading_ok(self, x: float, y: float, th: float) -> bool:
         """A pose at the goal position meets the goal heading: within the tolerance, or (a unicycle) after a
@@ -154,16 +160,39 @@ class _HybridAStar:
         probe = _rotation_probe(self.checker, turn, self.coll_step_m)
         return self.unicycle and self.checker.arc_free(x, y, th, probe)
 
-    def _path_cost(self, xs: np.ndarray, ys: np.ndarray) -> float:
-        """w·∫cost ds along sampled points (local frame), from the cost layer; 0 without one."""
-        if self.cost is None or len(xs) < 2:
+    def _path_cost(self, xs: np.ndarray, ys: np.ndarray, ts: np.ndarray) -> float:
+        """w·∫cost ds along sampled poses (local frame), from the cost layer (0 without one), plus the
+        footprint clearance cost of the pieces between them (as the lattice's: each piece's length at the
+        clearance of its end pose; turns on the spot cost none)."""
+        if len(xs) < 2:
             return 0.0
-        flat, inv, width = self.cost
-        ix = np.clip((np.asarray(xs) * inv).astype(np.int64), 0, width - 1)
-        iy = np.clip((np.asarray(ys) * inv).astype(np.int64), 0, len(flat) // width - 1)
-        c = np.asarray(flat)[iy * width + ix]
         ds = np.hypot(np.diff(xs), np.diff(ys))
-        return float((0.5 * (c[1:] + c[:-1]) * ds).sum())
+        out = 0.0
+        if self.cost is not None:
+            flat, inv, width = self.cost
+            ix = np.clip((np.asarray(xs) * inv).astype(np.int64), 0, width - 1)
+            iy = np.clip((np.asarray(ys) * inv).astype(np.int64), 0, len(flat) // width - 1)
+            c = np.asarray(flat)[iy * width + ix]
+            out = float((0.5 * (c[1:] + c[:-1]) * ds).sum())
+        if self.fp_w > 0.0:
+            clr = checker_clearances(self.checker, xs[1:], ys[1:], ts[1:], self.fp_c0)
+            out += self.fp_w * float((ds * clearance_penalty(clr, self.fp_c0)).sum())
+        return out
+
+    def _footprint_cost(self, x: float, y: float, th: float, length: float) -> float:
+        """The footprint clearance cost (`KinematicParams.footprint_cost_weight`) of a motion of ``length``
+        (m) ending at pose (x, y, th): 0 where the box's centre is clear by its half diagonal and c₀ (one
+        look-up), else from the footprint's clearance there."""
+        ch = self.checker
+        c, s = math.cos(th), math.sin(th)
+        fx = (x + c * ch.cx - s * ch.cy) * ch.clear_inv_res + 1.0
+        fy = (y + s * ch.cx + c * ch.cy) * ch.clear_inv_res + 1.0
+        w = ch.clear_w
+        if 0.0 <= fx < w and 0.0 <= fy < ch.clear_h and ch.clear[int(fy) * w + int(fx)] >= self.fp_quick:
+            return 0.0
+        m, c0 = ch.margin_m, self.fp_c0
+        clr = box_clearance(ch.blocked, ch.res, x, y, th, ch.cx, ch.cy, ch.hl - m, ch.hw - m, c0)
+        return length * self.fp_w * (c0 - clr) / c0 if clr < c0 else 0.0
 
     def _shot(self, x: float, y: float, th: float, prev_dir: int) -> tuple[float, Any] | None:
         """(cost, shot) of a collision-free analytic way to the exact goal, or None: the cheapest free one of
@@ -190,7 +219,7 @@ class _HybridAStar:
                     free = self.checker.arc_free(px, py, pth, probe)
             if free:
                 cost = length + rotation_cost(p, shot.turn1) + rotation_cost(p, shot.turn2)
-                return cost + self._path_cost(xs[1:-1], ys[1:-1]), shot
+                return cost + self._path_cost(xs, ys, ts), shot
             # where a turn on the spot does not fit (a goal pose by a wall): arrive on arcs (Dubins)
         paths = (rs.reeds_shepp_paths if self.allow_reverse and not self.unicycle else rs.dubins_paths)(
             start, goal, self.r_min
@@ -201,7 +230,7 @@ class _HybridAStar:
         for k in sorted(range(len(paths)), key=lambda i: (costs[i], i))[:_SHOT_CANDIDATES]:
             xs, ys, ts, _ = rs.sample_path(paths[k], start, self.coll_step_m)
             if self.checker.poses_free(xs, ys, ts, self.shot_inflate):
-                return costs[k] + self._path_cost(xs, ys), paths[k]
+                return costs[k] + self._path_cost(xs, ys, ts), paths[k]
         return None
 
     def run(self) -> _Outcome:
@@ -319,7 +348,7 @@ class _HybridAStar:
         hfield, h_at, hinv, hw = self.hfield, self.h_field.at, 1.0 / self.h_res_m, self.h_field.width
         binv, nh, two_pi = 1.0 / self.cell_m, self.p.heading_bins, 2.0 * math.pi
         nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, self.p.heuristic_weight
-        size_x, size_y = ch.size_x, ch.size_y
+        size_x, size_y, fp_w = ch.size_x, ch.size_y, self.fp_w > 0.0
         costs, cost_inv, cost_w = self.cost if self.cost is not None else (None, 0.0, 0)
         best_g, heap, push = nodes.best_g, nodes.heap, heapq.heappush
         X, Y, TH, G, PAR, PRIM, DIR, STEER, KEY, H2D, EVAL = (
@@ -365,6 +394,12 @@ class _HybridAStar:
                         turns[side] = angle  # free up to here: a longer turn checks only beyond it
                 elif not ch.arc_free(x, y, th, probe):
                     continue
+            if fp_w and plen:
+                extra = self._footprint_cost(nx, ny, nth, plen)
+                if extra:
+                    g2 += extra
+                    if old is not None and old <= g2:
+                        continue
             hcell = int(ny * hinv) * hw + int(nx * hinv)
             h2n = hfield[hcell]
             if h2n < 0.0:  # not settled yet: the field settles (or bounds) it now

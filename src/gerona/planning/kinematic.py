@@ -13,7 +13,7 @@ IJRR 29(5)) adds:
   ``request.allow_reverse``, backward (Reeds–Shepp); for differential, skid-steered and omni robots
   straight steps, arcs of small radius and turns on the spot (penalised), no car-like zig-zag;
 * the cost layer (:mod:`gerona.planning.inflation`): a motion costs length × (1 + w·cost), so plans keep
-  away from obstacles where the map allows;
+  away from obstacles where the map allows, and the footprint's clearance (`footprint_clearance`);
 * the heuristic max(obstacle-aware 2-D field of the cost, non-holonomic bound from Reeds–Shepp / Dubins
   lengths for cars) (:mod:`gerona.planning.heuristics`), the latter evaluated lazily (only for nodes that
   reach the top of the open list), weighted by ``heuristic_weight`` (default 1.6: bounded sub-optimality);

@@ -25,9 +25,10 @@ def _integer(v: Any) -> bool:
 _RULES: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("step_m", "cell_m", "nonholonomic_range_m", "shot_distance_m", "collision_step_m", "unicycle_radius_m"),
      "a positive number or null", lambda v: v is None or (_number(v) and v > 0)),
-    (("path_step_m", "heuristic_weight"), "a positive number", lambda v: _number(v) and v > 0),
+    (("path_step_m", "heuristic_weight", "footprint_clearance_m"), "a positive number",
+     lambda v: _number(v) and v > 0),
     (("penalty_steer", "penalty_steer_change", "oversearch_distance_m", "collision_margin_m",
-      "penalty_rotate", "penalty_rotate_fixed", "turning_radius_margin"),
+      "penalty_rotate", "penalty_rotate_fixed", "turning_radius_margin", "footprint_cost_weight"),
      "a non-negative number", lambda v: _number(v) and v >= 0),
     (("penalty_backward", "penalty_turn"), "a number ≥ 1", lambda v: _number(v) and v >= 1.0),
     (("heading_bins",), "an integer ≥ 4", lambda v: _integer(v) and v >= 4),
@@ -78,6 +79,15 @@ class KinematicParams(CostOptions):
     goal heading matters). Analytic expansion: ``analytic_expansion`` True, ``shot_distance_m`` (None:
     max(10·R_min, 20·step)), ``shot_interval`` 3 expansions (a shot also whenever the search is closer to
     the goal than at any shot before; ×2 back-off per failure, up to ×8).
+    Footprint clearance (`gerona.planning.footprint_clearance`): a motion also costs its length ×
+    ``footprint_cost_weight`` w_f 1.0 × max(0, c₀ − clearance) / c₀, c₀ = ``footprint_clearance_m`` 0.12 m,
+    the clearance being the footprint's distance to the map at the motion's end pose (the collision margin
+    not counted): where the map allows, the plan keeps the box that far from obstacles, and through a gap
+    narrower than that it keeps the heading that gives the box the most room (a box turned in a gap swings
+    its corners towards the sides, which the cost layer, read at the reference point, does not see).
+    Turns on the spot cost none (measured on tb3_sandbox with the Summit XL: charging their corner travel
+    made the searches longer, one first plan in ten ran out of its 20 k expansions). 0 turns it off. The
+    cost is ≥ 0: the heuristic stays a bound.
     Collision: ``collision_margin_m`` 0 grows the footprint; ``collision_step_m`` pose spacing along
     motions (None: max(res/2, 0.1·min(length, width))); ``unknown_is_occupied`` True (the original planned
     through unknown cells). Output: ``path_step_m`` 0.1 m pose spacing of the raw path; ``smooth`` (None:
@@ -110,6 +120,8 @@ class KinematicParams(CostOptions):
     penalty_rotate_fixed: float = 0.25
     turning_radius_margin: float = 0.2
     unicycle_radius_m: float | None = None
+    footprint_cost_weight: float = 1.0
+    footprint_clearance_m: float = 0.12
 
     def __post_init__(self) -> None:
         for names, what, ok in _RULES:
