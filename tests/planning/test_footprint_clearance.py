@@ -1,5 +1,5 @@
-"""The footprint's clearance (a box's distance to the map) and the kinematic planner's cost on it (a plan
-through a door keeps the box clear of the jambs)."""
+"""The footprint's clearance (a box's distance to the map), the kinematic planner's cost on it (a plan
+through a door keeps the box clear of the jambs) and the smoother's floor (it keeps the raw plan's)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,17 @@ import math
 import numpy as np
 
 from gerona.geometry import Pose2D
+from gerona.path import Path, PathSequence
 from gerona.planning import PlanRequest, make_planner
-from gerona.planning.footprint_check import FootprintChecker
+from gerona.planning.cost_options import centre_clearance_m, clearance_target_m, layer_params
+from gerona.planning.footprint_check import FootprintChecker, dense_poses, world_poses_free
 from gerona.planning.footprint_clearance import box_clearance, checker_clearances, path_clearances
+from gerona.planning.footprint_plan import pivot_robot
 from gerona.planning.grid import OccupancyGrid
+from gerona.planning.inflation import inflation_layer
+from gerona.planning.kinematic_params import KinematicParams
+from gerona.planning.smoother import SmoothingTask, drivable_sequence
+from gerona.planning.smoothing_task import FLOOR_TOLERANCE_M
 from gerona.robots.presets import get_preset
 
 RES = 0.05
@@ -89,3 +96,43 @@ def _door_clearance(weight: float) -> float:
 def test_the_footprint_cost_keeps_the_box_clear_through_a_door() -> None:
     # without it the shot to the goal crosses the door diagonally, its corners 6 cm from the jambs
     assert _door_clearance(3.0) > _door_clearance(0.0) + 0.008
+
+
+def _smoothed_door_clearance(keep: bool) -> tuple[float, float]:
+    """(smoothed, raw) smallest footprint clearance (m) of a straight raw plan through the door of `_door`
+    for the Summit XL planned at its pivot (the box 0.28 m behind the path's point), a wall 0.45 m above
+    the way beyond the door (the smoother pulls the point away from it while the box is still in the door);
+    ``keep``: with the footprint clearance floor."""
+    occ = np.asarray(_door().data) >= 50
+    occ = np.pad(occ, ((0, 0), (0, 20)))
+    occ[1:-1, 119] = False  # the room 1 m longer
+    occ[:, -1] = occ[0, :] = occ[-1, :] = True
+    occ[49:52, 62:110] = True
+    grid = OccupancyGrid.from_array(occ, RES)
+    robot = pivot_robot(get_preset("summit_xl"), 0.28)
+    checker = FootprintChecker(grid, robot.footprint)
+    p = KinematicParams()
+    layer = inflation_layer(grid, layer_params(p, robot, True))
+    xs = np.arange(1.0, 6.01, 0.1)
+    raw = PathSequence([Path(np.column_stack((xs, np.full(len(xs), 2.0))))])
+    task = SmoothingTask(
+        layer, clearance_target_m(p, robot, layer), centre_clearance_m=centre_clearance_m(p, robot, layer),
+        prune=True, keep_ends_m=0.2, max_turn_rad=math.radians(45.0), cost_weight=p.cost_weight,
+        pose_free=world_poses_free(checker, grid.origin),
+        footprint_clearance=(lambda x, y, yaw: path_clearances(checker, grid.origin, x, y, yaw, 0.24))
+        if keep else None,
+        footprint_clearance_m=0.12,
+    )  # fmt: skip
+    seq, _ = drivable_sequence(raw, task)
+    out = []
+    for path in (seq[0], raw[0]):
+        x, y, yaw, _ = dense_poses(path, 0.025)
+        out.append(float(path_clearances(checker, grid.origin, x, y, yaw, 0.3).min()))
+    return out[0], out[1]
+
+
+def test_the_smoother_keeps_the_raw_plans_footprint_clearance() -> None:
+    lost, raw = _smoothed_door_clearance(False)
+    assert lost < raw - 0.03  # the pull beyond the door turns the box in it
+    kept, raw = _smoothed_door_clearance(True)
+    assert kept >= raw - FLOOR_TOLERANCE_M - 1e-9

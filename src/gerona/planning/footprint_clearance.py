@@ -3,7 +3,8 @@
 The kinematic planner's cost layer is read at the reference point only: it centres that point in a gap but
 does not see that turning there swings the footprint's corners towards the obstacles either side. The
 search therefore also charges each motion for the footprint's own clearance at its end pose
-(:func:`clearance_penalty`, `gerona.planning.kinematic_params.KinematicParams.footprint_cost_weight`).
+(:func:`clearance_penalty`, `gerona.planning.kinematic_params.KinematicParams.footprint_cost_weight`), and
+the post-processing keeps it (:func:`path_clearances`).
 
 :func:`box_clearance` is compiled (numba): the distance from the rotated rectangle to the centres of the
 blocked cells within ``cap_m`` of it, less half a cell (the edge of a cell square facing the rectangle —
@@ -107,10 +108,23 @@ def path_clearances(checker: Any, origin: Any, x: Any, y: Any, yaw: Any, cap_m: 
     return checker_clearances(checker, c * dx + s * dy, -s * dx + c * dy, np.asarray(yaw) - origin.yaw, cap_m)
 
 
+def smoothing_options(checker: Any, origin: Any, p: Any) -> dict[str, Any]:
+    """The `gerona.planning.smoothing_task.SmoothingTask` options with which the post-processor keeps the
+    footprint clearance of a kinematic plan (settings ``p``, grid origin ``origin``): the clearance
+    function (:func:`path_clearances` up to 2·c₀) and c₀ (0, none kept, without the search's cost)."""
+    ready()
+    cap = 2.0 * p.footprint_clearance_m
+    return {
+        "footprint_clearance": lambda x, y, yaw: path_clearances(checker, origin, x, y, yaw, cap),
+        "footprint_clearance_m": p.footprint_clearance_m if p.footprint_cost_weight > 0 else 0.0,
+    }
+
+
 __all__ = [
     "box_clearance",
     "checker_clearances",
     "clearance_penalty",
     "path_clearances",
     "ready",
+    "smoothing_options",
 ]

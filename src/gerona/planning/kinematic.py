@@ -29,8 +29,8 @@ The search never raises: INVALID_START / INVALID_GOAL (footprint in collision or
 map unusable), NO_PATH_FOUND (open list exhausted, goal unreachable even for a point, ``max_expansions``),
 TIMEOUT (``request.time_budget_s``; the best candidate so far is returned as a success if there is one).
 The raw path is split at cusps and at turns on the spot, in the grid's frame, and post-processed into a
-drivable one (:mod:`gerona.planning.smoother`; checked against the footprint, the raw path kept where that
-fails); ``diagnostics["metrics"]`` holds its figures (:mod:`gerona.planning.metrics`).
+drivable one (:mod:`gerona.planning.smoother`; checked against the footprint, free and as clear as the raw
+plan, the raw path kept where that fails); ``diagnostics["metrics"]`` holds its figures.
 
 The settings are :class:`~gerona.planning.kinematic_params.KinematicParams` (re-exported here), the
 search itself is :mod:`gerona.planning.hybrid_astar`; this module prepares a request and shapes the path.
@@ -53,7 +53,7 @@ from gerona.core import PlanStatus, make_params
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, wrap_angle
 from gerona.path import Path, PathSequence
-from gerona.planning import kinematic_field
+from gerona.planning import footprint_clearance, kinematic_field
 from gerona.planning.base import GoalMap, Planner, PlanRequest, PlanResult, register_planner
 from gerona.planning.cost_options import (
     centre_clearance_m,
@@ -360,6 +360,7 @@ class KinematicPlanner(Planner):
                 max_turn_rad=math.radians(45.0),
                 cost_weight=ctx.weight,
                 pose_free=world_poses_free(ctx.checker, ctx.grid.origin),
+                **footprint_clearance.smoothing_options(ctx.checker, ctx.grid.origin, p),
             )
             smoother = SmootherParams(p.smoother_spacing_m, p.smoothing_length_m)
             seq, info = drivable_sequence(raw, task, smoother)

@@ -84,10 +84,11 @@ class KinematicParams(CostOptions):
     the clearance being the footprint's distance to the map at the motion's end pose (the collision margin
     not counted): where the map allows, the plan keeps the box that far from obstacles, and through a gap
     narrower than that it keeps the heading that gives the box the most room (a box turned in a gap swings
-    its corners towards the sides, which the cost layer, read at the reference point, does not see).
-    Turns on the spot cost none (measured on tb3_sandbox with the Summit XL: charging their corner travel
-    made the searches longer, one first plan in ten ran out of its 20 k expansions). 0 turns it off. The
-    cost is ≥ 0: the heuristic stays a bound.
+    its corners towards the sides, which the cost layer, read at the reference point, does not see); the
+    post-processor keeps that clearance (`gerona.planning.smoothing_task.ClearanceFloor`). Turns on the
+    spot cost none (measured on tb3_sandbox with the Summit XL: charging their corner travel made the
+    searches longer, one first plan in ten ran out of its 20 k expansions). 0 turns it off. The cost is
+    ≥ 0: the heuristic stays a bound.
     Collision: ``collision_margin_m`` 0 grows the footprint; ``collision_step_m`` pose spacing along
     motions (None: max(res/2, 0.1·min(length, width))); ``unknown_is_occupied`` True (the original planned
     through unknown cells). Output: ``path_step_m`` 0.1 m pose spacing of the raw path; ``smooth`` (None:

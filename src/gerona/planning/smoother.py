@@ -21,8 +21,10 @@ turns on the spot, where the kinematic planner splits a path, stay where they ar
    distance field resolves) — so a smoothed path never comes closer to an obstacle than the raw plan where
    that was closer than the target; the curvature (the path's own spline, what a controller reads) stays
    within ``kappa_max``; the footprint, posed along the tangent every half cell, stays free (when a checker
-   is given). Failing checks retry with less smoothing, then the pruned (or raw) geometry is kept; the
-   outcome is reported.
+   is given) and keeps the raw plan's clearance where that was below c₀ (when a clearance function is
+   given: `gerona.planning.smoothing_task.ClearanceFloor`; the pull across the path centres the path's
+   point, which for a box off that point can turn it in a gap). Failing checks retry with less
+   smoothing, then the pruned (or raw) geometry is kept; the outcome is reported.
 
 The yaws of the result are the tangents of the smoothed geometry (``Path.theta``), not of the raw poses.
 """
@@ -30,6 +32,7 @@ The yaws of the result are the tangents of the smoothed geometry (``Path.theta``
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -50,6 +53,7 @@ from gerona.planning.car_smoothing import (
 from gerona.planning.inflation import InflationLayer
 from gerona.planning.line_checks import cross_section_picks, prune_chain
 from gerona.planning.smoothing_task import (
+    ClearanceFloor,
     FloatArray,
     SmootherParams,
     SmoothingTask,
@@ -350,14 +354,15 @@ def drivable_sequence(
             else raw
         )
         pruned_pts += len(base)
-        pts, how = smooth_segment(base, task, params, raw)
+        seg_task = replace(task, floor=ClearanceFloor.of_raw(seg, task))
+        pts, how = smooth_segment(base, seg_task, params, raw)
         detail.append(how)
         path = Path(pts, forward=seg.forward, frame=seg.frame) if how.startswith("applied") else None
         if path is None:  # the pruned geometry if it passes the checks, else the raw one
             notes.append(f"segment {k}: {how}")
             path = Path(resample(base, params.spacing_m), forward=seg.forward, frame=seg.frame)
-            if path_ok(path, task):
-                path = raw_fallback(seg, task, params)
+            if path_ok(path, seg_task):
+                path = raw_fallback(seg, seg_task, params)
         out.append(path)
     info = {
         "smoothing": "applied" if not notes else "; ".join(notes),

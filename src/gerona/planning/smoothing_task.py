@@ -66,6 +66,12 @@ class SmoothingTask:
         cost_weight: w of the planner's objective length + w·∫cost ds (used by pruning).
         pose_free: ``pose_free(x, y, yaw, inflate_m) -> bool`` over arrays (a footprint checker's
             ``poses_free`` in world coordinates), or None.
+        footprint_clearance: ``clearance(x, y, yaw) -> array`` (m) of the footprint at world poses
+            (`gerona.planning.footprint_clearance.path_clearances`), or None: with it, a result keeps the
+            footprint's clearance of the raw plan where that was below ``footprint_clearance_m``
+            (:class:`ClearanceFloor`).
+        footprint_clearance_m: c₀, the footprint clearance (m) above which a result may lose some.
+        floor: the :class:`ClearanceFloor` of the segment being smoothed (set per segment), or None.
     """
 
     layer: InflationLayer
@@ -78,6 +84,47 @@ class SmoothingTask:
     max_turn_rad: float | None = None
     cost_weight: float = 0.0
     pose_free: Any = None
+    footprint_clearance: Any = None
+    footprint_clearance_m: float = 0.0
+    floor: ClearanceFloor | None = None
+
+
+#: Distance (m) within which a smoothed pose takes the smallest footprint clearance of the raw plan's poses
+#: as its floor (`ClearanceFloor`).
+FLOOR_REACH_M = 0.3
+#: How much footprint clearance (m) a smoothed pose may lose against its floor.
+FLOOR_TOLERANCE_M = 0.01
+
+
+@dataclass(frozen=True)
+class ClearanceFloor:
+    """The footprint clearance a smoothed segment keeps: at each of its poses min(c₀, the smallest clearance
+    of the raw plan's poses within :data:`FLOOR_REACH_M`; of all of them where none is that near), less
+    :data:`FLOOR_TOLERANCE_M` — so that smoothing never brings the footprint closer to an obstacle than the
+    raw plan was where that was closer than c₀ (it may elsewhere, down to c₀)."""
+
+    xy: FloatArray
+    clearance_m: FloatArray
+    cap_m: float
+
+    @classmethod
+    def of_raw(cls, raw: Path, task: SmoothingTask) -> ClearanceFloor | None:
+        """The floor of raw segment ``raw`` (posed every half cell on its tangent), None without a clearance
+        function or where the raw plan keeps c₀ everywhere."""
+        if task.footprint_clearance is None or task.footprint_clearance_m <= 0.0 or raw.n < 2:
+            return None
+        x, y, yaw, _ = dense_poses(raw, 0.5 * task.layer.resolution)
+        clr = np.asarray(task.footprint_clearance(x, y, yaw), dtype=float)
+        if float(clr.min()) >= task.footprint_clearance_m:
+            return None
+        return cls(np.column_stack((x, y)), clr, task.footprint_clearance_m)
+
+    def lost(self, x: FloatArray, y: FloatArray, clearance_m: FloatArray) -> bool:
+        """Whether any pose (x, y) with footprint clearance ``clearance_m`` is below its floor."""
+        d2 = (x[:, None] - self.xy[None, :, 0]) ** 2 + (y[:, None] - self.xy[None, :, 1]) ** 2
+        near = np.where(d2 <= FLOOR_REACH_M**2, self.clearance_m[None, :], np.inf).min(axis=1)
+        floor = np.minimum(np.where(np.isfinite(near), near, self.clearance_m.min()), self.cap_m)
+        return bool((clearance_m < floor - FLOOR_TOLERANCE_M).any())
 
 
 def resample(xy: FloatArray, spacing_m: float) -> FloatArray:
@@ -182,13 +229,14 @@ def arc_lengths(xy: FloatArray) -> FloatArray:
 def points_ok(xy: FloatArray, task: SmoothingTask) -> str:
     """`path_ok` of the path through the points ``xy``; the path (a spline through them) is only built where
     the task has something to check (a curvature limit or a footprint)."""
-    if task.kappa_max is None and task.pose_free is None:
+    if task.kappa_max is None and task.pose_free is None and task.floor is None:
         return ""
     return path_ok(Path(xy), task)
 
 
 def path_ok(path: Path, task: SmoothingTask) -> str:
-    """'' if the path meets the curvature limit and its footprint is free, else why not."""
+    """'' if the path meets the curvature limit, its footprint is free and keeps its clearance floor
+    (``task.floor``), else why not."""
     if task.kappa_max is not None and path.n >= 3:
         k = float(np.abs(path.kappa).max())
         if k > task.kappa_max:
@@ -197,4 +245,8 @@ def path_ok(path: Path, task: SmoothingTask) -> str:
         x, y, yaw, h = dense_poses(path, 0.5 * task.layer.resolution)
         if not task.pose_free(x, y, yaw, 0.5 * h):
             return "refused: the footprint meets an obstacle"
+    if task.floor is not None:
+        x, y, yaw, _ = dense_poses(path, 0.5 * task.layer.resolution)
+        if task.floor.lost(x, y, np.asarray(task.footprint_clearance(x, y, yaw), dtype=float)):
+            return "refused: the footprint lost clearance"
     return ""
