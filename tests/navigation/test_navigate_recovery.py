@@ -158,12 +158,12 @@ def test_a_blocked_door_ends_stuck_after_recovery_well_before_the_time_limit() -
     run = navigate(scn, Pose2D(17.0, 4.0, 0.0))
     s = run.summary
     assert s["status"] == "blocked" and s["reason"].startswith("stuck after recovery"), s["reason"]
-    assert s["recoveries"] == 8 and s["collisions"] == 0
+    assert s["recoveries"] == 10 and s["collisions"] == 0  # 2 rounds of the 5 behaviours
     blocked = events(run, "blocked")
     first = blocked[0]["t"]
     assert s["duration_s"] - first <= 90.0 and s["duration_s"] < 0.75 * scn.sim.duration_s
     behaviours = {e["behaviour"] for e in events(run, "recovery")}
-    assert behaviours == {"replan", "rotate", "backup", "wait"}
+    assert behaviours == {"replan", "rotate", "retrace", "backup", "wait"}
     assert s["steps"] == len(run.trajectory["t"]) - 1  # the run ended with the task
 
 

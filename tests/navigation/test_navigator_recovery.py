@@ -131,11 +131,12 @@ def test_a_wall_across_the_way_uses_every_recovery_then_gives_up_by_name() -> No
     started = [e for e in ev if e.kind is Feedback.RECOVERY and e.details.get("outcome") == "started"]
     ended = [e for e in ev if e.kind is Feedback.RECOVERY and e.details.get("outcome") != "started"]
     assert len(started) == len(ended) == rec.max_recoveries
-    assert "recovering: replan (1/8)" in started[0].reason
+    assert f"recovering: replan (1/{rec.max_recoveries})" in started[0].reason
     assert all(r.outcome in ("succeeded", "failed") and r.reason for r in res.recoveries)
     assert res.t < rec.timeout_s
     assert max(x for _, x, _, _, _ in poses) < 2.0 - 0.25  # never into the wall
-    assert res.to_dict()["recoveries"] == 8 and len(res.to_dict()["recovery_log"]) == 8
+    n = rec.max_recoveries
+    assert res.to_dict()["recoveries"] == n and len(res.to_dict()["recovery_log"]) == n
 
 
 def test_the_recovery_budget_and_sequence_are_options() -> None:
@@ -193,7 +194,7 @@ def test_no_plan_again_from_where_a_plan_failed_when_a_recovery_could_not_move()
                           wall(-0.3, 0.28, 0.45, 0.28), wall(-0.3, -0.28, 0.45, -0.28)])  # fmt: skip
     bot = SyntheticRobot(ROBOT, Pose2D(0.0, 0.0, 0.0), pts)
     planner = FirstOnly()
-    res, _, _ = drive(navigator(plan=planner), bot, Pose2D(5.0, 0.0, 0.0))
+    res, events, _ = drive(navigator(plan=planner), bot, Pose2D(5.0, 0.0, 0.0))
     assert res.status is NavStatus.BLOCKED and res.reason.startswith("stuck after recovery")
     assert res.t < NavigatorOptions().recovery.timeout_s
     failed = [r.behaviour for r in res.recoveries if r.outcome == "failed" and r.behaviour != "wait"]
@@ -202,4 +203,4 @@ def test_no_plan_again_from_where_a_plan_failed_when_a_recovery_could_not_move()
     waits = sum(r.behaviour == "wait" for r in res.recoveries)
     replans = sum(r.behaviour == "replan" for r in res.recoveries)
     assert planner.calls <= 1 + replans + waits < 1 + len(res.recoveries)
-    assert "did not move" in res.reason
+    assert any("did not move" in e.reason for e in events if e.kind is Feedback.BLOCKED)

@@ -179,7 +179,7 @@ def test_obstacle_memory_forgets_and_deduplicates() -> None:
 
 
 def test_options_are_validated_by_name() -> None:
-    assert NavigatorOptions().recovery.max_recoveries == 8
+    assert NavigatorOptions().recovery.max_recoveries == 10
     with pytest.raises(ConfigError, match=r"navigator\.recovery\.rounds"):
         navigator_options({"recovery": {"rounds": 0}})
     with pytest.raises(ConfigError, match=r"navigator\.recovery\.sequence.*'dance'"):

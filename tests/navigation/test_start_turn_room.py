@@ -74,6 +74,7 @@ def test_a_turn_that_fits_only_without_the_usual_margin_is_made_and_the_goal_rea
 def test_a_start_turn_that_does_not_fit_is_a_named_block_not_a_drive_into_the_wall() -> None:
     # 0.3 m either side: the 0.4 m wide robot fits, its turn (0.32 m) does not, ahead, behind or anywhere
     res, events, reach = drive(0.3, Pose2D(1.0, Y0, math.pi))
-    assert res.status is NavStatus.BLOCKED and "no room to turn" in res.reason
+    assert res.status is NavStatus.BLOCKED and res.reason.startswith("stuck after recovery")
+    assert "no room to turn" in next(e.reason for e in events if e.kind is Feedback.BLOCKED)
     assert reach < 0.3  # the old navigator followed the path behind it and swung into the wall
     assert any(e.kind is Feedback.RECOVERY for e in events)  # recoveries were tried first

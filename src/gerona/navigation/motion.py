@@ -107,6 +107,28 @@ def straight_command(robot: RobotModel, v_mps: float) -> Command:
     return limit_command(cmd, robot)
 
 
+def arc_command(robot: RobotModel, v_mps: float, curvature_1pm: float) -> Command:
+    """Drive at ``v_mps`` (< 0: reverse) along an arc of ``curvature_1pm`` (1/m, > 0 left) of the reference
+    point's path (a skid-steered robot's: its pivot's, `rotation_pivot_x`, which does not slip sideways):
+    the yaw rate v·κ, a car's steering atan(κ·l) (a bi-steered car's axles ±atan(κ·l/2)), within the
+    limits."""
+    k = robot.kinematics
+    w = v_mps * curvature_1pm
+    cmd: Command
+    if k is Kinematics.OMNI:
+        cmd = OmniCommand(v_mps, 0.0, w)
+    elif k is Kinematics.ACKERMANN:
+        cmd = AckermannCommand(v_mps, math.atan(curvature_1pm * robot.wheelbase_m))
+    elif k is Kinematics.BI_STEER:
+        d = math.atan(0.5 * curvature_1pm * robot.wheelbase_m)
+        cmd = BiSteerCommand(v_mps, d, -d)
+    elif k is Kinematics.SKID_STEER:
+        return _treads(robot, v_mps, w)
+    else:
+        cmd = VelocityCommand(v_mps, w)
+    return limit_command(cmd, robot)
+
+
 def yaw_rate_towards(remaining_rad: float, omega_max_rps: float, accel_rps2: float) -> float:
     """Yaw rate for a rotation with ``remaining_rad`` to go: at most ``omega_max_rps``, braking at
     ``accel_rps2`` to stop at the target (ω = √(2·a·|e|)), a P law (`YAW_GAIN`) near it, never below
@@ -256,6 +278,7 @@ def map_cells_near(
 
 __all__ = [
     "Surroundings",
+    "arc_command",
     "can_turn_in_place",
     "is_still",
     "map_cells_near",

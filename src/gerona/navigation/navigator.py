@@ -53,16 +53,16 @@ import numpy as np
 
 from gerona.core import Feedback, NavStatus
 from gerona.errors import ConfigError
-from gerona.geometry import Pose2D, inverse_transform_points, wrap_angle
+from gerona.geometry import Pose2D, wrap_angle
 from gerona.navigation.follower import Follower
-from gerona.navigation.motion import can_turn_in_place
+from gerona.navigation.motion import can_turn_in_place, rotation_pivot_x
 from gerona.navigation.options import NavigatorOptions
 from gerona.navigation.plan import MANOEUVRE_OPTION, PlanFn, planner_function
 from gerona.navigation.progress import (
-    BLOCKER_CLEAR_M,
     ObstacleMemory,
     ProgressMonitor,
     blocker_points,
+    planning_observation,
     same_way,
 )
 from gerona.navigation.recovery import (
@@ -72,6 +72,7 @@ from gerona.navigation.recovery import (
     RecoveryContext,
     make_behaviour,
 )
+from gerona.navigation.retrace import MIN_RETRACE_M, Trail
 from gerona.navigation.start import split_legs
 from gerona.navigation.start_and_goal import NO_MANOEUVRE_SAME_M, NO_MANOEUVRE_SAME_RAD, StartAndGoal
 from gerona.navigation.status import Attempt, NavEvent, NavResult, Recovery
@@ -154,6 +155,7 @@ class Navigator(StartAndGoal):
         self._last_plan_t = -math.inf
         self._last_cmd: Command = self._stop
         self._memory = ObstacleMemory(self.options.recovery.memory_s)
+        self._trail = Trail(rotation_pivot_x(robot), self.options.recovery.retrace_distance_m)
         self._reset_task_state()
         self.result: NavResult | None = None
 
@@ -304,6 +306,8 @@ class Navigator(StartAndGoal):
             return NavOutput(self._stop, events)
         self._last_pose, self._last_obs = obs.pose, obs
         self._memory.add(obs, t)
+        if self._behaviour is None or self._behaviour.name != "retrace":  # a retrace drives the trail back
+            self._trail.add(obs.pose)
         if t - self._task_start > self.task_timeout_s:
             return self._end(NavStatus.TIMEOUT, f"task took longer than {self.task_timeout_s:g} s", t, events)
         if self._state is _State.PLANNING:
@@ -320,21 +324,10 @@ class Navigator(StartAndGoal):
 
     # -- planning ------------------------------------------------------------------------------------
     def _planning_obs(self, obs: Observation, t: float) -> Observation:
-        """The observation the planner marks: in a blocked episode with the remembered obstacle points too
-        (those under the robot's footprint circle left out: a passing obstacle may have been there)."""
+        """The observation the planner marks (`planning_observation`; in a blocked episode only)."""
         if self._episode_t0 is None:
             return obs
-        r = self.robot.footprint.radius
-        mem, ring = self._memory.points(t), self._blockers
-        if not len(mem) and not len(ring):
-            return obs
-        local, ring = inverse_transform_points(mem, obs.pose), inverse_transform_points(ring, obs.pose)
-        local = local[np.hypot(local[:, 0], local[:, 1]) > r]
-        # the rings of the blockers never enclose the robot itself (the planner's margin round it included)
-        ring = ring[np.hypot(ring[:, 0], ring[:, 1]) > r + BLOCKER_CLEAR_M]
-        local = np.concatenate((local, ring))
-        cloud = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
-        return obs._replace(obstacles=np.concatenate((cloud, local)))
+        return planning_observation(obs, self._memory.points(t), self._blockers, self.robot.footprint.radius)
 
     def _planning_step(self, obs: Observation, t: float, events: list[NavEvent]) -> NavOutput:
         hold = self._last_cmd if self._options.init_mode == "continue" else self._stop
@@ -368,7 +361,8 @@ class Navigator(StartAndGoal):
         path: PathSequence = self._icr_compensated(res.path, obs, t)
         self._attempts.append(Attempt(index, "success", None, "planned", path.total_length))
         last = self._recoveries[-1].behaviour if self._recoveries and self._episode_t0 is not None else ""
-        if last == "replan" and self._blocked_path is not None and same_way(path, self._blocked_path):
+        blocked = self._blocked_path
+        if last in ("replan", "retrace") and blocked is not None and same_way(path, blocked):
             if self._same_way_followed:  # the replan changed nothing again: the next recovery step
                 why = "the new plan takes the way that was blocked"
                 return self._blocked(t, why, events, after_plan=True)
@@ -539,7 +533,8 @@ class Navigator(StartAndGoal):
         return None
 
     def _inapplicable(self, name: str, skip_replan: bool) -> bool:
-        return (name == "rotate" and not can_turn_in_place(self.robot)) or (name == "replan" and skip_replan)
+        return ((name == "rotate" and not can_turn_in_place(self.robot)) or (name == "replan" and skip_replan)
+                or (name == "retrace" and self._trail.driven_m < MIN_RETRACE_M))  # fmt: skip
 
     def _context(self) -> RecoveryContext:
         forward = True
@@ -547,7 +542,8 @@ class Navigator(StartAndGoal):
             seg = self._monitor.segment_index if self._monitor is not None else 0
             forward = self._path[min(seg, len(self._path) - 1)].forward
         mem = self._memory.points(self._last_obs_t or 0.0) if self._last_obs_t is not None else None
-        return RecoveryContext(self.robot, self.options, memory_xy=mem, grid=self.grid, forward=forward)
+        return RecoveryContext(self.robot, self.options, memory_xy=mem, grid=self.grid, forward=forward,
+                               trail=self._trail, avoider=self.follower.avoider)
 
     def _run(self, state: _State, behaviour: Behaviour, t: float) -> None:
         self._state, self._behaviour, self._behaviour_t0 = state, behaviour, t

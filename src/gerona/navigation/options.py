@@ -41,7 +41,7 @@ from gerona.control.speed_clearance import NarrowSpeedParams
 from gerona.errors import ConfigError
 
 #: The recovery behaviours by name (gerona.navigation.recovery).
-RECOVERY_BEHAVIOURS = ("replan", "rotate", "backup", "wait")
+RECOVERY_BEHAVIOURS = ("replan", "rotate", "retrace", "backup", "wait")
 
 
 def _number(v: Any) -> bool:
@@ -69,13 +69,19 @@ class RecoveryOptions:
     progress starts the count afresh (a new obstacle later on the way gets the whole sequence again):
     ``reset_distance_m`` along a path *and* that much nearer the goal than at the episode's first block
     (driving round and round a goal walled in by unmapped obstacles is no progress). Defaults:
-    ``sequence`` replan, rotate, backup, wait; ``rounds`` 2;
+    ``sequence`` replan, rotate, retrace, backup, wait; ``rounds`` 2;
     ``timeout_s`` 90.
 
     - ``replan``: stop, then plan again with the sensed obstacles (the cloud of the last ``memory_s`` = 10 s,
       marked into the planning grid; the planner inflates it by the footprint).
     - ``rotate``: turn on the spot by ``rotate_angle_rad`` (2π: a full look round, so a lidar with a blind
       sector sees all round) within ``rotate_timeout_s`` = 20 s; skipped by robots that cannot.
+    - ``retrace``: drive the poses driven in the last ``retrace_distance_m`` = 2 m back (in reverse order, at
+      ``retrace_speed_mps`` = 0.1 m/s, through the collision box) until the footprint keeps
+      ``retrace_clearance_m`` = 0.05 m (the planner's smaller footprint margin) from the map and the sensed
+      points and the rings round what stopped it are far enough to be marked into the next plan
+      (`gerona.navigation.retrace`): out of a tight spot the robot cannot plan from or turn in, the way it
+      came in. It follows a failed rotation, so it runs where the robot can neither plan nor turn.
     - ``backup``: reverse ``backup_distance_m`` = 0.3 m straight at ``backup_speed_mps`` = 0.15 m/s, only
       as far as the space behind is free (sensed points and the map), within ``backup_timeout_s`` (None:
       2·distance/speed + 2 s).
@@ -101,6 +107,9 @@ class RecoveryOptions:
     wait_s: float = 5.0
     wait_clear_m: float = 1.0
     rotate_to_path_rad: float = 0.3
+    retrace_distance_m: float = 2.0
+    retrace_speed_mps: float = 0.1
+    retrace_clearance_m: float = 0.05
 
     def __post_init__(self) -> None:
         w = "navigator.recovery"
@@ -121,8 +130,8 @@ class RecoveryOptions:
             w,
             self,
             ("timeout_s", "rotate_angle_rad", "rotate_timeout_s", "backup_speed_mps", "wait_s",
-             "rotate_to_path_rad"),
-            ("reset_distance_m", "memory_s", "backup_distance_m", "wait_clear_m"),
+             "rotate_to_path_rad", "retrace_distance_m", "retrace_speed_mps"),
+            ("reset_distance_m", "memory_s", "backup_distance_m", "wait_clear_m", "retrace_clearance_m"),
         )
         bt = self.backup_timeout_s
         if bt is not None and not (_number(bt) and bt > 0):

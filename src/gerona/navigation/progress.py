@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from gerona.control.base import CUSP_END_TOLERANCE_M, SEGMENT_END_TOLERANCE_M
-from gerona.geometry import transform_points
+from gerona.geometry import inverse_transform_points, transform_points
 from gerona.observation import Observation
 from gerona.path import PathSequence
 from gerona.path.sequence_projector import SequenceProjector
@@ -81,6 +81,21 @@ def same_way(new: PathSequence, old: PathSequence) -> bool:
     ref = np.concatenate([seg.resample(0.05).xy if seg.length > 0.05 else seg.xy for seg in old])
     d2 = ((xy[:, None, :] - ref[None, :, :]) ** 2).sum(axis=2).min(axis=1)
     return bool(np.sqrt(d2.max()) <= SAME_WAY_TOL_M)
+
+
+def planning_observation(obs: Observation, memory_xy: np.ndarray, blockers: np.ndarray, radius_m: float
+                         ) -> Observation:  # fmt: skip
+    """``obs`` with the remembered obstacle points and the blockers' rings (world frame) added to its
+    cloud, for the planner of a blocked episode: the remembered points under the footprint's circle
+    (``radius_m``) left out (a passing obstacle may have been there), the rings within ``radius_m`` +
+    `BLOCKER_CLEAR_M` too (they never enclose the robot itself, the planner's margin round it included)."""
+    if not len(memory_xy) and not len(blockers):
+        return obs
+    local, ring = inverse_transform_points(memory_xy, obs.pose), inverse_transform_points(blockers, obs.pose)
+    local = local[np.hypot(local[:, 0], local[:, 1]) > radius_m]
+    ring = ring[np.hypot(ring[:, 0], ring[:, 1]) > radius_m + BLOCKER_CLEAR_M]
+    cloud = np.asarray(obs.obstacles, dtype=float).reshape(-1, 2)
+    return obs._replace(obstacles=np.concatenate((cloud, local, ring)))
 
 
 class ProgressMonitor:
@@ -184,5 +199,6 @@ __all__ = [
     "ObstacleMemory",
     "ProgressMonitor",
     "blocker_points",
+    "planning_observation",
     "same_way",
 ]

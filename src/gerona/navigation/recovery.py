@@ -9,6 +9,8 @@ done, status, reason)``, stepped once per control cycle until ``done``.
 * `BackUp`: reverse straight, only as far as the swept footprint stays free (checked at the start with
   the map and the remembered points, the lidar may not see behind, and every cycle with the cloud).
 * `Wait`: stand still until a timeout, or until the footprint swept straight ahead is free.
+* `Retrace` (`gerona.navigation.retrace`): drive the recently driven poses back, through the collision
+  box, until the footprint has room again (out of a tight spot the way the robot came in).
 
 A behaviour that cannot act ends at once with ``status`` FAILED and a reason (the Navigator counts it and
 goes on with the next one); none of them ever commands a motion it has not checked.
@@ -39,6 +41,7 @@ from gerona.navigation.motion import (
 )
 from gerona.navigation.options import NavigatorOptions
 from gerona.observation import Observation
+from gerona.protocols import CollisionAvoider
 from gerona.robots import Command, RobotModel, stop_command
 
 #: Angle (rad) of rotation checked ahead against each new cloud while turning.
@@ -67,13 +70,16 @@ class BehaviourStep(NamedTuple):
 @dataclass
 class RecoveryContext:
     """What a behaviour knows: the robot, the options, the remembered obstacle points (world frame), the
-    static map (None: none) and whether the path ahead is driven forwards."""
+    static map (None: none), whether the path ahead is driven forwards, and for a retrace the driven trail
+    and the collision avoider."""
 
     robot: RobotModel
     options: NavigatorOptions
     memory_xy: np.ndarray | None = None
     grid: Any = None
     forward: bool = True
+    trail: Any = None  # the driven poses (`gerona.navigation.retrace.Trail`), None: not recorded
+    avoider: CollisionAvoider | None = None  # the follower's collision box, which a retrace drives through
 
     def surroundings(self, obs: Observation, reach_m: float) -> Surroundings:
         """The check before a motion within ``reach_m``: the cloud, the remembered points and the map."""
@@ -363,6 +369,10 @@ def make_behaviour(name: str, ctx: RecoveryContext) -> Behaviour:
         return BackUp(ctx)
     if name == "wait":
         return Wait(ctx)
+    if name == "retrace":
+        from gerona.navigation.retrace import Retrace  # it builds on this module's Behaviour
+
+        return Retrace(ctx)
     raise ConfigError(f"unknown recovery behaviour {name!r}")
 
 
