@@ -24,9 +24,7 @@ steady state asin(x_ICR·κ) of eq. 4.12 with ẏ_e = x_e = 0; HBZ's side-slip f
 this). A point planner's path is checked at that heading (:func:`held_heading_offsets`). Its pivot point
 P = q + R(θ)(x_ICR, 0) moves like a unicycle (Ṗ = R(θ)(v_x, 0) by eq. 4.8) and stays put in a turn on the
 spot, so the kinematic planner plans for P with the footprint seen from P (:func:`plan_at_pivot`): its
-motions and turns are then the robot's own (the path split at each of its turns on the spot, which a
-curve through the corner would make a swing of the body round P); the path handed back is the reference
-point's,
+motions and turns are then the robot's own; the path handed back is the reference point's,
 q(s) = P(s) − R(θ(s))(x_ICR, 0), along which the body holds P's tangent. That path is checked at the
 headings θ the plan carries (:func:`reference_segments`; only the chord smoothing of q is new there), not
 at a heading estimated from q's curvature, which anticipates each turn by the lever and refused free plans
@@ -203,15 +201,11 @@ def plan_at_pivot(planner: Any, request: PlanRequest, pivot_x_m: float) -> PlanR
     goal = request.goal
     if pivot_x_m == 0.0 or request.robot is None or not isinstance(goal, Pose2D):  # (a goal map: as it is)
         return planner.plan(request)
-    opts = request.options
-    if getattr(planner, "name", "") == "kinematic" and "split_turns_rad" not in opts:
-        opts = {**opts, "split_turns_rad": 0.0}  # P stays put in a turn on the spot: never a curve
     req = replace(
         request,
         start=to_pivot(request.start, pivot_x_m),
         goal=to_pivot(goal, pivot_x_m),
         robot=pivot_robot(request.robot, pivot_x_m),
-        options=opts,
     )
     t0 = time.perf_counter()
     res = planner.plan(req)

@@ -52,7 +52,7 @@ from scipy import ndimage
 from gerona.core import PlanStatus, make_params
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, wrap_angle
-from gerona.path import PathSequence
+from gerona.path import Path, PathSequence
 from gerona.planning import footprint_clearance, kinematic_field
 from gerona.planning.base import GoalMap, Planner, PlanRequest, PlanResult, register_planner
 from gerona.planning.cost_options import (
@@ -73,11 +73,10 @@ from gerona.planning.heuristics import (
     pool_any,
     pool_min,
 )
-from gerona.planning.hybrid_astar import _HybridAStar
+from gerona.planning.hybrid_astar import Samples, _HybridAStar
 from gerona.planning.inflation import InflationLayer
 from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
-from gerona.planning.kinematic_samples import to_sequence
 from gerona.planning.metrics import plan_metrics
 from gerona.planning.motion_models import car_primitives, unicycle_primitives
 from gerona.planning.smoother import SmootherParams, SmoothingTask, drivable_sequence
@@ -239,7 +238,7 @@ class KinematicPlanner(Planner):
             ctx.diag["heuristic_cells_settled"] = ends.h_field.settled
         if out.samples is None:
             return result(out.status, out.reason, expansions=out.expansions)
-        raw = to_sequence(out.samples, ctx.grid.origin, ctx.grid.frame, ctx.p.split_turns_rad)
+        raw = _to_sequence(out.samples, ctx.grid.origin, ctx.grid.frame)
         if raw is None:
             why = out.reason + " (the start already meets the goal: no motion, no path)"
             return result(PlanStatus.SUCCESS, why, expansions=out.expansions, cost=out.cost)
@@ -565,6 +564,37 @@ def _lattice(
             f"cell_m·√2 = {math.sqrt(2.0) * cell:.3f} m so that every motion leaves its cell"
         )
     return step, cell, radius
+
+
+#: A heading change between consecutive path chords above this (rad) is a turn on the spot, and splits
+#: the path there (the robot stops, turns and drives on; the post-processor keeps the point).
+TURN_SPLIT_RAD = math.radians(40.0)
+
+
+def _to_sequence(samples: Samples, origin: Pose2D, frame: str) -> PathSequence | None:
+    """Local-frame samples (x, y, yaw, direction into the sample) → a `PathSequence` in the grid's frame,
+    split at cusps and at turns on the spot of more than :data:`TURN_SPLIT_RAD` (near-duplicate samples
+    dropped); None if the samples do not move."""
+    xs, ys, _, dirs = samples
+    kx, ky, kd = [xs[0]], [ys[0]], [dirs[0]]
+    for x, y, d in zip(xs[1:], ys[1:], dirs[1:], strict=True):
+        if math.hypot(x - kx[-1], y - ky[-1]) > 1e-6:
+            kx.append(x)
+            ky.append(y)
+            kd.append(d)
+    if len(kx) < 2:
+        return None
+    c, s = math.cos(origin.yaw), math.sin(origin.yaw)
+    lx, ly = np.asarray(kx), np.asarray(ky)
+    pts = np.column_stack([origin.x + c * lx - s * ly, origin.y + s * lx + c * ly])
+    chord = np.arctan2(np.diff(ly), np.diff(lx))
+    turn = np.abs(np.remainder(np.diff(chord) + math.pi, 2 * math.pi) - math.pi)  # at points 1 .. n − 2
+    segments, first = [], 0
+    for k in range(1, len(kx)):
+        if k == len(kx) - 1 or kd[k + 1] != kd[k] or (kd[k + 1] == kd[k] and turn[k - 1] > TURN_SPLIT_RAD):
+            segments.append(Path(pts[first : k + 1], forward=kd[k] > 0, frame=frame))
+            first = k
+    return PathSequence(segments)
 
 
 __all__ = ["KinematicParams", "KinematicPlanner"]

@@ -25,7 +25,6 @@ def _integer(v: Any) -> bool:
 _RULES: tuple[tuple[tuple[str, ...], str, Any], ...] = (
     (("step_m", "cell_m", "nonholonomic_range_m", "shot_distance_m", "collision_step_m", "unicycle_radius_m"),
      "a positive number or null", lambda v: v is None or (_number(v) and v > 0)),
-    (("split_turns_rad",), "a number ≥ 0 or null", lambda v: v is None or (_number(v) and v >= 0)),
     (("path_step_m", "heuristic_weight", "footprint_clearance_m"), "a positive number",
      lambda v: _number(v) and v > 0),
     (("penalty_steer", "penalty_steer_change", "oversearch_distance_m", "collision_margin_m",
@@ -93,9 +92,7 @@ class KinematicParams(CostOptions):
     Collision: ``collision_margin_m`` 0 grows the footprint; ``collision_step_m`` pose spacing along
     motions (None: max(res/2, 0.1·min(length, width))); ``unknown_is_occupied`` True (the original planned
     through unknown cells). Output: ``path_step_m`` 0.1 m pose spacing of the raw path; ``smooth`` (None:
-    on); ``max_expansions`` (None: no limit, else NO_PATH_FOUND); ``split_turns_rad`` (None: the path is
-    split at turns on the spot of more than 40°, smaller ones are smoothed into curves; else at every one
-    larger than this: a pivot plan's, `gerona.planning.footprint_plan.plan_at_pivot`).
+    on); ``max_expansions`` (None: no limit, else NO_PATH_FOUND).
     """
 
     step_m: float | None = None
@@ -126,7 +123,6 @@ class KinematicParams(CostOptions):
     unicycle_radius_m: float | None = None
     footprint_cost_weight: float = 1.0
     footprint_clearance_m: float = 0.12
-    split_turns_rad: float | None = None
 
     def __post_init__(self) -> None:
         for names, what, ok in _RULES:
