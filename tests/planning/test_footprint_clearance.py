@@ -136,3 +136,32 @@ def test_the_smoother_keeps_the_raw_plans_footprint_clearance() -> None:
     assert lost < raw - 0.03  # the pull beyond the door turns the box in it
     kept, raw = _smoothed_door_clearance(True)
     assert kept >= raw - FLOOR_TOLERANCE_M - 1e-9
+
+
+def test_pivot_plans_carry_the_footprint_cost_and_other_plans_do_not() -> None:
+    from gerona.planning.base import PlanResult, PlanStatus
+    from gerona.planning.footprint_plan import PIVOT_FOOTPRINT_COST_WEIGHT, plan_at_pivot
+
+    class Recorder:
+        name = "kinematic"
+        params = KinematicParams()
+
+        def __init__(self) -> None:
+            self.options: list[dict] = []
+
+        def plan(self, request: PlanRequest) -> PlanResult:
+            self.options.append(dict(request.options))
+            return PlanResult(PlanStatus.NO_PATH_FOUND, reason="recorded")
+
+    robot, grid = get_preset("summit_xl"), _door()
+    req = PlanRequest(Pose2D(1.0, 2.0, 0.0), Pose2D(4.2, 0.6, -1.57), grid=grid, robot=robot)
+    rec = Recorder()
+    plan_at_pivot(rec, req, 0.28)
+    plan_at_pivot(rec, req, 0.0)  # no pivot: the request as it is
+    plan_at_pivot(rec, PlanRequest(req.start, req.goal, grid=grid, robot=robot,
+                                   options={"footprint_cost_weight": 0.0}), 0.28)  # fmt: skip
+    assert KinematicParams().footprint_cost_weight == 0.0
+    assert PIVOT_FOOTPRINT_COST_WEIGHT > 0.0
+    assert rec.options[0]["footprint_cost_weight"] == PIVOT_FOOTPRINT_COST_WEIGHT
+    assert "footprint_cost_weight" not in rec.options[1]
+    assert rec.options[2]["footprint_cost_weight"] == 0.0  # the caller's setting wins

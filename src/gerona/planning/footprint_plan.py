@@ -77,6 +77,12 @@ PIVOT_CHORDS_M = (PIVOT_CHORD_M, 0.1, 0.05, 0.025)
 #: The radius of the unicycle arcs (in levers |x_ICR|) of a pivot plan made again because its reference
 #: path met the map: at 2 the body holds at most atan(1/2) ≈ 27° off the tangent on an arc.
 PIVOT_ARC_FACTOR = 2.0
+#: The kinematic planner's footprint clearance cost (`gerona.planning.kinematic_params.KinematicParams`'s
+#: ``footprint_cost_weight``) in a pivot plan: the body swings about the pivot, which the cost layer read at
+#: the point does not see (Summit XL, tb3_sandbox query 7226: its plan along a 0.75 m channel kept 2.5 →
+#: 5.2 cm after smoothing, with the smoother's clearance floor). Off for the other robots: a car's
+#: corner-to-corner plan on the warehouse took 43 → 174 ms with it (the heuristic does not see the cost).
+PIVOT_FOOTPRINT_COST_WEIGHT = 1.0
 _CHECKERS: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, FootprintChecker]] = (
     weakref.WeakKeyDictionary()
 )
@@ -197,15 +203,21 @@ def _smoothed(xy: np.ndarray, s: np.ndarray, half_m: float) -> np.ndarray:
 
 def plan_at_pivot(planner: Any, request: PlanRequest, pivot_x_m: float) -> PlanResult:
     """``planner``'s plan for the pivot point of ``request.robot`` (module docstring): from the start's
-    pivot to the goal's, the footprint seen from the pivot; the path returned is the reference point's."""
+    pivot to the goal's, the footprint seen from the pivot; the path returned is the reference point's.
+    The kinematic planner plans it with the footprint clearance cost `PIVOT_FOOTPRINT_COST_WEIGHT` unless
+    the request sets ``footprint_cost_weight``."""
     goal = request.goal
     if pivot_x_m == 0.0 or request.robot is None or not isinstance(goal, Pose2D):  # (a goal map: as it is)
         return planner.plan(request)
+    opts = request.options
+    if getattr(planner, "name", "") == "kinematic" and "footprint_cost_weight" not in opts:
+        opts = {**opts, "footprint_cost_weight": PIVOT_FOOTPRINT_COST_WEIGHT}
     req = replace(
         request,
         start=to_pivot(request.start, pivot_x_m),
         goal=to_pivot(goal, pivot_x_m),
         robot=pivot_robot(request.robot, pivot_x_m),
+        options=opts,
     )
     t0 = time.perf_counter()
     res = planner.plan(req)

@@ -80,7 +80,8 @@ class KinematicParams(CostOptions):
     max(10·R_min, 20·step)), ``shot_interval`` 3 expansions (a shot also whenever the search is closer to
     the goal than at any shot before; ×2 back-off per failure, up to ×8).
     Footprint clearance (`gerona.planning.footprint_clearance`): a motion also costs its length ×
-    ``footprint_cost_weight`` w_f 1.0 × max(0, c₀ − clearance) / c₀, c₀ = ``footprint_clearance_m`` 0.12 m,
+    ``footprint_cost_weight`` w_f (0: off; 1.0 in a pivot plan, `gerona.planning.footprint_plan.
+    plan_at_pivot`) × max(0, c₀ − clearance) / c₀, c₀ = ``footprint_clearance_m`` 0.12 m,
     the clearance being the footprint's distance to the map at the motion's end pose (the collision margin
     not counted): where the map allows, the plan keeps the box that far from obstacles, and through a gap
     narrower than that it keeps the heading that gives the box the most room (a box turned in a gap swings
@@ -121,7 +122,7 @@ class KinematicParams(CostOptions):
     penalty_rotate_fixed: float = 0.25
     turning_radius_margin: float = 0.2
     unicycle_radius_m: float | None = None
-    footprint_cost_weight: float = 1.0
+    footprint_cost_weight: float = 0.0
     footprint_clearance_m: float = 0.12
 
     def __post_init__(self) -> None:
