@@ -79,9 +79,9 @@ PIVOT_CHORDS_M = (PIVOT_CHORD_M, 0.1, 0.05, 0.025)
 PIVOT_ARC_FACTOR = 2.0
 #: The kinematic planner's footprint clearance cost (`gerona.planning.kinematic_params.KinematicParams`'s
 #: ``footprint_cost_weight``) in a pivot plan: the body swings about the pivot, which the cost layer read at
-#: the point does not see (Summit XL, tb3_sandbox query 7226: its plan along a 0.75 m channel kept 2.5 →
-#: 5.2 cm after smoothing, with the smoother's clearance floor). Off for the other robots: a car's
-#: corner-to-corner plan on the warehouse took 43 → 174 ms with it (the heuristic does not see the cost).
+#: the point does not see (a Summit XL through a 0.8 m door: 5.9 → 7.0 cm of footprint clearance at w_f 3,
+#: tests/planning/test_footprint_clearance.py; the smoother's floor keeps it). Off for the other robots: a
+#: car's corner-to-corner plan on the warehouse took 43 → 174 ms with it (its heuristic misses the cost).
 PIVOT_FOOTPRINT_COST_WEIGHT = 1.0
 _CHECKERS: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, FootprintChecker]] = (
     weakref.WeakKeyDictionary()
