@@ -232,12 +232,12 @@ class Retrace(Behaviour):
         if self._cum[-1] < MIN_RETRACE_M and not self._turns():
             return self._end(Outcome.FAILED, f"nothing to retrace: {why} after {self._cum[-1]:.2f} m")
         self._why = why
-        spins = float(np.sum(np.abs(np.diff(np.unwrap(self._way[:, 2])))))
+        spins = float(np.sum(np.abs(np.diff(self._yaw))))
         self._timeout_s = 2.0 * self._cum[-1] / self.speed_mps + 2.0 * spins + 5.0
         return None
 
     def _turns(self) -> bool:
-        return bool(np.any(np.abs(np.diff(np.unwrap(self._way[:, 2]))) >= ARRIVE_RAD))
+        return bool(np.any(np.abs(np.diff(self._yaw)) >= ARRIVE_RAD))
 
     # -- driving -----------------------------------------------------------------------------------------
     def _end(self, status: Outcome, reason: str) -> BehaviourStep:

@@ -94,6 +94,9 @@ class SmoothingTask:
 FLOOR_REACH_M = 0.3
 #: How much footprint clearance (m) a smoothed pose may lose against its floor.
 FLOOR_TOLERANCE_M = 0.01
+#: Smoothed poses compared with the raw plan's at a time (a 60 m segment posed every 1.5 cm is 4000 poses:
+#: one 4000 × 4000 distance matrix would take 128 MB).
+_FLOOR_BLOCK = 256
 
 
 @dataclass(frozen=True)
@@ -121,10 +124,14 @@ class ClearanceFloor:
 
     def lost(self, x: FloatArray, y: FloatArray, clearance_m: FloatArray) -> bool:
         """Whether any pose (x, y) with footprint clearance ``clearance_m`` is below its floor."""
-        d2 = (x[:, None] - self.xy[None, :, 0]) ** 2 + (y[:, None] - self.xy[None, :, 1]) ** 2
-        near = np.where(d2 <= FLOOR_REACH_M**2, self.clearance_m[None, :], np.inf).min(axis=1)
-        floor = np.minimum(np.where(np.isfinite(near), near, self.clearance_m.min()), self.cap_m)
-        return bool((clearance_m < floor - FLOOR_TOLERANCE_M).any())
+        for a in range(0, len(x), _FLOOR_BLOCK):  # blocks of poses: the distance matrix stays small
+            xb, yb, cb = x[a : a + _FLOOR_BLOCK], y[a : a + _FLOOR_BLOCK], clearance_m[a : a + _FLOOR_BLOCK]
+            d2 = (xb[:, None] - self.xy[None, :, 0]) ** 2 + (yb[:, None] - self.xy[None, :, 1]) ** 2
+            near = np.where(d2 <= FLOOR_REACH_M**2, self.clearance_m[None, :], np.inf).min(axis=1)
+            floor = np.minimum(np.where(np.isfinite(near), near, self.clearance_m.min()), self.cap_m)
+            if bool((cb < floor - FLOOR_TOLERANCE_M).any()):
+                return True
+        return False
 
 
 def resample(xy: FloatArray, spacing_m: float) -> FloatArray:
@@ -241,12 +248,12 @@ def path_ok(path: Path, task: SmoothingTask) -> str:
         k = float(np.abs(path.kappa).max())
         if k > task.kappa_max:
             return f"refused: curvature {k:.3f} 1/m exceeds the limit {task.kappa_max:.3f} 1/m"
-    if task.pose_free is not None:
-        x, y, yaw, h = dense_poses(path, 0.5 * task.layer.resolution)
-        if not task.pose_free(x, y, yaw, 0.5 * h):
-            return "refused: the footprint meets an obstacle"
-    if task.floor is not None:
-        x, y, yaw, _ = dense_poses(path, 0.5 * task.layer.resolution)
-        if task.floor.lost(x, y, np.asarray(task.footprint_clearance(x, y, yaw), dtype=float)):
-            return "refused: the footprint lost clearance"
+    if task.pose_free is None and task.floor is None:
+        return ""
+    x, y, yaw, h = dense_poses(path, 0.5 * task.layer.resolution)  # the poses of both checks
+    if task.pose_free is not None and not task.pose_free(x, y, yaw, 0.5 * h):
+        return "refused: the footprint meets an obstacle"
+    clearance = task.footprint_clearance
+    if task.floor is not None and task.floor.lost(x, y, np.asarray(clearance(x, y, yaw), dtype=float)):
+        return "refused: the footprint lost clearance"
     return ""
