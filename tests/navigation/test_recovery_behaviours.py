@@ -97,6 +97,27 @@ def test_a_skid_steered_robot_turns_about_its_icr_and_makes_room_first() -> None
     assert isinstance(spin_command(SUMMIT, 1.0), TrackCommand)  # tread speeds from the ICR model
 
 
+def test_motions_keep_the_footprint_on_the_map() -> None:
+    """The planners refuse a footprint off the grid, so a turn or a back-up checked with the map never
+    ends there: a free 4 × 4 m map, the Summit XL 0.5 m from its left border facing it. Turning about its
+    ICR (0.28 m ahead) swings the body over the border; backing away from it first makes the room."""
+    grid = OccupancyGrid.from_array(np.zeros((80, 80), bool), 0.05)
+    bot = SyntheticRobot(SUMMIT, Pose2D(0.5, 2.0, math.pi))
+    near = Surroundings(SUMMIT, bot.observation(), clearance_m=0.05, reach_m=3.0, grid=grid)
+    assert not near.rotation_free(math.pi / 2) and not near.rotation_free(-math.pi / 2)
+    assert not near.pose_free(0.3)  # its front 0.065 m past the border
+    assert near.free_length(-1.0) == pytest.approx(1.0, abs=0.06)  # away from the border: free
+    mid = Surroundings(SUMMIT, SyntheticRobot(SUMMIT, Pose2D(2.0, 2.0, math.pi)).observation(),
+                       clearance_m=0.05, reach_m=3.0, grid=grid)  # fmt: skip
+    assert mid.rotation_free(math.pi)
+    out = run(Rotate(ctx(SUMMIT, grid=grid), target_yaw=math.pi / 2, tolerance_rad=0.05), bot)
+    assert out.status is Outcome.SUCCEEDED and "to make room" in out.reason
+    fp = np.asarray(SUMMIT.footprint.vertices)
+    c, s = math.cos(bot.pose.yaw), math.sin(bot.pose.yaw)
+    corners = fp @ np.array([[c, s], [-s, c]]) + [bot.pose.x, bot.pose.y]
+    assert corners[:, 0].min() > 0.0  # on the map
+
+
 def test_a_car_cannot_rotate() -> None:
     car = get_preset("ackermann")
     out = Rotate(ctx(car), angle_rad=1.0).step(SyntheticRobot(car, Pose2D()).observation(), 0.0)

@@ -252,7 +252,9 @@ def map_cells_near(
 ) -> tuple[np.ndarray, float]:
     """Centres (robot frame, N×2) of the occupied cells of ``grid`` within ``reach_m`` of ``pose`` (with
     ``outline``: each cell's corners and edge midpoints instead, unknown cells counted as occupied), and the
-    grid's resolution."""
+    grid's resolution. Where the window meets the grid's border, points along the border (every half cell)
+    join them: the planners refuse a footprint off the grid (`FootprintChecker.pose_free_exact`), so a
+    motion checked with these points never leaves the robot where no plan can start."""
     res = float(grid.resolution)
     ix, iy = grid.world_to_cell(pose.x, pose.y)
     n = math.ceil(reach_m / res) + 1
@@ -263,17 +265,39 @@ def map_cells_near(
     window = np.asarray(grid.data)[y0:y1, x0:x1]
     occ = (window >= OCCUPIED_THRESHOLD) | (window < 0) if outline else window >= OCCUPIED_THRESHOLD
     cy, cx = np.nonzero(occ)
-    if not len(cx):
-        return np.zeros((0, 2)), res
-    o = grid.origin
     lx, ly = (cx + x0 + 0.5) * res, (cy + y0 + 0.5) * res
     if outline:
         lx = (lx[:, None] + _OUTLINE[:, 0] * res).ravel()
         ly = (ly[:, None] + _OUTLINE[:, 1] * res).ravel()
+    bx, by = _border_points(grid, x0, x1, y0, y1)
+    lx, ly = np.concatenate((lx, bx)), np.concatenate((ly, by))
+    if not len(lx):
+        return np.zeros((0, 2)), res
+    o = grid.origin
     c, s = math.cos(o.yaw), math.sin(o.yaw)
     world = np.column_stack((o.x + c * lx - s * ly, o.y + s * lx + c * ly))
     local = inverse_transform_points(world, pose)
     return local[np.hypot(local[:, 0], local[:, 1]) <= reach_m + res], res
+
+
+def _border_points(grid: OccupancyGrid, x0: int, x1: int, y0: int, y1: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points (grid frame, m) every half cell along the parts of the grid's border that the cell window
+    [x0, x1) × [y0, y1) touches."""
+    res, w, h = float(grid.resolution), grid.width, grid.height
+    along_x = np.arange(2 * x0, 2 * x1 + 1) * (0.5 * res)
+    along_y = np.arange(2 * y0, 2 * y1 + 1) * (0.5 * res)
+    xs: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    for touches, fixed, along, vertical in (
+        (x0 == 0, 0.0, along_y, True), (x1 == w, w * res, along_y, True),
+        (y0 == 0, 0.0, along_x, False), (y1 == h, h * res, along_x, False),
+    ):  # fmt: skip
+        if touches:
+            xs.append(np.full(len(along), fixed) if vertical else along)
+            ys.append(along if vertical else np.full(len(along), fixed))
+    if not xs:
+        return np.zeros(0), np.zeros(0)
+    return np.concatenate(xs), np.concatenate(ys)
 
 
 __all__ = [
