@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 stamp=$(ls -d .venv/lib/python3*/site-packages/gerona-*.dist-info 2>/dev/null | head -n 1 || true)
-if ! .venv/bin/python -c "import gerona, pytest, hypothesis, ruff, mypy, importlinter" >/dev/null 2>&1 \
+if ! .venv/bin/python -c "import gerona, pytest, hypothesis, ruff, mypy, importlinter, xdist" >/dev/null 2>&1 \
    || [ -z "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   echo "install: installing gerona with its dev extras into .venv" >&2
   .venv/bin/python -m pip install --quiet --upgrade pip >/dev/null

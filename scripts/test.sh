@@ -3,7 +3,9 @@
 # (scripts/install.sh), then runs ruff, lint-imports (the layer order of pyproject.toml), the type checker
 # (mypy over src/, configured by [tool.mypy] in pyproject.toml) and pytest. README's second command and .ci/run both call this.
 # The tests marked `slow` (every README command, the benchmarks' quick runs) run when GERONA_SLOW=1, as
-# .ci/run sets it; the default run stays well under ten minutes on two cores.
+# .ci/run sets it. pytest runs on every core (pytest-xdist, `-n auto`); `--dist loadgroup` keeps each
+# `xdist_group` (the README's commands, which share one scratch folder in order) on one worker. The whole
+# suite, slow tests included, takes about 8.5 minutes on two cores (about 14 on one).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install.sh
@@ -11,7 +13,7 @@ bash scripts/install.sh
 .venv/bin/lint-imports   # the layer order (pyproject.toml [tool.importlinter], docs/design.md "Layers")
 .venv/bin/python -m mypy
 if [ "${GERONA_SLOW:-0}" = 1 ]; then
-  .venv/bin/python -m pytest "$@"
+  .venv/bin/python -m pytest -n auto --dist loadgroup "$@"
 else
-  .venv/bin/python -m pytest -m "not slow" "$@"
+  .venv/bin/python -m pytest -n auto --dist loadgroup -m "not slow" "$@"
 fi

@@ -35,6 +35,9 @@ from typer.testing import CliRunner
 from gerona.cli.main import app
 from readme_commands import README, REPO, blocks, commands, kind, parts, readme_commands
 
+#: The commands share one scratch folder and run in README order: one worker of a parallel run takes them all.
+pytestmark = pytest.mark.xdist_group("readme")
+
 #: Quick versions of the commands that simulate for long: (first words of the command, extra arguments,
 #: arguments dropped with their value). Applied to the first matching entry only.
 QUICK: list[tuple[tuple[str, ...], list[str], tuple[str, ...]]] = [
