@@ -151,6 +151,28 @@ def test_a_skid_steer_turn_on_the_spot_counts_its_pivot_arc_as_planned() -> None
     assert r["driven_ratio"] == pytest.approx(1.0, rel=0.03)
 
 
+def test_the_straight_drive_of_the_last_move_onto_the_goal_counts_as_planned() -> None:
+    """At the end of a 5 m path a robot with its pivot 0.3 m ahead turns half a turn about it, drives its
+    pivot 0.6 m to where the goal pose's pivot is and turns back: the navigator's own move (its
+    ``aligning`` event says 0.6 m), not a detour."""
+    px = 0.3
+    s1 = np.linspace(0.0, 5.0, 51)
+    psi = np.linspace(0.0, math.pi, 50)
+    turn_x, turn_y = 5.0 + px - px * np.cos(psi), -px * np.sin(psi)
+    back = np.linspace(5.0 + 2 * px, 5.0 + 2 * px - 0.6, 20)  # facing back: the pivot drives 0.6 m
+    xs = np.concatenate((s1, turn_x, back))
+    ys = np.concatenate((np.zeros(51), turn_y, np.zeros(20)))
+    yaws = np.concatenate((np.zeros(51), psi, np.full(20, math.pi)))
+    path = PathSequence([GPath(np.c_[s1, np.zeros(51)])])
+    events = [{"t": 0.0, "type": "path_ready"},
+              {"t": 5.0, "type": "aligning", "heading_error_rad": math.pi, "distance_m": 0.0, "drive_m": 0.6}]
+    r = run_lengths(_run(xs, ys, yaws, events, [path]), px)
+    assert r["planned_m"] == pytest.approx(5.0 + px * math.pi + 0.6, rel=0.03)
+    assert r["driven_ratio"] == pytest.approx(1.0, rel=0.03)
+    events[1].pop("drive_m")  # without it the same run reads as a 10 % detour
+    assert run_lengths(_run(xs, ys, yaws, events, [path]), px)["driven_ratio"] > 1.08
+
+
 def test_quick_runs_one_row_with_json_and_plot(tmp_path: Path) -> None:
     res = runner.invoke(
         app,

@@ -9,9 +9,12 @@ import numpy as np
 import pytest
 import yaml
 
+from gerona.bench.nav_measures import run_lengths
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D
+from gerona.navigation.motion import rotation_pivot_x
 from gerona.planning import OccupancyGrid, save_map
+from gerona.robots import get_preset
 from gerona.sim.navigate import navigate
 from gerona.sim.scenario import Scenario
 
@@ -118,6 +121,14 @@ def test_a_goal_behind_the_robot(preset: str, tmp_path: Path) -> None:
     else:
         assert events(run, "rotating") and events(run, "aligning")
         assert s["final_heading_error_rad"] <= 0.1 + 1e-3
+        # the last move's straight part, counted as planned: from the pivot to the goal pose's pivot, which
+        # is the reference point's distance for a robot that turns about it, and within 2·x_p of it else
+        px = rotation_pivot_x(get_preset(preset))
+        approach = events(run, "aligning")[0]
+        drive, d = approach["drive_m"], approach["distance_m"]
+        assert drive == pytest.approx(d) if px == 0.0 else 0.0 < drive <= d + 2 * px
+        lengths = run_lengths(run, px)
+        assert lengths["driven_ratio"] is not None and lengths["driven_ratio"] <= 1.15
 
 
 def test_the_goal_heading_between_the_rooms() -> None:

@@ -3,10 +3,13 @@
 *Driven* is the length of the robot's whole trajectory (every motion: following, turns on the spot, backing
 up, recoveries). *Planned* is the part of each plan the robot actually followed — for each planned path,
 the arc length from where the robot joined it to where it was when the next plan replaced it (or the run
-ended), projected onto it like the follower does — plus the arc the reference point must travel in the
-turns on the spot the navigator commanded: |x_ICR|·|Δψ| for a skid-steered robot, which turns about its
-ICR (`gerona.navigation.motion.rotation_pivot_x`), 0 for the others. ``driven_ratio`` = driven / planned:
-1 for a robot that drives its plans exactly; oscillation, loops and detours raise it.
+ended), projected onto it like the follower does — plus the navigator's own moves onto a path or the goal:
+the arc the reference point must travel in the turns on the spot it commanded, |x_ICR|·|Δψ| for a
+skid-steered robot, which turns about its ICR (`gerona.navigation.motion.rotation_pivot_x`), 0 for the
+others; and the straight drive of each last move onto the goal pose (`gerona.navigation.goal.GoalApproach`:
+turn, drive the pivot to where the goal pose's pivot is, turn; the ``drive_m`` of its ``aligning`` event).
+``driven_ratio`` = driven / planned: 1 for a robot that drives its plans and those moves exactly;
+oscillation, loops and detours raise it.
 
 The windows of the turns on the spot come from the navigator's events: a ``rotating`` event with a
 ``heading_error_rad`` starts the start rotation and one with an ``outcome`` ends it; an ``aligning``
@@ -94,7 +97,8 @@ def run_lengths(run: Any, pivot_x_m: float) -> dict[str, float | None]:
         for t0, t1 in turn_windows(run.events, t_end):
             sel = (t[1:] > t0) & (t[1:] <= t1)
             arc += abs(pivot_x_m) * float(np.sum(dpsi[sel]))
-    planned = executed + arc
+    approach = sum(float(e.get("drive_m", 0.0)) for e in run.events if e.get("type") == Feedback.ALIGNING)
+    planned = executed + arc + approach
     ratio = driven / planned if planned > 1e-6 else None
     return {"driven_m": driven, "planned_m": planned, "turn_arc_m": arc, "driven_ratio": ratio}
 

@@ -65,6 +65,11 @@ class GoalApproach(Behaviour):
         self._sub_t0 = 0.0
         self._driven_m = 0.0
 
+    def drive_m(self, pose: Pose2D) -> float:
+        """The straight drive (m) the approach plans from ``pose``: its pivot to the pivot's target (the turn
+        towards it keeps the pivot where it is)."""
+        return self._offset(pose)[0]
+
     def _offset(self, pose: Pose2D) -> tuple[float, float]:
         """(distance m, bearing rad) from the robot's pivot to its target."""
         x, y = pivot_point(pose, self.px)

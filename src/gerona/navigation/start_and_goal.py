@@ -206,7 +206,8 @@ class StartAndGoal:
         self._run(_State.ALIGNING_GOAL, approach, t)
         err = wrap_angle(self._goal.yaw - obs.pose.yaw)
         why = f"making the last move onto the goal pose ({d:.2f} m, {err:.2f} rad)"
-        events.append(NavEvent(t, Feedback.ALIGNING, why, {"heading_error_rad": err, "distance_m": d}))
+        details = {"heading_error_rad": err, "distance_m": d, "drive_m": approach.drive_m(obs.pose)}
+        events.append(NavEvent(t, Feedback.ALIGNING, why, details))
         return NavOutput(self._stop, events)
 
     def _success_reason(self, pose: Pose2D, reason: str) -> str:
