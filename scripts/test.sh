@@ -12,6 +12,10 @@ bash scripts/install.sh
 .venv/bin/python -m ruff check src tests benchmarks
 .venv/bin/lint-imports   # the layer order (pyproject.toml [tool.importlinter], docs/design.md "Layers")
 .venv/bin/python -m mypy
+# the planners' compiled kernels (numba, cached on disk) built once here, 37 s in a fresh clone, so that
+# the parallel workers below load them from the cache instead of each compiling them
+.venv/bin/python -c "from gerona.planning import footprint_clearance as a, grid_astar as b, inflation_edt as c, \
+kinematic_field as d, line_checks as e; [m.ready() for m in (a, b, c, d, e)]"
 if [ "${GERONA_SLOW:-0}" = 1 ]; then
   .venv/bin/python -m pytest -n auto --dist loadgroup "$@"
 else
