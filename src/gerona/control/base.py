@@ -22,6 +22,7 @@ from gerona.observation import Observation
 from gerona.param_types import ParamError
 from gerona.path import Path, PathSequence, Projection, Projector
 from gerona.path.pivot import pivot_segment
+from gerona.path.sequence_projector import end_tolerance_m
 from gerona.robots import Command, ICRParams, Kinematics, RobotModel, VelocityCommand, stop_command
 from gerona.robots.saturation import command_limiter
 
@@ -215,8 +216,9 @@ class Controller(ABC, Generic[P]):
             self._stop_after += nxt.length
         # a cusp is driven to (the speed law crawls onto it); a switch 5 cm early shifted the next segment's
         # start by as much, and a car reversing from there on its tightest arc swung into a pillar
-        tol = self.segment_end_tolerance_m
-        self._end_tolerance_m = min(tol, self.cusp_end_tolerance_m) if self._cusp_ahead else tol
+        self._end_tolerance_m = end_tolerance_m(
+            self._seq, self._seg_index, self.segment_end_tolerance_m, self.cusp_end_tolerance_m
+        )
         self.last_projection = None
         self.on_segment_start(seg)
 

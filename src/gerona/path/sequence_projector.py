@@ -4,9 +4,9 @@ other — the segment rule the controllers, the follower and the ground-truth me
 A segment is done when the projection is at its end or within ``segment_end_tolerance_m`` of it (the
 callers pass the controllers' 5 cm, `gerona.control.base.SEGMENT_END_TOLERANCE_M`), or within
 ``cusp_end_tolerance_m`` (the controllers' 2 cm, `gerona.control.base.CUSP_END_TOLERANCE_M`, if given) while a
-cusp — a later segment of the other direction — lies ahead, as the controllers' base does; the projector then
-moves on to the next segment (and projects there in the same call) until the last one. ``s_total`` is the
-arc length along the whole sequence.
+cusp — a later segment of the other direction — lies ahead (`end_tolerance_m`, the rule of the controllers'
+base too); the projector then moves on to the next segment (and projects there in the same call) until the
+last one. ``s_total`` is the arc length along the whole sequence.
 """
 
 from __future__ import annotations
@@ -17,6 +17,18 @@ from gerona.path.projection import Projection, Projector
 
 if TYPE_CHECKING:
     from gerona.path.sequence import PathSequence
+
+def end_tolerance_m(
+    path: PathSequence, index: int, segment_end_tolerance_m: float, cusp_end_tolerance_m: float | None
+) -> float:
+    """Segment ``index``'s end tolerance (module docstring): ``segment_end_tolerance_m``, or the tighter
+    ``cusp_end_tolerance_m`` while a cusp (a later segment of the other direction) lies ahead. The one rule
+    of the controllers' base (`gerona.control.base`) and of the projector."""
+    segs = path.segments
+    if cusp_end_tolerance_m is None or all(nxt.forward == segs[index].forward for nxt in segs[index + 1 :]):
+        return segment_end_tolerance_m
+    return min(segment_end_tolerance_m, cusp_end_tolerance_m)
+
 
 class SequenceProjector:
     """Project poses onto ``path`` segment by segment (module docstring).
@@ -32,14 +44,9 @@ class SequenceProjector:
     ) -> None:
         self.path = path
         self.tolerance_m = segment_end_tolerance_m
-        tight = segment_end_tolerance_m if cusp_end_tolerance_m is None else min(
-            segment_end_tolerance_m, cusp_end_tolerance_m
-        )
         #: per segment: its end tolerance (the tighter one while a cusp lies ahead)
-        segs = path.segments
         self._tolerances = [
-            tight if any(nxt.forward != seg.forward for nxt in segs[i + 1 :]) else segment_end_tolerance_m
-            for i, seg in enumerate(segs)
+            end_tolerance_m(path, i, segment_end_tolerance_m, cusp_end_tolerance_m) for i in range(len(path))
         ]
         offsets = [0.0]
         for seg in path:
@@ -81,4 +88,4 @@ class SequenceProjector:
         return p is not None and p.at_end and self.index == len(self.path) - 1
 
 
-__all__ = ["SequenceProjector"]
+__all__ = ["SequenceProjector", "end_tolerance_m"]
