@@ -5,7 +5,8 @@
 # The tests marked `slow` (every README command, the benchmarks' quick runs) run when GERONA_SLOW=1, as
 # .ci/run sets it. pytest runs on every core (pytest-xdist, `-n auto`); `--dist loadgroup` keeps each
 # `xdist_group` (the README's commands, which share one scratch folder in order) on one worker. The whole
-# suite, slow tests included, took 8.5 minutes on two cores (in one process 11.7, with other jobs beside it).
+# suite, slow tests included, took 8.5 minutes on two cores with the kernels compiled (in one process 11.7,
+# with other jobs beside it); `.ci/run`'s pytest on a fresh clone, the ROS tests included, 11.8 minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install.sh
