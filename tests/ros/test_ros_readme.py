@@ -35,10 +35,8 @@ import yaml
 from readme_commands import README, REPO, blocks, kind, readme_commands
 from ros_graph import Graph, free_port, process_env, system_env, wait_for, wait_master, yaml_messages
 
-pytestmark = [
-    pytest.mark.filterwarnings("ignore:notifyAll\\(\\) is deprecated:DeprecationWarning"),
-    pytest.mark.xdist_group("ros_readme"),  # the commands run in order, against one master
-]
+# (rospy's notifyAll() DeprecationWarning: filtered for the whole suite, pyproject.toml)
+pytestmark = pytest.mark.xdist_group("ros_readme")  # the commands run in order, against one master
 
 #: At the goal: the planner's goal tolerance (0.1 m) plus what a skid-steered Summit XL moves while it
 #: turns on the spot about its ICRs to the goal's heading (≈ 0.12 m measured on each README goal).

@@ -18,6 +18,7 @@ from gerona.path.projection import Projection, Projector
 if TYPE_CHECKING:
     from gerona.path.sequence import PathSequence
 
+
 def end_tolerance_m(
     path: PathSequence, index: int, segment_end_tolerance_m: float, cusp_end_tolerance_m: float | None
 ) -> float:

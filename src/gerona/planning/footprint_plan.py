@@ -79,9 +79,11 @@ PIVOT_CHORDS_M = (PIVOT_CHORD_M, 0.1, 0.05, 0.025)
 PIVOT_ARC_FACTOR = 2.0
 #: The kinematic planner's footprint clearance cost (`gerona.planning.kinematic_params.KinematicParams`'s
 #: ``footprint_cost_weight``) in a pivot plan: the body swings about the pivot, which the cost layer read at
-#: the point does not see (a Summit XL through a 0.8 m door: 5.9 → 7.0 cm of footprint clearance at w_f 3,
-#: tests/planning/test_footprint_clearance.py; the smoother's floor keeps it). Off for the other robots: a
-#: car's corner-to-corner plan on the warehouse took 43 → 174 ms with it (its heuristic misses the cost).
+#: the point does not see. Measured on the Summit XL through a 0.8 m door
+#: (tests/planning/test_footprint_clearance.py): the raw plan keeps 5.9 cm of footprint clearance at w_f 0
+#: and at this weight alike, 7.0 cm at w_f 3 (the test's weight); the bench figures were measured at 1.0.
+#: Off for the other robots: a car's corner-to-corner plan on the warehouse took 43 → 174 ms with it (its
+#: heuristic misses the cost).
 PIVOT_FOOTPRINT_COST_WEIGHT = 1.0
 _CHECKERS: weakref.WeakKeyDictionary[OccupancyGrid, dict[tuple, FootprintChecker]] = (
     weakref.WeakKeyDictionary()
