@@ -20,9 +20,11 @@ from gerona.tracking import Detection
 ROBOT = get_preset("summit_xl")
 
 
-def at(x: float, y: float = 0.0, t: float = 0.0, cloud: np.ndarray | None = None) -> Observation:
+def at(
+    x: float, y: float = 0.0, t: float = 0.0, cloud: np.ndarray | None = None, speed: float = 1.0
+) -> Observation:
     pts = np.zeros((0, 2)) if cloud is None else cloud
-    return Observation(t, Pose2D(x, y, 0.0), Twist2D(1.0, 0.0, 0.0), obstacles=pts)
+    return Observation(t, Pose2D(x, y, 0.0), Twist2D(speed, 0.0, 0.0), obstacles=pts)
 
 
 class SpyAvoider:
@@ -63,7 +65,8 @@ def test_drive_returns_the_end_of_path_and_leaves_the_task_to_the_caller() -> No
 
 def test_the_speed_limit_applies_after_the_obstacle_factor_and_before_the_avoider() -> None:
     """Eq. (5.2)'s factor, then the caller's limit (here: half), then the avoider sees the limited command;
-    one ``obstacle`` event while the avoider holds the robot, again after it let go."""
+    one ``obstacle`` event while the avoider holds the robot, again after it let go. The avoider's stop
+    holds while the body still rolls (the avoider lets the command through, the body is not at rest)."""
     cloud = np.array([[2.0, 0.0]])
     path = straight(length_m=30.0)
     plain = Follower(ROBOT, hbz())
@@ -90,7 +93,10 @@ def test_the_speed_limit_applies_after_the_obstacle_factor_and_before_the_avoide
         assert out.blocked and out.command == stop_command(ROBOT.kinematics)
     assert [e.kind for e in events] == [Feedback.OBSTACLE]
     avoider.block = False
-    fol.drive(at(1.0, cloud=cloud), 0.02, events)
+    out = fol.drive(at(1.0, cloud=cloud), 0.02, events)  # still rolling at 1 m/s: the stop holds
+    assert out.blocked and out.command == stop_command(ROBOT.kinematics)
+    out = fol.drive(at(1.0, cloud=cloud, speed=0.005), 0.02, events)  # at rest: the command passes
+    assert not out.blocked and isinstance(out.command, VelocityCommand) and out.command.v > 0.0
     avoider.block = True
     fol.drive(at(1.0, cloud=cloud), 0.02, events)
     assert [e.kind for e in events] == [Feedback.OBSTACLE, Feedback.OBSTACLE]
@@ -145,7 +151,7 @@ def test_at_the_end_of_its_path_person_following_holds_through_the_avoider() -> 
     assert avoider.seen and all(c == stop_command(ROBOT.kinematics) for c in avoider.seen)
     assert out.reason == "obstacle in the collision box" and kinds.count(Feedback.OBSTACLE) == 1
     avoider.block = False
-    out = system.step(at(0.0, t=0.5), Detection(0.5, 6.0, 0.0), 0.1)
+    out = system.step(at(0.0, t=0.5, speed=0.0), Detection(0.5, 6.0, 0.0), 0.1)
     assert out.reason == "at the end of the path" and math.isfinite(out.command.v)
 
 

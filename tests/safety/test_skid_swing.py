@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from gerona.convex import any_point_inside
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
 from gerona.geometry import Pose2D, Twist2D
@@ -14,7 +15,7 @@ from gerona.observation import Observation
 from gerona.planning.grid import OccupancyGrid
 from gerona.robots import TrackCommand, VelocityCommand, get_preset
 from gerona.safety.collision_box import CollisionAvoider, CollisionBoxParams
-from gerona.safety.swept_box import body_sweep, icr_twist, vertex_speed
+from gerona.safety.swept_box import body_sweep, icr_twist, vertex_speed, vertex_tracks
 
 #: Beside the Summit XL's rear-left side (half width 0.305 m), 1.5 cm out.
 REAR_LEFT = (-0.30, 0.32)
@@ -97,3 +98,55 @@ def test_the_swing_reaches_its_stopping_distance_plus_its_own_small_margin() -> 
     assert wide.filter(right, obs, robot)[1] is ControlStatus.OBSTACLE
     with pytest.raises(ConfigError):
         CollisionBoxParams(swing_margin_m=-0.01)
+
+
+def _one_cell_map(near_side_mid: np.ndarray, side_angle: float, res: float) -> OccupancyGrid:
+    """A map with one occupied cell whose near side (along ``side_angle``) has its middle at
+    ``near_side_mid``; the cell lies to the left of the side's direction."""
+    c, s = math.cos(side_angle), math.sin(side_angle)
+    centre = near_side_mid + 0.5 * res * np.array([-s, c])
+    origin = centre - 40.5 * res * np.array([c - s, s + c])
+    occ = np.zeros((81, 81), dtype=bool)
+    occ[40, 40] = True
+    grid = OccupancyGrid.from_array(occ, res, origin=Pose2D(float(origin[0]), float(origin[1]), side_angle))
+    assert grid.cell_to_world(40, 40) == pytest.approx(tuple(centre), abs=1e-9)
+    return grid
+
+
+def test_a_rear_corner_swinging_into_a_mapped_cell_between_its_corners_stops_the_turn() -> None:
+    """The RMP 440 turning right about its ICR (0.6 m ahead): its rear-left corner swings out into one
+    occupied cell, 3 mm deep through the middle of the cell's side, with none of the cell's corners inside
+    the body's sweep — the simulator's contact (a body point in an occupied cell) that the corner check
+    alone does not see."""
+    robot = get_preset("rmp440")
+    res = 0.05
+    pose = Pose2D(2.0, 2.0, 0.0)  # yaw 0: robot-frame offsets are map offsets
+    a = CollisionAvoider()
+    right = VelocityCommand(0.3, -0.4)
+    obs = _obs(pose=pose, twist=Twist2D(0.0, 0.0, 0.0))
+    twist = icr_twist(right, robot)
+    assert twist is not None
+    verts = robot.footprint.vertices
+    travel = a.stopping_distance(vertex_speed(verts, twist), robot) + a.params.swing_margin_m
+    tracks = vertex_tracks(verts, twist, travel, 0.005)
+    assert tracks is not None
+    track = tracks[:, int(np.argmin(verts[:, 0] - verts[:, 1]))]  # the rear-left corner's way
+    end = np.array([pose.x, pose.y]) + track[-1]
+    swing = a.swing_pieces(right, obs, robot)
+    found = None
+    for deg in range(0, 360, 5):  # the cell's side turned until both of its near corners lie off the sweep
+        ang = math.radians(deg)
+        d, n = np.array([math.cos(ang), math.sin(ang)]), np.array([-math.sin(ang), math.cos(ang)])
+        if float(np.dot(n, track[-1] - track[-2])) <= 0.0:
+            continue  # the corner moves out of the cell's side, not into it
+        near = end - 0.003 * n
+        corners = np.array([near + 0.5 * res * d, near - 0.5 * res * d, near + 0.5 * res * d + res * n,
+                            near - 0.5 * res * d + res * n]) - [pose.x, pose.y]  # fmt: skip
+        if not any_point_inside(corners, swing):
+            found = _one_cell_map(near, ang, res)
+            break
+    assert found is not None
+    assert a.filter(right, obs, robot)[1] is ControlStatus.OKAY  # no map yet
+    a.set_map(found)
+    assert a.filter(right, obs, robot)[1] is ControlStatus.OBSTACLE
+    assert a.filter(VelocityCommand(0.3, 0.0), obs, robot)[1] is ControlStatus.OKAY  # no swing straight on

@@ -64,7 +64,8 @@ whole footprint's sweep (`swept_box.body_sweep`, not cut at the reference point)
 body twist of the command (`swept_box.icr_twist`, with the centre's slip −x_ICR·ω) and along the measured
 twist, until its fastest vertex has moved its stopping distance plus ``swing_margin_m``
 (:meth:`CollisionAvoider.swing_pieces`); the cloud and the corners of the mapped cells within reach (a
-cell's edge is where the body touches) are checked against it, in either driving direction, except the
+cell's edge is where the body touches) are checked against it, and the body's vertices along the way
+against the mapped cells (a corner entering a cell through its side), in either driving direction, except the
 points under the body where it stands (a contact, or the lidar's noise beside an obstacle a centimetre or
 two away, which no stop avoids: they stopped the Summit XL driving straight past a pillar 2 cm away every
 few tenths of a second). The swing's margin is small (3 cm, against the front's 10 cm): beside the body
@@ -110,7 +111,7 @@ from scipy.spatial import cKDTree
 from gerona.convex import any_point_inside, convex_hull, points_in_convex_polygon
 from gerona.core import ControlStatus
 from gerona.errors import ConfigError
-from gerona.geometry import inverse_transform_points
+from gerona.geometry import inverse_transform_points, transform_points
 from gerona.observation import Observation
 from gerona.robots.kinematics import (
     AckermannCommand,
@@ -123,7 +124,14 @@ from gerona.robots.kinematics import (
     stop_command,
 )
 from gerona.robots.model import RobotModel
-from gerona.safety.swept_box import body_sweep, command_twist, icr_twist, swept_pieces, vertex_speed
+from gerona.safety.swept_box import (
+    body_sweep,
+    command_twist,
+    icr_twist,
+    swept_pieces,
+    vertex_speed,
+    vertex_tracks,
+)
 
 __all__ = ["GROWTHS", "SHAPES", "CollisionAvoider", "CollisionBoxParams"]
 
@@ -280,6 +288,8 @@ class CollisionAvoider:
         self._last_box: np.ndarray | None = None  # the outline of last_pieces, made when first asked for
         self._map_xy: np.ndarray = np.zeros((0, 2))
         self._map_tree: cKDTree | None = None
+        self._grid: Any = None  # the map of `set_map` (an OccupancyGrid) and its occupied cells
+        self._occupied = np.zeros((0, 0), dtype=bool)
         self._map_margin_m = 0.0
         self._corner_offsets = np.zeros((4, 2))
         self._body_hull: tuple[np.ndarray | None, np.ndarray] = (None, np.zeros((0, 2)))
@@ -290,7 +300,9 @@ class CollisionAvoider:
         ``obs.pose`` is then the robot's pose in the map frame."""
         if grid is None:
             self._map_xy, self._map_tree = np.zeros((0, 2)), None
+            self._grid, self._occupied = None, np.zeros((0, 0), dtype=bool)
             return
+        self._grid, self._occupied = grid, np.asarray(grid.occupied_mask(), dtype=bool)
         self._map_margin_m = 0.5 * float(grid.resolution)
         h, yaw = self._map_margin_m, float(grid.origin.yaw)
         rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
@@ -456,22 +468,37 @@ class CollisionAvoider:
         under its ICR model and along its measured twist, until its fastest vertex has moved its stopping
         distance plus ``swing_margin_m`` (module docstring, "the swing of a skid-steered body"); empty for
         other robots and with ``growth="original"``."""
+        return self._swing(command, obs, robot)[0]
+
+    def _swing(
+        self, command: Command, obs: Observation, robot: RobotModel
+    ) -> tuple[list[np.ndarray], list[tuple[float, float, float]], float]:
+        """(`swing_pieces`, their twists — the measured one and the command's under the ICR model —, the
+        travel of the fastest vertex); nothing for other robots and with ``growth="original"``."""
         if self.params.growth != "braking" or robot.kinematics is not Kinematics.SKID_STEER:
-            return []
+            return [], [], 0.0
         twists = [(obs.twist.vx, obs.twist.vy, obs.twist.omega)]
         commanded = icr_twist(command, robot)
         if commanded is not None:
             twists.append(commanded)
         verts = robot.footprint.vertices
-        fastest = max(vertex_speed(verts, tw) for tw in twists)
-        travel = self.stopping_distance(fastest, robot) + self.params.swing_margin_m
-        return [piece for tw in twists for piece in (body_sweep(verts, tw, travel) or [])]
+        travel = self.stopping_distance(max(vertex_speed(verts, tw) for tw in twists), robot)
+        travel += self.params.swing_margin_m
+        return [piece for tw in twists for piece in (body_sweep(verts, tw, travel) or [])], twists, travel
 
-    def _swing_hits(self, obs: Observation, robot: RobotModel, swing: list[np.ndarray]) -> bool:
+    def _swing_hits(
+        self,
+        obs: Observation,
+        robot: RobotModel,
+        swing: list[np.ndarray],
+        twists: list[tuple[float, float, float]],
+        travel: float,
+    ) -> bool:
         """Whether a cloud point or a mapped cell's corner within reach lies inside the ``swing`` pieces
         and outside the footprint where it stands (a point under the body is a contact or the lidar's
         noise beside it, which no stop avoids: at 2 cm beside a pillar the noise stopped the Summit XL
-        driving straight every few tenths of a second)."""
+        driving straight every few tenths of a second), or a vertex of the body enters a mapped cell on
+        the way (`_vertex_enters_cell`)."""
         verts = robot.footprint.vertices
         if self._body_hull[0] is not verts:  # the footprint's hull, once per footprint
             self._body_hull = (verts, convex_hull(verts))
@@ -479,6 +506,8 @@ class CollisionAvoider:
         sets = [obs.obstacles]
         if self._map_tree is not None:
             sets.append(self._mapped_points(obs, swing, corners=True))
+            if self._vertex_enters_cell(obs, robot, twists, travel):
+                return True
         for pts in sets:
             pts = np.asarray(pts, dtype=float).reshape(-1, 2)
             if len(pts):
@@ -498,18 +527,50 @@ class CollisionAvoider:
         """
         cloud = obs.obstacles
         pieces = self.box_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
-        swing = self.swing_pieces(command, obs, robot)
+        swing, twists, travel = self._swing(command, obs, robot)
         self.last_pieces, self._last_box = pieces + swing, None
-        if any_point_inside(cloud, pieces) or (swing and self._swing_hits(obs, robot, swing)):
-            return self._stop(command, robot), ControlStatus.OBSTACLE
+        if any_point_inside(cloud, pieces) or (swing and self._swing_hits(obs, robot, swing, twists, travel)):
+            return self.stop(command, robot), ControlStatus.OBSTACLE
         if self._map_tree is not None and self.backs_up(command, robot):
             map_pieces = self.map_pieces(command, obs, robot, goal_distance_m=goal_distance_m)
             mapped = self._mapped_points(obs, map_pieces)
             if len(mapped) and any_point_inside(mapped, map_pieces):
-                return self._stop(command, robot), ControlStatus.OBSTACLE
+                return self.stop(command, robot), ControlStatus.OBSTACLE
         return command, ControlStatus.OKAY
 
-    def _stop(self, command: Command, robot: RobotModel) -> Command:
+    def _vertex_enters_cell(
+        self, obs: Observation, robot: RobotModel, twists: list[tuple[float, float, float]], travel: float
+    ) -> bool:
+        """Whether a vertex of the footprint, on its way along one of the swing's ``twists`` until the
+        fastest vertex has moved ``travel`` (a pose every half cell of its way), enters an occupied mapped
+        cell it is not in where it stands. A corner swung into the side of a cell between two of the
+        cell's corners touches the cell (the simulator's contact: a body point in an occupied cell) while
+        none of those corners lies inside the sweep, so the corner check alone lets the command through
+        until the cell's corners are reached, up to a cell deep (tests/safety/test_skid_swing.py). A
+        vertex already in an occupied cell (a contact, or a map a little off) does not count."""
+        grid = self._grid
+        if grid is None:
+            return False
+        step = 0.5 * float(grid.resolution)
+        for tw in twists:
+            tracks = vertex_tracks(robot.footprint.vertices, tw, travel, step)
+            if tracks is None:
+                continue
+            n_poses, n_verts = tracks.shape[:2]
+            world = transform_points(tracks.reshape(-1, 2), obs.pose)
+            cells = grid.world_to_cells(world)
+            ix, iy = cells[:, 0], cells[:, 1]
+            inside = (ix >= 0) & (ix < grid.width) & (iy >= 0) & (iy < grid.height)
+            flat = np.zeros(len(world), dtype=bool)
+            flat[inside] = self._occupied[iy[inside], ix[inside]]
+            occupied = flat.reshape(n_poses, n_verts)
+            if (occupied[1:] & ~occupied[0]).any():
+                return True
+        return False
+
+    def stop(self, command: Command, robot: RobotModel) -> Command:
+        """The stop that replaces ``command`` (speed 0; a steered robot keeps its steering with
+        ``keep_direction``)."""
         if self.params.keep_direction:
             if isinstance(command, AckermannCommand):
                 return AckermannCommand(0.0, command.steer)

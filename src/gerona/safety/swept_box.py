@@ -104,6 +104,23 @@ def body_sweep(
     return hulls_of_consecutive(xs, ys, None) or None
 
 
+def vertex_tracks(
+    vertices: np.ndarray, twist: tuple[float, float, float], travel_m: float, step_m: float
+) -> np.ndarray | None:
+    """The footprint's ``vertices`` (robot frame) at the poses of the constant body ``twist`` until its
+    fastest vertex has moved ``travel_m``, one pose per ``step_m`` of that vertex's travel (at most
+    `MAX_PIECES` + 1 poses), the start pose first: (poses, vertices, 2); None when no vertex moves."""
+    verts = np.asarray(vertices, dtype=float)
+    fastest = vertex_speed(verts, twist)
+    if fastest < MIN_SWEEP_SPEED_MPS or not math.isfinite(travel_m) or travel_m <= 0.0:
+        return None
+    steps = min(MAX_PIECES, max(1, math.ceil(travel_m / step_m)))
+    poses = twist_poses(twist, np.linspace(0.0, travel_m / fastest, steps + 1))
+    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+    xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
+    return np.stack((xs, poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]), axis=-1)
+
+
 def _vertex_tracks(
     verts: np.ndarray, twist: tuple[float, float, float], dur_s: float, dist_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
