@@ -115,10 +115,8 @@ def vertex_tracks(
     if fastest < MIN_SWEEP_SPEED_MPS or not math.isfinite(travel_m) or travel_m <= 0.0:
         return None
     steps = min(MAX_PIECES, max(1, math.ceil(travel_m / step_m)))
-    poses = twist_poses(twist, np.linspace(0.0, travel_m / fastest, steps + 1))
-    c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
-    xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
-    return np.stack((xs, poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]), axis=-1)
+    xs, ys = _vertices_at(verts, twist_poses(twist, np.linspace(0.0, travel_m / fastest, steps + 1)))
+    return np.stack((xs, ys), axis=-1)
 
 
 def _vertex_tracks(
@@ -128,7 +126,11 @@ def _vertex_tracks(
     over ``dur_s``, one pose per `SWEEP_STEP_RAD` of turn or `SWEEP_STEP_M` of ``dist_m`` (at most
     `MAX_PIECES` steps)."""
     steps = max(1, math.ceil(abs(twist[2]) * dur_s / SWEEP_STEP_RAD), math.ceil(dist_m / SWEEP_STEP_M))
-    poses = twist_poses(twist, np.linspace(0.0, dur_s, min(MAX_PIECES, steps) + 1))
+    return _vertices_at(verts, twist_poses(twist, np.linspace(0.0, dur_s, min(MAX_PIECES, steps) + 1)))
+
+
+def _vertices_at(verts: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The coordinates (x, y: poses × vertices) of the body-frame ``verts`` at ``poses`` (N×3)."""
     c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
     xs = poses[:, 0:1] + c * verts[:, 0] - s * verts[:, 1]
     return xs, poses[:, 1:2] + s * verts[:, 0] + c * verts[:, 1]
