@@ -97,6 +97,52 @@ def test_a_skid_steered_robot_turns_about_its_icr_and_makes_room_first() -> None
     assert isinstance(spin_command(SUMMIT, 1.0), TrackCommand)  # tread speeds from the ICR model
 
 
+def test_a_turn_is_checked_again_where_the_move_that_made_room_ended() -> None:
+    """The Summit XL backs up 0.3 m to make room for a half turn (a wall 0.75 m ahead), but drifts 5 cm
+    sideways on the way (a skid-steered body may): a mapped cell that the turn from the checked pose just
+    misses, the turn from where the robot stands reaches. The turn is not driven from there (the checks
+    while it turns see the cloud only): it is planned once more from where the robot stands, and the robot
+    never reaches the cell."""
+    from gerona.geometry import inverse_transform_points
+
+    front = wall(3.75, 0.5, 3.75, 3.5)
+    start, planned = Pose2D(3.0, 2.0, 0.0), Pose2D(2.7, 2.0, 0.0)
+    drifted = Pose2D(3.0 - math.sqrt(0.3**2 - 0.05**2), 1.95, 0.0)  # 0.3 m from the start, 5 cm aside
+
+    def grid_with(cell: tuple[int, int]) -> OccupancyGrid:
+        occ = np.zeros((80, 120), dtype=bool)
+        occ[cell] = True
+        return OccupancyGrid.from_array(occ, 0.05)
+
+    def seen(pose: Pose2D) -> Observation:
+        return SyntheticRobot(SUMMIT, pose, front).observation()
+
+    def between(cell: tuple[int, int]) -> bool:  # missed from the checked pose, met from the drifted one
+        g = grid_with(cell)
+        checked = Surroundings(SUMMIT, seen(planned), clearance_m=0.05, reach_m=3.0, grid=g)
+        there = Surroundings(SUMMIT, seen(drifted), clearance_m=0.005, reach_m=3.0, grid=g)
+        return checked.rotation_free(math.pi) and not there.rotation_free(math.pi)
+
+    cell = next(c for c in ((iy, ix) for iy in range(20, 30) for ix in range(55, 70)) if between(c))
+    square = (np.array([cell[1], cell[0]]) + np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]])) * 0.05
+    rot = Rotate(ctx(SUMMIT, grid=grid_with(cell)), target_yaw=math.pi, tolerance_rad=0.05)
+    first = rot.step(seen(start), 0.0)
+    assert not first.done and isinstance(first.command, TrackCommand) and first.command.v_left < 0  # backs up
+    out = rot.step(seen(drifted)._replace(t=0.1), 0.1)  # the move ended (0.3 m driven), 5 cm aside
+    assert not out.done and out.command == rot._stop  # no turn from here: planned again
+    bot = SyntheticRobot(SUMMIT, drifted, front)
+    bot.t = 0.1
+    closest = math.inf
+    obs = bot.observation()
+    while not out.done and bot.t < 30.0:
+        out = rot.step(obs, bot.t)
+        obs = bot.step(out.command)
+        closest = min(closest, CloudChecker(inverse_transform_points(square, bot.pose)).distance(
+            SUMMIT.footprint, 0.0, 0.0, 0.0))  # fmt: skip
+    assert out.done and closest > 0.0
+    assert out.status is Outcome.FAILED or abs(math.remainder(bot.pose.yaw - math.pi, 2 * math.pi)) <= 0.05
+
+
 def test_motions_keep_the_footprint_on_the_map() -> None:
     """The planners refuse a footprint off the grid, so a turn or a back-up checked with the map never
     ends there: a free 4 × 4 m map, the Summit XL 0.5 m from its left border facing it. Turning about its

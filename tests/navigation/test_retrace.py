@@ -132,6 +132,39 @@ def test_the_collision_box_decides_and_an_obstacle_on_the_way_back_shortens_it()
     assert out.done and obs is not None
 
 
+class StopOnce:
+    """A collision avoider that stops the first command only (the body's sweep at speed met a point; a
+    slower body's shorter sweep clears it)."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def filter(self, command, obs, robot, *, goal_distance_m=None):  # type: ignore[no-untyped-def]
+        self.calls += 1
+        if self.calls == 1:
+            return arc_command(robot, 0.0, 0.0), ControlStatus.OBSTACLE
+        return command, ControlStatus.OKAY
+
+
+def test_a_stop_of_the_collision_box_holds_while_the_body_still_rolls() -> None:
+    """As in the follower's cycle (`gerona.navigation.held_stop`): the box's stop goes on out while the
+    body rolls faster than REST_SPEED_MPS, and the retrace drives on once it stands still."""
+    from gerona.geometry import Twist2D
+    from gerona.navigation.held_stop import REST_SPEED_MPS
+
+    bot, trail, _pts, _ = stuck_between_posts()
+    behaviour = Retrace(RecoveryContext(SUMMIT, OPTS, trail=trail, avoider=StopOnce()))
+    obs = bot.observation()
+    stop = arc_command(SUMMIT, 0.0, 0.0)
+    assert behaviour.step(obs, bot.t).command == stop  # the box's stop
+    rolling = obs._replace(t=obs.t + 0.05, twist=Twist2D(-0.1, 0.0, 0.0))
+    out = behaviour.step(rolling, bot.t + 0.05)
+    assert not out.done and out.command == stop  # held: the body still rolls at 0.1 m/s
+    still = obs._replace(t=obs.t + 0.1, twist=Twist2D(0.5 * REST_SPEED_MPS, 0.0, 0.0))
+    out = behaviour.step(still, bot.t + 0.1)
+    assert not out.done and out.command != stop  # at rest: the box lets the way back through
+
+
 def test_backing_up_straight_is_not_the_way_out() -> None:
     """The straight back-up keeps the body's heading, turned off the gap: it does not get it out."""
     bot, _trail, pts, _ = stuck_between_posts()

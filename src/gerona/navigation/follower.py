@@ -45,6 +45,7 @@ from gerona.control.speed import nearest_obstacle, obstacle_factor
 from gerona.control.speed_clearance import NarrowSpeedParams, fastest_point_speed, narrow_speed_cap
 from gerona.core import ControlStatus, Feedback, LocalPlanStatus, NavStatus
 from gerona.errors import ConfigError
+from gerona.navigation.held_stop import HeldStop
 from gerona.navigation.status import NavEvent
 from gerona.observation import Observation
 from gerona.path import PathSequence, Projection
@@ -90,9 +91,6 @@ class LocalStep(NamedTuple):
     reason: str = ""
 
 
-#: A body none of whose points moves faster than this (m/s) stands still: the avoider's stop is no longer
-#: held (`Follower.guard`).
-REST_SPEED_MPS = 0.01
 #: a speed limit of the caller's on the command (after eq. (5.2)'s obstacle factor, before the avoider)
 SpeedLimit = Callable[[Command, Observation], Command]
 OBSTACLE_REASON = "obstacle in the collision box"
@@ -184,6 +182,8 @@ class Follower:
         self.controller = controller
         self.local_planner = local_planner
         self.avoider = avoider
+        #: the avoider with its stops held until the body stands still (`gerona.navigation.held_stop`)
+        self._latch = HeldStop(avoider) if avoider is not None else None
         self.supervisors = tuple(supervisors)
         self.obstacle_k_o = obstacle_k_o
         #: The narrow-passage speed limit (`gerona.control.speed_clearance`; None: off), after eq. (5.2).
@@ -201,7 +201,6 @@ class Follower:
         self._start_s: float | None = None
         self._past_the_end = False
         self._obstacle_reported = False
-        self._held_stop: Command | None = None  # the avoider's last stop, held while the body rolls on
         self.running = False
         #: The last progress along the global path (None before the first step of a task) and the robot's
         #: projection onto the active global segment it was computed from.
@@ -249,13 +248,9 @@ class Follower:
         self.state = None
         self.projection = None
         self._obstacle_reported = False
-        self._held_stop = None
+        if self._latch is not None:
+            self._latch.reset()
         self.local_path = None
-
-    def _rolling(self, obs: Observation) -> bool:
-        """Whether a point of the body still moves faster than `REST_SPEED_MPS` (the measured twist)."""
-        tw = obs.twist
-        return fastest_point_speed(tw.speed, tw.omega, float(self.robot.footprint.radius)) > REST_SPEED_MPS
 
     def stop(self) -> None:
         self.running = False
@@ -443,10 +438,7 @@ class Follower:
         avoider as the last line; an ``obstacle`` event when the avoider starts holding the robot.
         ``status`` and ``reason``: the controller's.
 
-        The avoider's stop is held until the body stands still (`_rolling`): its box is shorter for a
-        slower body, and a command it let through again while the body still rolled on the arc it had
-        stopped for drove the body on towards the obstacle, a few centimetres a stop (the bookstore map,
-        RMP 440 with HBZ, seed 0, query 1152: four stops in 1.2 s, then its rear corner on a shelf)."""
+        The avoider's stop is held until the body stands still (`gerona.navigation.held_stop`)."""
         cmd = command
         if self.obstacle_k_o > 0.0 and len(obs.obstacles):
             d, bearing = nearest_obstacle(obs.obstacles)
@@ -458,16 +450,12 @@ class Follower:
             cmd = self._narrow(cmd, obs)
         if speed_limit is not None:
             cmd = speed_limit(cmd, obs)
-        if self.avoider is None:
+        if self._latch is None:
             return Drive(cmd, status, reason)
-        cmd, avoided = self.avoider.filter(cmd, obs, self.robot)
-        if avoided is not ControlStatus.OBSTACLE and self._held_stop is not None and self._rolling(obs):
-            cmd, avoided = self._held_stop, ControlStatus.OBSTACLE
+        cmd, avoided = self._latch.filter(cmd, obs, self.robot)
         if avoided is not ControlStatus.OBSTACLE:
             self._obstacle_reported = False
-            self._held_stop = None
             return Drive(cmd, status, reason)
-        self._held_stop = cmd
         if not self._obstacle_reported:
             events.append(NavEvent(obs.t, Feedback.OBSTACLE, OBSTACLE_REASON))
             self._obstacle_reported = True

@@ -46,6 +46,8 @@ from gerona.robots import Command, RobotModel, stop_command
 
 #: Angle (rad) of rotation checked ahead against each new cloud while turning.
 ROTATION_CHECK_AHEAD_RAD = 0.5
+#: How often a `Rotate` plans its turn again where a move that made room ended off the pose it checked.
+MAX_TURN_REPLANS = 1
 #: The reason of a `Rotate` that found no room to turn (the Navigator then plans a manoeuvre).
 NO_ROOM_REASON = "no room to turn on the spot"
 #: How long (s) `Replan` waits for the robot to stand still before it plans anyway.
@@ -219,6 +221,8 @@ class Rotate(Behaviour):
         self._shift: StraightMotion | None = None
         self._shifted_m = 0.0
         self._margin = ctx.options.clearance_m  # the margin the turn was checked with
+        self._planned: tuple[float, float] | None = None  # where the turn was checked (x, y)
+        self._replans = 0  # turns planned again after a move that made room ended off the checked pose
 
     def _plan(self, obs: Observation) -> tuple[float, float] | None:
         """(shift m, angle rad) of the least shift from where a turn is free, or None."""
@@ -255,23 +259,50 @@ class Rotate(Behaviour):
                     return d, angle
         return None
 
+    def _turn_free_here(self, obs: Observation) -> bool:
+        """Whether the planned turn is free from where the move that made room really ended. The move ends
+        within a centimetre of its length, but a skid-steered body may drift sideways on the way (the
+        bookstore map, RMP 440, seed 0, query 2208: 2.6 cm beside and 2.4 cm short of the checked pose
+        after 0.78 m; its rear corner then met a shelf in the turn, and the checks while it turns look at
+        the cloud only). The turn from a pose e off the checked one sweeps the checked sweep moved by e, so
+        it is checked again, with the map, keeping the margin it was planned with less e (at least
+        `MIN_MARGIN_M`): a turn that kept its margin passes, one that the drift brought into an obstacle
+        does not (the turn is then planned once more from there, `MAX_TURN_REPLANS`)."""
+        assert self._planned is not None, "a planned pose after the move"
+        err = math.hypot(obs.pose.x - self._planned[0], obs.pose.y - self._planned[1])
+        o = self.ctx.options
+        reach = rotation_reach_m(self.robot) + o.clearance_m + 0.2
+        margin = max(MIN_MARGIN_M, self._margin - err)
+        c = self.ctx
+        around = Surroundings(self.robot, obs, clearance_m=margin, reach_m=reach, memory_xy=c.memory_xy,
+                              grid=c.grid, exact_map=self.exact)  # fmt: skip
+        return around.rotation_free(self._total)
+
     def _start(self, obs: Observation, t: float) -> BehaviourStep | None:
         if not can_turn_in_place(self.robot):
             return self._end(Outcome.FAILED, f"a {self.robot.kinematics.value} robot cannot turn on the spot")
         tol = self.tolerance_rad
         if self.target_yaw is not None and abs(wrap_angle(self.target_yaw - obs.pose.yaw)) <= tol:
             return self._end(Outcome.SUCCEEDED, f"heading within {self.tolerance_rad:g} rad")
+        if not self._begin(obs):
+            return self._end(Outcome.FAILED, NO_ROOM_REASON)
+        return None
+
+    def _begin(self, obs: Observation) -> bool:
+        """Plan the turn from here (`_plan`) and start the move that makes room for it; False if none."""
         plan = self._plan(obs)
         if plan is None:
-            return self._end(Outcome.FAILED, NO_ROOM_REASON)
+            return False
         shift, self._total = plan
+        p = obs.pose
+        self._planned = (p.x + shift * math.cos(p.yaw), p.y + shift * math.sin(p.yaw))
         if shift != 0.0:
             speed = self.ctx.options.recovery.backup_speed_mps
             self._shift = StraightMotion(
                 self.robot, self.ctx, obs, shift, speed, self._margin, exact=self.exact
             )
         self._last_yaw = obs.pose.yaw
-        return None
+        return True
 
     def _step(self, obs: Observation, t: float, elapsed_s: float) -> BehaviourStep:
         if elapsed_s > self.timeout_s:
@@ -283,7 +314,12 @@ class Rotate(Behaviour):
                 return BehaviourStep(cmd)
             if self._shift.blocked:
                 return self._end(Outcome.FAILED, f"no room to turn: {self._shift.blocked}")
-            self._shifted_m, self._shift = self._shift.moved, None
+            self._shifted_m, self._shift = self._shifted_m + self._shift.moved, None
+            if not self._turn_free_here(obs):  # the turn checked again where the move really ended
+                self._replans += 1  # planned once more from here (a move that corrects the drift), else ended
+                if self._replans > MAX_TURN_REPLANS or not self._begin(obs):
+                    return self._end(Outcome.FAILED, NO_ROOM_REASON)
+                return BehaviourStep(self._stop)
         self._turned += wrap_angle(obs.pose.yaw - self._last_yaw)
         self._last_yaw = obs.pose.yaw
         remaining = self._total - self._turned

@@ -30,8 +30,9 @@ retraced in reverse, a car's cusps included), on the recorded turn of each step 
 lateral and heading errors (`Retrace._curvature`: pure pursuit cut the recorded turns and swung the
 Summit XL's body into the collision box's swing check 1.5 cm from a post); an omni robot moves towards the
 point `LOOKAHEAD_M` back on the trail and turns to its heading; a recorded turn on the spot is turned back
-on the spot. Every command passes the follower's collision avoider (the collision box): a
-sensed obstacle that appeared since stops it, and held for `HOLD_S` ends the behaviour. The points under
+on the spot. Every command passes the follower's collision avoider (the collision box), its stops held
+until the body stands still (`gerona.navigation.held_stop`): a sensed obstacle that appeared since stops
+it, and a stop held for `HOLD_S` ends the behaviour. The points under
 the footprint where it stands are left out of the box's cloud (a contact, or the lidar's noise beside a
 post a centimetre away: they stopped the Summit XL's retrace on tb3_sandbox after 5–9 cm; no stop avoids
 them, and the way back leads away from them).
@@ -46,6 +47,7 @@ import numpy as np
 from gerona.convex import convex_hull, points_in_convex_polygon
 from gerona.core import ControlStatus
 from gerona.geometry import Pose2D, inverse_transform_points, wrap_angle
+from gerona.navigation.held_stop import HeldStop
 from gerona.navigation.motion import (
     arc_command,
     can_turn_in_place,
@@ -168,6 +170,8 @@ class Retrace(Behaviour):
         self._yaw = np.zeros(0)  # their headings, unwrapped
         self._k = 0  # the step (way[k] → way[k+1]) the robot is on
         self._held: float | None = None
+        #: the avoider with its stops held until the body stands still (as the follower's cycle)
+        self._latch = HeldStop(ctx.avoider) if ctx.avoider is not None else None
         self._s = 0.0  # the pivot's travel along the way so far
         self._why = ""
         self._timeout_s = 0.0
@@ -255,9 +259,9 @@ class Retrace(Behaviour):
             turned = abs(wrap_angle(obs.pose.yaw - float(self._way[0, 2])))
             ok = Outcome.SUCCEEDED if moved >= MIN_RETRACE_M or turned >= ARRIVE_RAD else Outcome.FAILED
             return self._end(ok, f"retraced {moved:.2f} m of the way it came ({self._why})")
-        if self.ctx.avoider is None:
+        if self._latch is None:
             return BehaviourStep(cmd)
-        guarded, status = self.ctx.avoider.filter(cmd, self._beside(obs), self.robot)
+        guarded, status = self._latch.filter(cmd, self._beside(obs), self.robot)
         if status is not ControlStatus.OBSTACLE:
             self._held = None
             return BehaviourStep(guarded)

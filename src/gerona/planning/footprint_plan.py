@@ -10,8 +10,11 @@ circumscribed radius (kept if the footprint posed along it is free: a disc round
 it at any heading), else the kinematic planner plans, whose search checks the full footprint along every
 motion, first with the first of :data:`FALLBACK_MARGINS_M` of clearance kept round it (room for the tracking
 error), then — where the map does not allow that — with the smaller margins after it, each with a share of
-what is left of the time budget. If none finds a path, the result is a ``NO_PATH_FOUND`` that says where the
-footprint met the map: there is no silent fallback to a path the robot cannot drive.
+what is left of the time budget. On a budget of expansions, where the footprint's own margin runs out of
+them, one more search at that margin is guided by the cost to the goal over the footprint's free poses
+(`gerona.planning.pose_field`: it knows the gaps a long body enters but cannot turn in). If none finds a
+path, the result is a ``NO_PATH_FOUND`` that says where the footprint met the map: there is no silent
+fallback to a path the robot cannot drive.
 
 ``diagnostics["footprint"]`` tells what happened: ``free`` (the plan as it was), or ``replanned`` with the
 point where the first plan's footprint met the map and the margin of the plan returned.
@@ -329,8 +332,9 @@ def with_footprint(
     where = f"({hit[0]:.2f}, {hit[1]:.2f})"
     if tight:
         margins_m = tuple(m for m in margins_m if m >= KEEP_MARGIN_M)
-    out, margin, tried = _kinematic_for_footprint(request, grid, margins_m, pivot_x_m, deadline,
-                                                  unknown_is_occupied, expansions)  # fmt: skip
+    out, margin, tried = _kinematic_for_footprint(
+        request, grid, margins_m, pivot_x_m, deadline, unknown_is_occupied, expansions, guide=not tight
+    )
     if out is not None:
         out.diagnostics["footprint"] = {
             "status": "replanned",
@@ -371,18 +375,23 @@ def _kinematic_for_footprint(
     deadline: float,
     unknown_is_occupied: bool,
     expansions: int | None = None,
+    guide: bool = True,
 ) -> tuple[PlanResult | None, float, list[str]]:
     """(plan, margin, tries): the kinematic planner's plan for the footprint with the first of ``margins_m``
     that gives one before ``deadline`` (`time.perf_counter`; the time left shared among the margins still
     to try) and that margin, else (None, nan); and what each try gave. ``expansions``: instead of a time
     budget, each try's search expansions (`EARLY_MARGIN_SHARE` of them for every margin but the last, the
-    footprint's own), so that the outcome does not depend on the machine's load."""
+    footprint's own), so that the outcome does not depend on the machine's load; where the last margin's
+    search ran out of them (and ``guide``), one more search at that margin with ``pose_heuristic``
+    (module doc)."""
     from gerona.planning import make_planner
 
     planner = make_planner("kinematic")
     opts = {k: v for k, v in request.options.items() if k in _SHARED}
     opts["unknown_is_occupied"] = unknown_is_occupied
     tried: list[str] = []
+    out: PlanResult | None = None
+    o: dict[str, Any] = opts
     for k, margin in enumerate(margins_m):
         left = deadline - time.perf_counter()
         if left <= 0:
@@ -397,6 +406,14 @@ def _kinematic_for_footprint(
         tried.append(f"margin {margin:g} m: {out.status.value} ({out.reason})")
         if out.ok and out.path is not None:
             return out, margin, tried
+    spent = out is not None and expansions is not None and (out.expansions or 0) > expansions
+    if guide and spent:  # the last margin ran out of expansions: once more, guided by the free poses
+        o = {**o, "pose_heuristic": True}
+        req = replace(request, grid=grid, options=o, time_budget_s=GUARD_S)
+        out = plan_at_pivot(planner, req, pivot_x_m)
+        tried.append(f"margin {margins_m[-1]:g} m, free poses guiding: {out.status.value} ({out.reason})")
+        if out.ok and out.path is not None:
+            return out, margins_m[-1], tried
     return None, math.nan, tried
 
 

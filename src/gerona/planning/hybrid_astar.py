@@ -28,6 +28,7 @@ from gerona.planning.heuristics import curve_cost, nonholonomic_lower_bound
 from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
 from gerona.planning.motion_models import LineShot, MotionSet, _rotation_probe, rotation_cost
+from gerona.planning.pose_field import OFF_FIELD_M, PoseField
 
 #: Largest factor by which failing shots stretch ``shot_interval``.
 _MAX_BACKOFF = 8
@@ -91,6 +92,7 @@ class _Nodes:
         sx, sy, sth = search.start
         hinv = 1.0 / search.h_res_m
         h2 = search.h_field.at(int(sy * hinv) * search.h_field.width + int(sx * hinv))
+        h2 = search.guided(h2, sx, sy, sth)
         steer = search.p.steer_samples // 2 if not search.unicycle else 0
         w = search.p.heuristic_weight
         return cls([sx], [sy], [sth], [0.0], [-1], [-1], [0], [steer], [-1], [h2], [False], {-1: 0.0},
@@ -121,6 +123,7 @@ class _HybridAStar:
         goal_values: np.ndarray | None,
         deadline: float,
         cost: tuple[Any, float, int] | None = None,
+        pose_field: PoseField | None = None,
     ) -> None:
         self.p, self.checker, self.start, self.goal_pose = p, checker, start, goal_pose
         self.goal_map: Any = request.goal if goal_pose is None else None
@@ -149,6 +152,20 @@ class _HybridAStar:
         self.fp_w, self.fp_c0 = p.footprint_cost_weight, p.footprint_clearance_m
         self.fp_quick = checker.r_box + self.fp_c0
         footprint_clearance.ready()  # compiled once per process (a no-op after)
+        #: the guide over the footprint's free poses (`gerona.planning.pose_field`), or None
+        self.pose = pose_field.lookup() if pose_field is not None else None
+
+    def guided(self, h2: float, x: float, y: float, th: float) -> float:
+        """The 2-D heuristic ``h2`` of a pose with the pose field's guide (`gerona.planning.pose_field`):
+        max(h2, field) where the field reaches the pose, h2 + OFF_FIELD_M where not; h2 without a field."""
+        if self.pose is None or h2 == math.inf:
+            return h2
+        vals, pinv, pb, ph, pr, pc = self.pose
+        ix, iy = int(x * pinv), int(y * pinv)  # x, y ≥ 0 in the grid's frame
+        if not (0 <= ix < pc and 0 <= iy < pr):
+            return h2 + OFF_FIELD_M
+        v = vals[(math.floor(th * pb + 0.5) % ph * pr + iy) * pc + ix]
+        return h2 + OFF_FIELD_M if v == math.inf else max(h2, v)
 
     def _goal_heading_ok(self, x: float, y: float, th: float) -> bool:
         """A pose at the goal position meets the goal heading: within the tolerance, or (a unicycle) after a
@@ -349,6 +366,7 @@ class _HybridAStar:
         binv, nh, two_pi = 1.0 / self.cell_m, self.p.heading_bins, 2.0 * math.pi
         nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, self.p.heuristic_weight
         size_x, size_y, fp_w = ch.size_x, ch.size_y, self.fp_w > 0.0
+        guided = self.pose is not None
         costs, cost_inv, cost_w = self.cost if self.cost is not None else (None, 0.0, 0)
         best_g, heap, push = nodes.best_g, nodes.heap, heapq.heappush
         X, Y, TH, G, PAR, PRIM, DIR, STEER, KEY, H2D, EVAL = (
@@ -406,6 +424,8 @@ class _HybridAStar:
                 h2n = h_at(hcell)
             if h2n == math.inf:
                 continue
+            if guided:
+                h2n = self.guided(h2n, nx, ny, nth)
             best_g[key] = g2
             X.append(nx)
             Y.append(ny)

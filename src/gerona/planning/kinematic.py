@@ -17,6 +17,8 @@ IJRR 29(5)) adds:
 * the heuristic max(obstacle-aware 2-D field of the cost, non-holonomic bound from Reeds–Shepp / Dubins
   lengths for cars) (:mod:`gerona.planning.heuristics`), the latter evaluated lazily (only for nodes that
   reach the top of the open list), weighted by ``heuristic_weight`` (default 1.6: bounded sub-optimality);
+  with ``pose_heuristic``, for a unicycle, also the cost to the goal over the footprint's free poses
+  (:mod:`gerona.planning.pose_field`, a guide, not a bound);
 * analytic expansion: a collision-checked Reeds–Shepp (Dubins when reverse is not allowed; "turn, straight,
   turn" for a unicycle) shot to the exact goal pose from nodes within ``shot_distance_m``; a shot's
   solution enters the open list under f = cost / ``heuristic_weight`` and is taken when it comes to the
@@ -79,6 +81,7 @@ from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
 from gerona.planning.metrics import plan_metrics
 from gerona.planning.motion_models import car_primitives, unicycle_primitives
+from gerona.planning.pose_field import PoseField, free_voxels
 from gerona.planning.smoother import SmootherParams, SmoothingTask, drivable_sequence
 
 #: The 2-D heuristic field is settled at most where g + octile to the start ≤ α·d(start) + β (m), a lower
@@ -339,7 +342,27 @@ class KinematicPlanner(Planner):
             goal_values=ends.goal_values,
             deadline=time.perf_counter() + request.time_budget_s,
             cost=self._cost_table(ctx.grid, ctx.layer, ctx.weight),
+            pose_field=self._pose_field(ctx, ends) if p.pose_heuristic and ctx.model == "unicycle" else None,
         )  # fmt: skip
+
+    @staticmethod
+    def _pose_field(ctx: _Context, ends: _Ends) -> PoseField | None:
+        """The guide over the footprint's free poses to the goal pose (`gerona.planning.pose_field`; its
+        free voxels cached per grid and footprint), timed in ``diagnostics["time_pose_field_s"]``; None
+        for a goal map or where the goal's cell has no free voxel."""
+        if ends.goal_pose is None:
+            return None
+        t0, p = time.perf_counter(), ctx.p
+        per_grid = _GRID_CACHE.setdefault(ctx.grid, {})
+        key = ("pose voxels", np.asarray(ctx.robot.footprint.vertices).tobytes(), p.collision_margin_m,
+               p.unknown_is_occupied)  # fmt: skip
+        if key not in per_grid:
+            per_grid[key] = free_voxels(ctx.grid, ctx.robot.footprint, p.collision_margin_m,
+                                        p.unknown_is_occupied)  # fmt: skip
+        field = PoseField.build(per_grid[key], ends.goal_pose, ends.start, rotate_m_per_rad=p.penalty_rotate)
+        ctx.diag["time_pose_field_s"] = time.perf_counter() - t0
+        ctx.diag["pose_field"] = field is not None
+        return field
 
     def _shape(self, request: PlanRequest, ctx: _Context, raw: PathSequence, t_search: float) -> PathSequence:
         """The raw path post-processed into a drivable one (unless ``smooth`` is off), its metrics recorded

@@ -36,8 +36,8 @@ _RULES: tuple[tuple[tuple[str, ...], str, Any], ...] = (
      lambda v: _integer(v) and v >= 3 and v % 2 == 1),
     (("shot_interval",), "an integer ≥ 1", lambda v: _integer(v) and v >= 1),
     (("max_expansions",), "a positive integer or null", lambda v: v is None or (_integer(v) and v > 0)),
-    (("nonholonomic_heuristic", "analytic_expansion", "unknown_is_occupied"), "true or false",
-     lambda v: isinstance(v, bool)),
+    (("nonholonomic_heuristic", "analytic_expansion", "unknown_is_occupied", "pose_heuristic"),
+     "true or false", lambda v: isinstance(v, bool)),
     (("smooth",), "true, false or null", lambda v: v is None or isinstance(v, bool)),
     (("motion_model",), "'auto', 'car' or 'unicycle'", lambda v: v in MOTION_MODELS),
 )  # fmt: skip
@@ -90,6 +90,9 @@ class KinematicParams(CostOptions):
     spot cost none (measured on tb3_sandbox with the Summit XL: charging their corner travel made the
     searches longer, one first plan in ten ran out of its 20 k expansions). 0 turns it off. The cost is
     ≥ 0: the heuristic stays a bound.
+    ``pose_heuristic`` False: True guides the search by the cost to the goal over the footprint's free
+    poses (x, y, heading; `gerona.planning.pose_field`) as well — a guide, not a bound; the footprint
+    fallback turns it on where the plain search failed.
     Collision: ``collision_margin_m`` 0 grows the footprint; ``collision_step_m`` pose spacing along
     motions (None: max(res/2, 0.1·min(length, width))); ``unknown_is_occupied`` True (the original planned
     through unknown cells). Output: ``path_step_m`` 0.1 m pose spacing of the raw path; ``smooth`` (None:
@@ -124,6 +127,7 @@ class KinematicParams(CostOptions):
     unicycle_radius_m: float | None = None
     footprint_cost_weight: float = 0.0
     footprint_clearance_m: float = 0.12
+    pose_heuristic: bool = False
 
     def __post_init__(self) -> None:
         for names, what, ok in _RULES:
