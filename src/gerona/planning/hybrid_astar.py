@@ -365,8 +365,7 @@ class _HybridAStar:
         hfield, h_at, hinv, hw = self.hfield, self.h_field.at, 1.0 / self.h_res_m, self.h_field.width
         binv, nh, two_pi = 1.0 / self.cell_m, self.p.heading_bins, 2.0 * math.pi
         nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, self.p.heuristic_weight
-        size_x, size_y, fp_w = ch.size_x, ch.size_y, self.fp_w > 0.0
-        guided = self.pose is not None
+        size_x, size_y, fp_w, guided = ch.size_x, ch.size_y, self.fp_w > 0.0, self.pose is not None
         costs, cost_inv, cost_w = self.cost if self.cost is not None else (None, 0.0, 0)
         best_g, heap, push = nodes.best_g, nodes.heap, heapq.heappush
         X, Y, TH, G, PAR, PRIM, DIR, STEER, KEY, H2D, EVAL = (
@@ -424,8 +423,7 @@ class _HybridAStar:
                 h2n = h_at(hcell)
             if h2n == math.inf:
                 continue
-            if guided:
-                h2n = self.guided(h2n, nx, ny, nth)
+            h2n = self.guided(h2n, nx, ny, nth) if guided else h2n  # the free poses' guide, if any
             best_g[key] = g2
             X.append(nx)
             Y.append(ny)
