@@ -7,7 +7,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
+from gerona.errors import ConfigError
 from gerona.geometry import Pose2D
 from gerona.planning import PlanRequest, make_planner
 from gerona.planning.grid import OccupancyGrid
@@ -87,3 +89,10 @@ def test_the_guide_leads_the_search_round_a_gap_the_body_cannot_pass() -> None:
     assert guided_run.expansions < 0.5 * plain.expansions, (plain.expansions, guided_run.expansions)
     ys = np.concatenate([s.y for s in guided_run.path])
     assert ys.max() > 4.7  # through the door
+
+
+def test_pose_heuristic_must_be_true_or_false() -> None:
+    req = PlanRequest(Pose2D(1.5, 3.0, 0.0), Pose2D(6.5, 3.0, 0.0), grid=_wall_with_a_slit(),
+                      robot=get_preset("summit_xl"), options={"pose_heuristic": "yes"})  # fmt: skip
+    with pytest.raises(ConfigError, match="pose_heuristic"):
+        make_planner("kinematic").plan(req)

@@ -28,7 +28,7 @@ from gerona.planning.heuristics import curve_cost, nonholonomic_lower_bound
 from gerona.planning.kinematic_field import FixedField, LazyGoalField
 from gerona.planning.kinematic_params import KinematicParams
 from gerona.planning.motion_models import LineShot, MotionSet, _rotation_probe, rotation_cost
-from gerona.planning.pose_field import OFF_FIELD_M, PoseField
+from gerona.planning.pose_field import OFF_FIELD_M, PoseField, field_value
 
 #: Largest factor by which failing shots stretch ``shot_interval``.
 _MAX_BACKOFF = 8
@@ -160,11 +160,7 @@ class _HybridAStar:
         max(h2, field) where the field reaches the pose, h2 + OFF_FIELD_M where not; h2 without a field."""
         if self.pose is None or h2 == math.inf:
             return h2
-        vals, pinv, pb, ph, pr, pc = self.pose
-        ix, iy = int(x * pinv), int(y * pinv)  # x, y ≥ 0 in the grid's frame
-        if not (0 <= ix < pc and 0 <= iy < pr):
-            return h2 + OFF_FIELD_M
-        v = vals[(math.floor(th * pb + 0.5) % ph * pr + iy) * pc + ix]
+        v = field_value(self.pose, x, y, th)
         return h2 + OFF_FIELD_M if v == math.inf else max(h2, v)
 
     def _goal_heading_ok(self, x: float, y: float, th: float) -> bool:

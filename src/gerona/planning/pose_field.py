@@ -95,28 +95,21 @@ def _dijkstra(
         j = u // plane
         r = (u - j * plane) // nc
         c = u - j * plane - r * nc
-        for k in range(8):
-            w = steps[j, k]
-            rr, cc = r + dy[k], c + dx[k]
-            if w == np.inf or rr < 0 or rr >= nr or cc < 0 or cc >= nc or not free[j, rr, cc]:
+        for k in range(10):  # the 8 neighbour cells at this heading, then the two neighbour headings
+            if k < 8:
+                jj, rr, cc, w = j, r + dy[k], c + dx[k], steps[j, k]
+                if w == np.inf or rr < 0 or rr >= nr or cc < 0 or cc >= nc:
+                    continue
+            else:
+                jj, rr, cc, w = (j + 2 * k - 17) % nh, r, c, rot_m  # k = 8: j − 1, k = 9: j + 1
+            if not free[jj, rr, cc]:
                 continue
-            v = j * plane + rr * nc + cc
+            v = jj * plane + rr * nc + cc
             nd = d + w
             if nd < dist[v]:
                 dist[v] = nd
                 heapq.heappush(heap, (nd, np.int64(v)))
-        for dj in (-1, 1):
-            jj = (j + dj) % nh
-            if not free[jj, r, c]:
-                continue
-            v = jj * plane + r * nc + c
-            nd = d + rot_m
-            if nd < dist[v]:
-                dist[v] = nd
-                heapq.heappush(heap, (nd, np.int64(v)))
-    for i in range(nh * plane):
-        if not done[i]:
-            dist[i] = np.inf
+    dist[~done] = np.inf
     return dist
 
 
@@ -186,11 +179,16 @@ class PoseField:
 
     def at(self, x: float, y: float, yaw: float) -> float:
         """The field at local pose (x, y, yaw) (inf off the grid or off the field)."""
-        ix, iy = math.floor(x / self.cell_m), math.floor(y / self.cell_m)
-        if not (0 <= ix < self.cols and 0 <= iy < self.rows):
-            return math.inf
-        j = math.floor(yaw * self.headings / (2.0 * math.pi) + 0.5) % self.headings
-        return float(self.values[(j * self.rows + iy) * self.cols + ix])
+        return field_value(self.lookup(), x, y, yaw)
 
 
-__all__ = ["HEADINGS", "OFF_FIELD_M", "PoseField", "free_voxels"]
+def field_value(lookup: tuple[Any, float, float, int, int, int], x: float, y: float, yaw: float) -> float:
+    """The field of a `PoseField.lookup` at local pose (x, y, yaw): inf off the grid or off the field."""
+    vals, inv, bins_per_rad, headings, rows, cols = lookup
+    ix, iy = math.floor(x * inv), math.floor(y * inv)
+    if not (0 <= ix < cols and 0 <= iy < rows):
+        return math.inf
+    return float(vals[(math.floor(yaw * bins_per_rad + 0.5) % headings * rows + iy) * cols + ix])
+
+
+__all__ = ["HEADINGS", "OFF_FIELD_M", "PoseField", "field_value", "free_voxels"]
