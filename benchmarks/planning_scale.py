@@ -9,19 +9,23 @@
   path), corner to corner ((5, 5) → (N − 6, N − 6)) with and without corner cutting, and ``--queries``
   random mid-distance queries (straight distance 20–40 % of the side); the cost is checked against a plain
   Dijkstra (scipy's on the move graph up to 1000², above that the compiled Dijkstra without heuristic).
-* **Real maps** (``src/gerona/maps``): the grid planner (Summit XL) and the kinematic planner (Summit XL,
+* **Real maps** (``src/gerona/maps``, or map YAML files given to ``--maps``): the grid planner (Summit XL) and the kinematic planner (Summit XL,
   differential, Ackermann, bi-steer robots), post-processing included, corner to corner (the free poses
   nearest two opposite corners of the map where every robot's footprint fits at any heading) and
   ``--queries`` random mid-distance queries (5–25 m; tb3_sandbox's arena, a few metres across, has none).
 * **Replanning** (grid planner, Summit XL): after each real-map plan (corner to corner and mid-distance)
   one obstacle (a 0.3 m disc of points) is marked at the midpoint of the path (`InflationLayer.with_points`)
-  and the same query planned again on the kept cost-to-goal field (`gerona.planning.grid_repair`): the time
-  of the layer update and of the plan (post-processing included), side by side with a fresh plan on the
-  same layer (no kept field), whose cost it must match; median and worst per map, and the slope of the
-  median against the maps' cells.
+  and the same query planned again on the kept cost-to-goal field (`gerona.planning.grid_repair`; a detour
+  of the last way where its bound holds, `gerona.planning.grid_detour`): the time of the layer update and
+  of the plan (post-processing included), side by side with the exact repair of the same field
+  (``replan_tolerance`` 0) and a fresh plan on the same layer (no kept field). The replan must cost what
+  the fresh plan costs, or for a detour at least that and at most its proven bound (≤ 1 +
+  ``replan_tolerance``) times it; the exact repair exactly that. Median and worst per map, and the slope
+  of the median against the maps' cells.
 
-Times are process time (CPU) and wall time, medians; ``summary.checks`` puts each target beside the
-figures. Each row first plans once untimed (the map's cost layer and landmark fields are built once per
+Times are process time (CPU) and wall time, medians (a corner-to-corner plan and each replan: of
+`REPLAN_RUNS` runs), each measured after the garbage of what ran before was collected;
+``summary.checks`` puts each target beside the figures. Each row first plans once untimed (the map's cost layer and landmark fields are built once per
 map, as in a running navigator: that time is ``prepare_s``). The slope is the least-squares fit of
 log(time) against log(cells). ``--plot DIR`` writes ``planning_scale.png`` (log-log). ``--json`` prints
 one object.
@@ -30,6 +34,7 @@ one object.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -48,6 +53,9 @@ sys.path.insert(0, str(ROOT))
 SIZES = (250, 500, 1000, 2000, 4000)
 MAPS = ("depot", "warehouse", "tb3_sandbox", "rooms")
 KINEMATIC_ROBOTS = ("summit_xl", "differential", "ackermann", "bi_steer")
+#: Runs of each replan (layer update and plan) and of each corner-to-corner plan (one query: the median of
+#: its runs is its figure).
+REPLAN_RUNS = 3
 TARGETS = {"real_map_plan_ms": 100.0, "random2000_s": 0.4, "replan_ms": 20.0, "memory4000_mib": 1024.0}
 
 
@@ -58,11 +66,13 @@ def _ms(times: list[float]) -> float:
 def _timed(fn: Any, fresh: bool = True) -> tuple[float, float, Any]:
     """(process time, wall time, result) of ``fn()``; ``fresh``: without the grid planner's cost-to-goal
     fields of earlier plans (each query timed as a first plan to its goal; the map's layer and landmarks
-    stay)."""
+    stay). The garbage of what ran before is collected first, so that its collection is not charged to
+    ``fn`` (``fn``'s own garbage is)."""
     if fresh:
         from gerona.planning import grid_astar
 
         grid_astar.clear_caches()
+    gc.collect()
     t, w = time.process_time(), time.perf_counter()
     out = fn()
     return time.process_time() - t, time.perf_counter() - w, out
@@ -175,8 +185,11 @@ def random_grids(sizes: list[int], queries: int, runs: int) -> list[dict[str, An
 
 # ---------------------------------------------------------------------- real maps
 def _map(name: str) -> Any:
+    """A built-in map by name, or any map YAML file by its path."""
     from gerona.planning.maps import load_map
 
+    if name.endswith((".yaml", ".yml")):
+        return load_map(Path(name))
     return load_map(ROOT.parent / "src" / "gerona" / "maps" / f"{name}.yaml")
 
 
@@ -251,9 +264,12 @@ def real_map_rows(maps: list[str], queries: int) -> tuple[list[dict[str, Any]], 
                                    "robot": robot_name, "prepare_s": prep}  # fmt: skip
             for label, qs in (("corner", [corner]), ("mid", mids)):
                 times, walls, exps, ok, search = [], [], [], 0, []
+                n_runs = REPLAN_RUNS if label == "corner" else 1
                 for q in qs:
                     qreq = req(q)
-                    t, wall, res = _timed(lambda p=planner, r=qreq: p.plan(r))
+                    runs = [_timed(lambda p=planner, r=qreq: p.plan(r)) for _ in range(n_runs)]
+                    t, wall = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+                    res = runs[-1][2]
                     times.append(t)
                     walls.append(wall)
                     if not res.ok:
@@ -276,7 +292,9 @@ def real_map_rows(maps: list[str], queries: int) -> tuple[list[dict[str, Any]], 
 
 
 def replan(planner: Any, request: Any, first: Any) -> dict[str, Any]:
-    """One obstacle (a 0.3 m disc of points every 5 cm) at the midpoint of the path, the same query again."""
+    """One obstacle (a 0.3 m disc of points every 5 cm) at the midpoint of the path, the same query again
+    (the median of `REPLAN_RUNS` runs, each after the first plan from nothing); then the same layer with
+    ``replan_tolerance`` 0 (the exact repair of the field) and from nothing (the reference cost)."""
     import dataclasses
 
     path = first.path
@@ -286,10 +304,23 @@ def replan(planner: Any, request: Any, first: Any) -> dict[str, Any]:
     ang = np.linspace(0, 2 * math.pi, 12, endpoint=False)
     pts = np.vstack([mid + r * np.column_stack((np.cos(ang), np.sin(ang))) for r in (0.0, 0.05, 0.1, 0.15)])
     layer = planner.cost_layer(request)
-    t_layer, w_layer, new = _timed(lambda: layer.with_points(pts), fresh=False)
-    t_plan, w_plan, res = _timed(lambda: planner.plan(dataclasses.replace(request, costmap=new)), fresh=False)
-    # the reference: the same layer planned from nothing (side by side, same post-processing)
+    times: list[tuple[float, float, float, float]] = []
+    for _ in range(REPLAN_RUNS):  # each after the first plan from nothing again (the same field each time)
+        new = res = None  # the last run's layer let go (its arrays back in the layer pool, as in a navigator)
+        _timed(lambda: planner.plan(request))
+        t_layer, w_layer, new = _timed(lambda: layer.with_points(pts), fresh=False)
+        t_plan, w_plan, res = _timed(lambda n=new: planner.plan(dataclasses.replace(request, costmap=n)),
+                                     fresh=False)  # fmt: skip
+        times.append((t_layer, w_layer, t_plan, w_plan))
+    t_layer, w_layer, t_plan, w_plan = (statistics.median(v) for v in zip(*times, strict=True))
+    # the exact repair of the same kept field (replan_tolerance 0: what the detour saves), then the
+    # reference: the same layer planned from nothing (side by side, same post-processing)
+    exact_req = dataclasses.replace(request, costmap=new, options={"replan_tolerance": 0.0})
+    t_exact, _, exact = _timed(lambda: planner.plan(exact_req), fresh=False)
     t_fresh, w_fresh, fresh = _timed(lambda: planner.plan(dataclasses.replace(request, costmap=new)))
+    tol = planner._request_params(request).replan_tolerance
+    bound = res.diagnostics.get("replan_bound") if res.ok else None
+    ratio = res.cost / fresh.cost if res.ok and fresh.ok and fresh.cost > 0 else None
     return {
         "layer_ms": 1e3 * t_layer,
         "plan_ms": 1e3 * t_plan,
@@ -305,8 +336,27 @@ def replan(planner: Any, request: Any, first: Any) -> dict[str, Any]:
         "first_expansions": first.expansions,
         "status": res.status.value,
         "search": res.diagnostics.get("search"),
-        "cost_matches_fresh_plan": bool(res.ok and fresh.ok and abs(res.cost - fresh.cost) <= 1e-6),
+        "cost_matches_fresh_plan": _same_cost(res, fresh),
+        # a detour (``replan_bound``, its proven cost / optimum bound) must cost no less than the optimum and
+        # within 1 + replan_tolerance of it; any other replan exactly the optimum
+        "replan_bound": bound,
+        "cost_ratio_to_fresh": ratio,
+        "within_bound": _within(ratio, bound, tol),
+        "exact_repair_ms": 1e3 * (t_layer + t_exact),
+        "exact_repair_matches_fresh_plan": _same_cost(exact, fresh),
     }
+
+
+def _same_cost(a: Any, b: Any) -> bool:
+    return bool(a.ok and b.ok and abs(a.cost - b.cost) <= 1e-6)
+
+
+def _within(ratio: float | None, bound: float | None, tol: float) -> bool:
+    """A replan's cost / the fresh plan's: not below 1 (the fresh plan is optimal); for a detour (its
+    proven ``bound``) at most min(bound, 1 + tol), else 1."""
+    if ratio is None or ratio < 1.0 - 1e-9:
+        return False
+    return ratio <= (1.0 if bound is None else min(bound, 1.0 + tol)) + 1e-9
 
 
 # ---------------------------------------------------------------------- report
@@ -355,7 +405,14 @@ def summary(doc: dict[str, Any]) -> dict[str, Any]:
         out["warehouse_replan_search_median_ms"] = statistics.median(searched) if searched else None
         fresh = [r["layer_ms"] + r["fresh_plan_ms"] for r in rp]
         out["warehouse_fresh_replan_median_ms"] = statistics.median(fresh)
-    out["replans_exact"] = all(r["cost_matches_fresh_plan"] for r in doc["replans"])
+    out["replans_within_bound"] = all(r["within_bound"] for r in doc["replans"])
+    out["exact_repairs_exact"] = all(r["exact_repair_matches_fresh_plan"] for r in doc["replans"])
+    ratios = [r["cost_ratio_to_fresh"] for r in doc["replans"] if r["cost_ratio_to_fresh"] is not None]
+    out["replan_worst_cost_ratio"] = max(ratios, default=None)
+    out["replan_detours"] = sum(r["replan_bound"] is not None for r in doc["replans"])
+    if rp:
+        out["warehouse_exact_repair_median_ms"] = statistics.median(r["exact_repair_ms"] for r in rp)
+        out["warehouse_exact_repair_worst_ms"] = max(r["exact_repair_ms"] for r in rp)
     cells = {r["map"]: r["cells"] for r in doc["real_maps"]}
     for tag, corner in (("mid", False), ("corner", True)):
         per_map = {}
@@ -403,11 +460,16 @@ def checks(summary: dict[str, Any]) -> dict[str, Any]:
                             "mid_median_ms": summary["warehouse_replan_mid_median_ms"],
                             "corner_ms": summary["warehouse_replan_corner_ms"],
                             "worst_ms": summary["warehouse_replan_worst_ms"],
-                            "exact": summary["replans_exact"],
-                            "ok": med <= TARGETS["replan_ms"] and summary["replans_exact"],
+                            "within_bound": summary["replans_within_bound"],
+                            "worst_cost_ratio": summary["replan_worst_cost_ratio"],
+                            "detours": summary["replan_detours"],
+                            "exact_repair_median_ms": summary["warehouse_exact_repair_median_ms"],
+                            "exact_repair_worst_ms": summary["warehouse_exact_repair_worst_ms"],
+                            "exact_repairs_exact": summary["exact_repairs_exact"],
+                            "ok": med <= TARGETS["replan_ms"] and summary["replans_within_bound"],
                             # the strict reading: every replan of the run (corner and mid), not the median
                             "every_replan_ok": summary["warehouse_replan_worst_ms"] <= TARGETS["replan_ms"]
-                            and summary["replans_exact"]}  # fmt: skip
+                            and summary["replans_within_bound"]}  # fmt: skip
     if "memory4000_mib" in summary:
         mib = summary["memory4000_mib"]
         out["memory4000_mib"] = {"target": TARGETS["memory4000_mib"], "peak_mib": mib,
@@ -455,7 +517,8 @@ def main() -> None:
     ap.add_argument("--plot", type=Path, default=None, help="folder for planning_scale.png")
     ap.add_argument("--quick", action="store_true", help="250² and 500² grids, the depot, 3 queries")
     ap.add_argument("--sizes", type=lambda s: [int(v) for v in s.split(",") if v], default=list(SIZES))
-    ap.add_argument("--maps", type=lambda s: [m for m in s.split(",") if m], default=list(MAPS))
+    ap.add_argument("--maps", type=lambda s: [m for m in s.split(",") if m], default=list(MAPS),
+                    help="built-in map names or map YAML files, comma-separated")
     ap.add_argument("--queries", type=int, default=10)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--size-worker", type=int, default=None, help=argparse.SUPPRESS)
@@ -522,7 +585,9 @@ def _print(doc: dict[str, Any]) -> None:
               f"{r['total_ms']:6.1f} (fresh plan {r['fresh_plan_ms']:6.1f}; wall {r['total_wall_ms']:6.1f} / "
               f"{r['fresh_plan_wall_ms']:6.1f})  expansions {r['expansions']} "
               f"(fresh {r['fresh_expansions']}, first {r['first_expansions']}, invalidated "
-              f"{r['invalidated_cells']})  same cost: {r['cost_matches_fresh_plan']}")  # fmt: skip
+              f"{r['invalidated_cells']})  cost / fresh {r['cost_ratio_to_fresh'] or math.nan:.4f} "
+              f"(bound {r['replan_bound'] or 1.0:.4f}; exact repair "
+              f"{r['exact_repair_ms']:6.1f} ms)")  # fmt: skip
     print("summary:", json.dumps(doc["summary"], default=float))
 
 

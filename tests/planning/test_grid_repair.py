@@ -21,6 +21,7 @@ from gerona.planning.maps import load_map
 
 MAPS = Path(__file__).resolve().parents[2] / "src" / "gerona" / "maps"
 REPAIRED = "incremental repair of the cached cost-to-goal field"
+DETOUR = "detour of the last way"
 
 
 @pytest.fixture
@@ -47,11 +48,13 @@ def free_cell(layer: object, rng: np.random.Generator) -> tuple[int, int]:
 
 def check_sequence(
     planner: GridPlanner, grid: OccupancyGrid, seed: int, monkeypatch: pytest.MonkeyPatch, steps: int,
-    blob_m: float, robot: object = None,
+    blob_m: float, robot: object = None, detours: list[int] | None = None,
 ) -> int:
     """Plans to one goal through ``steps`` changes — obstacles added on the path, the layer's own obstacles
     gone again (a sibling layer of the map's), a moved start — each checked against the reference;
-    returns how many plans went through the repair."""
+    returns how many plans went through the repair (the steps that took a detour appended to
+    ``detours``)."""
+    detours = [] if detours is None else detours
     rng = np.random.default_rng(seed)
     ga.clear_caches()
     base = planner.cost_layer(PlanRequest(Pose2D(0, 0), Pose2D(0, 0), grid=grid, robot=robot))
@@ -66,7 +69,10 @@ def check_sequence(
         assert got.status == ref.status, (step, got.reason, ref.reason)
         if step and got.ok:
             repaired += REPAIRED in got.diagnostics["search"]
-        if got.ok:
+        if got.ok and "replan_bound" in got.diagnostics:  # a detour: within its proven bound of the optimum
+            check_detour(got, ref, planner.params.replan_tolerance)
+            detours.append(step)
+        elif got.ok:
             assert got.cost == pytest.approx(ref.cost, abs=1e-9), (seed, step)
         move = rng.integers(3)
         if got.ok and got.path is not None and move == 0:  # an obstacle on the path
@@ -82,41 +88,61 @@ def check_sequence(
     return repaired
 
 
+def check_detour(got: object, ref: object, tolerance: float) -> None:
+    """A detour's cost is its bound × the lower bound it reports, that lower bound is at most the optimum
+    (``ref``, a search from nothing), the bound at most 1 + ``tolerance``, and the way no cheaper than the
+    optimum."""
+    d = got.diagnostics  # type: ignore[attr-defined]
+    cost, best = got.cost, ref.cost  # type: ignore[attr-defined]
+    assert DETOUR in d["search"]
+    assert cost == pytest.approx(d["replan_bound"] * d["replan_lower_bound"], rel=1e-9)
+    assert d["replan_lower_bound"] <= best + 1e-9
+    assert best - 1e-9 <= cost <= (1.0 + tolerance) * best + 1e-9
+    assert d["replan_bound"] <= 1.0 + tolerance
+
+
 def random_grid(seed: int) -> OccupancyGrid:
     rng = np.random.default_rng(seed)
     h, w = (int(v) for v in rng.integers(20, 45, size=2))
     return OccupancyGrid.from_array(rng.random((h, w)) < rng.uniform(0.05, 0.25), 0.1)
 
 
+@pytest.mark.parametrize("tolerance", [0.0, 0.05])
 @pytest.mark.parametrize("seed", range(12))
 def test_repaired_plans_cost_what_a_fresh_search_costs_on_random_grids(
-    seed: int, landmarks_everywhere: None, monkeypatch: pytest.MonkeyPatch
+    seed: int, tolerance: float, landmarks_everywhere: None, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """With and without corner cutting, with pads round start and goal and with costs, and with the plain
-    shortest path (no cost layer)."""
+    shortest path (no cost layer); with ``replan_tolerance`` 0 every replan is exact, with 0.05 a replan
+    after an obstacle was added may be a detour within its bound (`check_detour`)."""
     grid = random_grid(seed)
     settings = [
         {"inscribed_radius_m": 0.15, "inflation_radius_m": 0.6, "cost_weight": 2.0},
         {"inscribed_radius_m": 0.0, "inflation_radius_m": 0.4, "cost_weight": 1.0},
         {"cost_layer": False},
     ]
-    repaired = 0
+    repaired, detours = 0, []
     for cc in (False, True):
         for opts in settings:
-            planner = GridPlanner({**opts, "corner_cutting": cc, "smooth": False})
-            repaired += check_sequence(planner, grid, 1000 * seed + 7 * cc, monkeypatch, 8, 0.12)
+            planner = GridPlanner({**opts, "corner_cutting": cc, "smooth": False,
+                                   "replan_tolerance": tolerance})  # fmt: skip
+            repaired += check_sequence(planner, grid, 1000 * seed + 7 * cc, monkeypatch, 8, 0.12,
+                                       detours=detours)  # fmt: skip
     assert repaired > 0
+    assert tolerance > 0 or not detours
 
 
+@pytest.mark.parametrize("tolerance", [0.0, 0.05])
 @pytest.mark.parametrize("seed", range(3))
 def test_repaired_plans_are_exact_on_a_real_map(
-    seed: int, monkeypatch: pytest.MonkeyPatch
+    seed: int, tolerance: float, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The depot map (0.05 m, landmark heuristic) with the Summit XL's layer: obstacles of a person's size."""
+    """The depot map (0.05 m, landmark heuristic) with the Summit XL's layer: obstacles of a person's size;
+    exact, or detours within their bound."""
     from gerona.robots.presets import get_preset
 
     grid = load_map(MAPS / "depot.yaml")
-    planner = GridPlanner({"smooth": False})
+    planner = GridPlanner({"smooth": False, "replan_tolerance": tolerance})
     check_sequence(planner, grid, seed, monkeypatch, 6, 0.2, robot=get_preset("summit_xl"))
 
 

@@ -24,6 +24,10 @@ A plan to a goal (a pose; grids up to 5 M cells) searches from the goal to the s
 goal on any layer of that lineage (`InflationLayer.with_points` of the map's layer: obstacles marked, or
 the marks of an earlier cloud gone) repairs it where the layers differ and goes on from there, from any
 start: its work grows with the change and the detour, not with the map, and its cost is a fresh search's.
+A replan from the same start after obstacles were only added may instead detour the last way round what
+changed (`gerona.planning.grid_detour`): taken when its cost is proven within 1 + ``replan_tolerance`` of
+the optimum (``diagnostics["replan_bound"]``), since an exact replan must re-settle every cell within the
+detour's slack along the whole way.
 Otherwise (inflate_m, goal maps, a start whose pads touch the goal) the search is `grid_search.GridSearch`,
 with the cached field of an earlier plan to the goal as heuristic (`FieldHint`) where there is one. The
 time budget is checked every 200 000 expansions (``TIMEOUT``); building the landmarks does not count.
@@ -65,6 +69,7 @@ from gerona.planning.grid_cells import (
     _flat_graph,
     _landmarks,
     _passable,
+    _target_bounds,
     goal_cells,
     octile,
     reserve_update,
@@ -93,6 +98,9 @@ class GridParams(CostOptions):
         (original-framework §10.1). smooth: post-process the cell path into a drivable one
         (`gerona.planning.smoother`: line-of-sight
             pruning, smoothing, checks; default True).
+        replan_tolerance: a replan to the same goal from the same start after obstacles were added may be
+            a detour of the last way whose cost is proven at most 1 + this × the optimum's
+            (`gerona.planning.grid_detour`; default 0.05, in [0, 1]; 0: every replan exact).
 
     The inherited :class:`~gerona.planning.cost_options.CostOptions` set the cost layer: cells within the
     robot's inscribed radius of an obstacle block (cells round the start and the goal excepted, so that a
@@ -105,6 +113,7 @@ class GridParams(CostOptions):
     threshold: int = 50
     inflate_m: float = 0.0
     smooth: bool = True
+    replan_tolerance: float = 0.05
 
     def __post_init__(self) -> None:
         for name in ("corner_cutting", "unknown_is_occupied", "smooth"):
@@ -115,6 +124,9 @@ class GridParams(CostOptions):
         v = self.inflate_m
         if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
             raise ConfigError(f"grid planner: inflate_m must be a non-negative number, got {v!r}")
+        v = self.replan_tolerance
+        if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and 0 <= v <= 1):
+            raise ConfigError(f"grid planner: replan_tolerance must be a number in [0, 1], got {v!r}")
         self._check_cost_options("grid planner")
 
 
@@ -375,7 +387,8 @@ class GridPlanner(Planner):
         alt = _exit_bounds(marks, q.discs[0], q.start_cell, q.factor, res)
         out = grid_repair.field_search(q.layer, graph, q.goals, q.discs, q.start_cell, alt,
                                        params.corner_cutting, params.cost_weight, q.late,
-                                       SEARCH_CHUNK)  # fmt: skip
+                                       SEARCH_CHUNK, params.replan_tolerance,
+                                       _target_bounds(marks))  # fmt: skip
         if out is None:
             return None
         status, cells, diag = out

@@ -99,6 +99,19 @@ def _exit_bounds(
     return bounds
 
 
+def _target_bounds(marks: tuple[np.ndarray, Landmarks] | None) -> Any:
+    """A function of a flat cell b that gives the landmark bounds of the cost towards b (None where b is not
+    a cell of the landmarks' graph); None without landmarks."""
+    if marks is None:
+        return None
+    free = marks[0].reshape(-1)
+
+    def bounds(b: int) -> Any:
+        return marks[1].bounds(np.array([b], dtype=np.int64), True) if free[b] else None
+
+    return bounds
+
+
 def _entry_cells(
     free: np.ndarray,
     disc: tuple[float, float, float] | None,

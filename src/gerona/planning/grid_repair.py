@@ -27,6 +27,10 @@ through one of those (the ``gcame`` tree): their g becomes inf (g never stays be
 rhs is recomputed round the changed and the invalidated cells and those with rhs < g queued: the next run
 re-expands the invalidated region and whatever the detour needs, not the map. A moved start re-keys the
 open list (its heuristic changed).
+
+`field_search` first offers a changed layer to `gerona.planning.grid_detour` (a detour of the field's last
+way, `RepairField.last_way`, with a proven bound): when it is taken, the field is not updated (it still
+holds the graph it was last brought to, which the next exact plan compares its own layer with).
 """
 
 from __future__ import annotations
@@ -40,6 +44,8 @@ from typing import Any
 import numpy as np
 
 from gerona.core import PlanStatus
+from gerona.planning import grid_detour
+from gerona.planning.grid_detour import LastWay, detour
 from gerona.planning.grid_lpa import (
     _DROP,
     _EXIT,
@@ -148,6 +154,8 @@ class RepairField:
         self.need_rekey = False
         self.xcells = np.zeros(0, dtype=np.int64)
         self._pending_goals = True
+        #: the way the last query returned (`gerona.planning.grid_detour`: a replan may detour round it)
+        self.last_way: LastWay | None = None
 
     # ------------------------------------------------------------------ state
     def _reset(self) -> None:
@@ -188,17 +196,26 @@ class RepairField:
     def update(self, graph: tuple[np.ndarray, ...], changed: np.ndarray) -> int:
         """Bring the field to a new graph (free, obstacles, cost flat arrays, factor (a, b)) that differs from
         the current one at most at the flat ``changed`` cells; returns the number of cells invalidated."""
-        free1, obst1, cost1, fab1 = graph
+        cost1, fab1 = graph[2], graph[3]
         if not np.array_equal(fab1, self.fab) or (cost1.shape[0] == 0) != (self.cost.shape[0] == 0):
             raise ValueError("a field's cost factor setting cannot change")
         c = np.asarray(changed, dtype=np.int64)
-        rose = not (free1[c] & ~self.free[c]).any() and not (self.obst[c] & ~obst1[c]).any()
-        if rose and cost1.shape[0]:
-            rose = bool((cost1[c] >= self.cost[c]).all())
+        rose = self.costs_rose(graph, c)
         if not rose:  # a cost went down: the heuristic's C no longer bounds
             self.cref = None
             self.need_rekey = self.need_rekey or self.keys_h2
         return self._apply(graph, self.sdisc, c, rose)
+
+    def costs_rose(self, graph: tuple[np.ndarray, ...], changed: np.ndarray) -> bool:
+        """No move of ``graph`` (free, obstacles, cost, factor) is cheaper than on the field's graph, which
+        it differs from at most at the flat ``changed`` cells: no cell became passable, no obstacle went, no
+        cost fell."""
+        free1, obst1, cost1 = graph[0], graph[1], graph[2]
+        c = changed
+        rose = not (free1[c] & ~self.free[c]).any() and not (self.obst[c] & ~obst1[c]).any()
+        if rose and cost1.shape[0]:
+            rose = bool((cost1[c] >= self.cost[c]).all())
+        return rose
 
     def _apply(
         self, graph: tuple[np.ndarray, ...], sdisc: np.ndarray, changed: np.ndarray, rose: bool = False
@@ -278,14 +295,20 @@ class RepairField:
         inv, self.invalidated = self.invalidated, 0
         total = xoff + self.g[xcells]
         if status == RUNNING or not len(xcells) or not np.isfinite(total).any():
+            self.last_way = None
             return RepairResult(status, np.zeros(0, np.int64), math.inf, expansions, inv, rekeyed)
         j = int(np.argmin(total))
-        cells = self._way(start, box, int(xcells[j]), int(xprev[j]), prev)
+        cells, xi = self._way(start, box, int(xcells[j]), int(xprev[j]), prev)
         self.cref, self.ref_start = float(total[j]), (start, sdisc.tobytes())  # the heuristic's C next time
+        self.last_way = LastWay(cells, xi, self.ref_start)
         for c in self._gref_cells:
             self.gref[c] = np.inf
         self._gref_cells.clear()
         return RepairResult(FOUND, cells, float(total[j]), expansions, inv, rekeyed)
+
+    def start_disc(self, start: int, start_disc: tuple[float, float, float] | None) -> np.ndarray:
+        """The kernels' disc of the start's pads (as a query from ``start`` makes it)."""
+        return self._start_box(start, start_disc)[0]
 
     def _start_box(
         self, start: int, start_disc: tuple[float, float, float] | None
@@ -351,9 +374,9 @@ class RepairField:
 
     def _way(
         self, start: int, box: np.ndarray, exit_cell: int, exit_prev: int, prev: np.ndarray
-    ) -> np.ndarray:
+    ) -> tuple[np.ndarray, int]:
         """The cells start → ``exit_cell`` over the start's pads (``prev`` of `_exits`), then along ``came``
-        to the goal."""
+        to the goal, and the index of ``exit_cell`` among them."""
         w = self.w
         tail = _trace(exit_cell, w, self.rhs, self.came, w * self.h + 1)
         if not len(tail):
@@ -364,7 +387,7 @@ class RepairField:
         while a >= 0:
             head.append(a)
             a = int(prev[(a // w - box[2]) * bw + (a % w - box[0])]) if a != start else -1
-        return np.concatenate((np.array(head[::-1][:-1], dtype=np.int64), tail))
+        return np.concatenate((np.array(head[::-1][:-1], dtype=np.int64), tail)), len(head) - 1
 
     def _same_heuristic(self, hc: np.ndarray, alt: tuple) -> bool:
         if self.heuristic is None:
@@ -438,15 +461,19 @@ def field_search(
     cost_weight: float,
     late: Any,
     budget: int,
+    tolerance: float = 0.0,
+    bounds_to: Callable[[int], AltBounds | None] | None = None,
 ) -> tuple[PlanStatus, np.ndarray, dict[str, Any]] | None:
     """The grid planner's search on the kept field of the goal cells ``goals`` (flat) on ``layer`` (an
     `InflationLayer`; ``graph`` its flat cells, `gerona.planning.grid_cells._flat_graph`): the field of the
     last plan to them on the layer's lineage brought to this layer where the two differ, or a new one,
     then queried from flat cell ``start`` (``discs``: the start's and the goal's pads; ``alt``: landmark
     bounds of the cost from the start, or a function of the start's exits that gives them,
-    `RepairField.query`). Returns (a `PlanStatus`: SUCCESS, TIMEOUT or NO_PATH_FOUND; the
-    path's cells; diagnostics), or None where the field does not apply (a grid above `FIELD_MAX_CELLS`,
-    goal cells among the start's pads, the start's pads touching the goal's)."""
+    `RepairField.query`; ``tolerance``: a changed layer may be answered by a detour of the last way whose
+    cost is proven within 1 + tolerance of the optimum, `gerona.planning.grid_detour`, whose search takes
+    the landmark bounds towards a cell from ``bounds_to``). Returns (a `PlanStatus`: SUCCESS, TIMEOUT or
+    NO_PATH_FOUND; the path's cells; diagnostics), or None where the field does not apply (a grid above
+    `FIELD_MAX_CELLS`, goal cells among the start's pads, the start's pads touching the goal's)."""
     grid = layer.grid
     shape = (grid.height, grid.width)
     if shape[0] * shape[1] > FIELD_MAX_CELLS:
@@ -467,6 +494,9 @@ def field_search(
             boxes = old.changed_boxes(layer, costs_only=True) if old is not None else None
             cells = changed_cells((field.free, field.obst, field.cost), graph[:3], boxes, shape)
             changed = len(cells)
+            way = detour(field, graph, cells, start, field.start_disc(start, discs[0]), tolerance, bounds_to)
+            if way is not None:  # the field is brought to this layer by the next exact plan (module doc)
+                return PlanStatus.SUCCESS, way.cells, _detour_diag(way, changed, grid.width)
             field.update(graph, cells)
             field.layer = weakref.ref(layer)
         how = "incremental repair of the cached cost-to-goal field (LPA*)"
@@ -487,20 +517,26 @@ def field_search(
         return PlanStatus.TIMEOUT, np.empty(0, np.int64), diag
     if not len(found.cells):
         return PlanStatus.NO_PATH_FOUND, np.empty(0, np.int64), diag
-    cells = found.cells
-    w = grid.width
-    diag = {
-        "search": how,
+    cells, w = found.cells, grid.width
+    diag = {"search": how, "rounds": 1, "window": list(field.settled_box()),
+            "goal_cell": [int(cells[-1] % w), int(cells[-1] // w)], "cells": len(cells),
+            "expansions": found.expansions, "changed_cells": changed, "invalidated_cells": found.invalidated,
+            "rekeyed": found.rekeyed}  # fmt: skip
+    return PlanStatus.SUCCESS, cells, diag
+
+
+def _detour_diag(found: grid_detour.Detour, changed: int, w: int) -> dict[str, Any]:
+    return {
+        "search": "detour of the last way round the change (gerona.planning.grid_detour)",
         "rounds": 1,
-        "window": list(field.settled_box()),
-        "goal_cell": [int(cells[-1] % w), int(cells[-1] // w)],
-        "cells": len(cells),
+        "goal_cell": [int(found.cells[-1] % w), int(found.cells[-1] // w)],
+        "cells": len(found.cells),
         "expansions": found.expansions,
         "changed_cells": changed,
-        "invalidated_cells": found.invalidated,
-        "rekeyed": found.rekeyed,
+        "invalidated_cells": 0,
+        "replan_bound": found.bound,
+        "replan_lower_bound": found.lower_bound,
     }
-    return PlanStatus.SUCCESS, cells, diag
 
 
 _READY: list[bool] = []
@@ -515,6 +551,7 @@ def ready() -> None:
         a.setflags(write=False)
         return a
 
+    grid_detour.ready()
     free, free2 = np.ones(9, dtype=bool), np.ones(9, dtype=bool)
     free2[4] = False
     for cost in (np.zeros(0), np.zeros(9)):

@@ -365,6 +365,7 @@ def inflation_layer(grid: OccupancyGrid, params: InflationParams | None = None) 
     if not isinstance(grid, OccupancyGrid):
         raise ConfigError(f"inflation layer: grid must be an OccupancyGrid, got {type(grid).__name__}")
     params = params or InflationParams()
+    inflation_edt.ready()  # the kernel of the layer's updates, loaded before any update is timed
     per_grid = _CACHE.setdefault(grid, {})
     key = ("layer", params)
     if key not in per_grid:

@@ -13,9 +13,9 @@ turns on the spot, where the kinematic planner splits a path, stay where they ar
    spline: the curvature is continuous — and tᵢ pulls across the path: to the middle of a door or
    corridor narrower than twice the centring clearance, elsewhere to the clearance target where a point
    has less, and back above its floor where it lost clearance (:func:`centred`). One banded solve per
-   round (``scipy.linalg.solveh_banded``). **Cars** instead get their heading averaged over a window
-   (:func:`heading_smoothed`: clothoid-like transitions, the curvature never above the plan's largest), the
-   plan kept where a point would lose clearance.
+   round (LAPACK ``pbsv``, which ``scipy.linalg.solveh_banded`` calls). **Cars** instead get their heading
+   averaged over a window (:func:`heading_smoothed`: clothoid-like transitions, the curvature never above
+   the plan's largest), the plan kept where a point would lose clearance.
 3. **Checks**: every point keeps its floor — min(the plan's clearance there, the target), at least ¾ of a
    cell, less a tolerance of a fifth of a cell (at most 1 cm, :func:`clearance_tolerance_m`: below what the
    distance field resolves) — so a smoothed path never comes closer to an obstacle than the raw plan where
@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import solveh_banded
+from scipy.linalg.lapack import dpbsv
 
 from gerona.errors import ConfigError
 from gerona.path import Path, PathSequence
@@ -135,38 +135,61 @@ def centred(
     corridor) its middle (the clearance maximum); in a wider one the nearest point with a clearance of
     ``low_m`` (the point itself if it has that). ``only``: the points to look at (the others stay where
     they are). Compiled (`gerona.planning.line_checks.cross_section_picks`)."""
-    tang = np.gradient(p, axis=0)
+    n = len(p)
+    at = np.flatnonzero(only) if only is not None else np.arange(n)
+    out = np.array(p, dtype=np.float64)
+    if not len(at) or n < 2:
+        return out
+    # the tangent at those points only, as np.gradient(p, axis=0) gives it: central differences / 2 inside,
+    # one-sided at the ends
+    lo, hi = np.maximum(at - 1, 0), np.minimum(at + 1, n - 1)
+    tang = (p[hi] - p[lo]) / np.where((at > 0) & (at < n - 1), 2.0, 1.0)[:, None]
     tang /= np.maximum(np.hypot(tang[:, 0], tang[:, 1]), 1e-12)[:, None]
     normal = np.column_stack((-tang[:, 1], tang[:, 0]))
     h = 0.5 * layer.resolution
     m = max(1, math.ceil(high_m / h))
     offs = np.arange(-m, m + 1) * h  # index m is the point itself
-    pick = np.full(len(p), m, dtype=np.int64)
-    at = np.flatnonzero(only) if only is not None else np.arange(len(p))
-    if len(at):
-        sub = np.empty(len(at), dtype=np.int64)
-        o = layer.grid.origin
-        cross_section_picks(layer.dist_m, layer.obstacles, o.x, o.y, math.cos(o.yaw), math.sin(o.yaw),
-                            layer.resolution, np.ascontiguousarray(p[at], dtype=np.float64),
-                            np.ascontiguousarray(normal[at]), h, m, float(low_m), float(high_m),
-                            sub)  # fmt: skip
-        pick[at] = sub
-    return p + offs[pick][:, None] * normal
+    sub = np.empty(len(at), dtype=np.int64)
+    o = layer.grid.origin
+    cross_section_picks(layer.dist_m, layer.obstacles, o.x, o.y, math.cos(o.yaw), math.sin(o.yaw),
+                        layer.resolution, np.ascontiguousarray(p[at], dtype=np.float64),
+                        np.ascontiguousarray(normal), h, m, float(low_m), float(high_m), sub)  # fmt: skip
+    out[at] = p[at] + offs[sub][:, None] * normal
+    return out
 
 
-def _solve(q: FloatArray, t: FloatArray, alpha: FloatArray, beta: FloatArray, lam: FloatArray) -> FloatArray:
-    """argmin Σ αᵢ|pᵢ − qᵢ|² + βᵢ|pᵢ − tᵢ|² + Σ_r λ_r |p_r − 2p_{r+1} + p_{r+2}|² (banded SPD system)."""
-    n = len(q)
-    ab = np.zeros((3, n))
-    ab[2] = alpha + beta
-    ab[2, :-2] += lam
-    ab[2, 1:-1] += 4.0 * lam
-    ab[2, 2:] += lam
-    ab[1, 1:-1] += -2.0 * lam
-    ab[1, 2:] += -2.0 * lam
-    ab[0, 2:] += lam
-    rhs = alpha[:, None] * q + beta[:, None] * t
-    return solveh_banded(ab, rhs, check_finite=False)
+class _System:
+    """argmin Σ αᵢ|pᵢ − qᵢ|² + βᵢ|pᵢ − tᵢ|² + Σ_r λ_r |p_r − 2p_{r+1} + p_{r+2}|², a banded SPD system, for
+    fixed q and α: what does not change with β and t is made once (:meth:`refresh` after λ changed in
+    place). :meth:`solve` makes the same sums in the same order as building the bands anew each time, and
+    calls the LAPACK ``pbsv`` that ``scipy.linalg.solveh_banded`` calls: the same numbers, less overhead."""
+
+    def __init__(self, q: FloatArray, alpha: FloatArray, lam: FloatArray) -> None:
+        self.alpha, self.aq, self.lam = alpha, alpha[:, None] * q, lam
+        self.refresh()
+
+    def refresh(self) -> None:
+        """The off-diagonal bands and the diagonal's λ terms (zero where a sum has no such term) from λ."""
+        lam, n = self.lam, len(self.alpha)
+        self.d1, self.d4, self.d2 = np.zeros(n), np.zeros(n), np.zeros(n)
+        self.d1[:-2], self.d4[1:-1], self.d2[2:] = lam, 4.0 * lam, lam
+        self.off = np.zeros((2, n))
+        self.off[1, 1:-1] += -2.0 * lam
+        self.off[1, 2:] += -2.0 * lam
+        self.off[0, 2:] += lam
+
+    def solve(self, t: FloatArray, beta: FloatArray) -> FloatArray:
+        ab = np.empty((3, len(beta)))
+        ab[:2] = self.off
+        diag = self.alpha + beta
+        diag += self.d1
+        diag += self.d4
+        diag += self.d2
+        ab[2] = diag
+        _, x, info = dpbsv(ab, self.aq + beta[:, None] * t, lower=0)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"smoother: the banded system is not positive definite (info {info})")
+        return np.asarray(x)
 
 
 #: Solve rounds in a row with some point below its floor after which a fit is given up (it loses clearance).
@@ -197,6 +220,7 @@ def _rounds(
     reach = np.minimum(1.0, (ends * params.spacing_m / 0.5) ** 2) * params.obstacle_weight
     strength = np.full(n, params.obstacle_weight)
     lam_r = np.full(n - 2, lam)
+    system = _System(q, alpha, lam_r)
     centre = task.centre_clearance_m if task.centre_clearance_m is not None else task.clearance_target_m
     p = q.copy()
     stuck = 0
@@ -215,12 +239,14 @@ def _rounds(
             pull &= np.hypot(*(aim - p).T) > tol
             t[pull] = aim[pull]
             beta[pull] = 6.0 * reach[pull]
-        new = _solve(q, t, alpha, beta, lam_r)
+        new = system.solve(t, beta)
         bad = (layer.clearance_at(new) < floor) & ~fixed
         strength[bad] = np.minimum(strength[bad] * 4.0, big)
         moved = float(np.abs(new - p).max())
         p = new
         sharp = _stiffen(p, lam_r, task.kappa_max, params.spacing_m)
+        if sharp:
+            system.refresh()
         stuck = stuck + 1 if bad.any() else 0
         if stuck >= STUCK_ROUNDS:  # the fit will lose clearance: no more rounds for it
             break
