@@ -9,10 +9,11 @@
   path), corner to corner ((5, 5) → (N − 6, N − 6)) with and without corner cutting, and ``--queries``
   random mid-distance queries (straight distance 20–40 % of the side); the cost is checked against a plain
   Dijkstra (scipy's on the move graph up to 1000², above that the compiled Dijkstra without heuristic).
-* **Real maps** (``src/gerona/maps``, or map YAML files given to ``--maps``): the grid planner (Summit XL) and the kinematic planner (Summit XL,
-  differential, Ackermann, bi-steer robots), post-processing included, corner to corner (the free poses
-  nearest two opposite corners of the map where every robot's footprint fits at any heading) and
-  ``--queries`` random mid-distance queries (5–25 m; tb3_sandbox's arena, a few metres across, has none).
+* **Real maps** (``src/gerona/maps``, or map YAML files given to ``--maps``): the grid planner (Summit
+  XL) and the kinematic planner (Summit XL, differential, Ackermann, bi-steer robots), post-processing
+  included, corner to corner (the free poses nearest two opposite corners of the map where every robot's
+  footprint fits at any heading) and ``--queries`` random mid-distance queries (5–25 m; tb3_sandbox's
+  arena, a few metres across, has none).
 * **Replanning** (grid planner, Summit XL): after each real-map plan (corner to corner and mid-distance)
   one obstacle (a 0.3 m disc of points) is marked at the midpoint of the path (`InflationLayer.with_points`)
   and the same query planned again on the kept cost-to-goal field (`gerona.planning.grid_repair`; a detour
@@ -25,10 +26,10 @@
 
 Times are process time (CPU) and wall time, medians (a corner-to-corner plan and each replan: of
 `REPLAN_RUNS` runs), each measured after the garbage of what ran before was collected;
-``summary.checks`` puts each target beside the figures. Each row first plans once untimed (the map's cost layer and landmark fields are built once per
-map, as in a running navigator: that time is ``prepare_s``). The slope is the least-squares fit of
-log(time) against log(cells). ``--plot DIR`` writes ``planning_scale.png`` (log-log). ``--json`` prints
-one object.
+``summary.checks`` puts each target beside the figures. Each row first plans once untimed (the map's cost
+layer and landmark fields are built once per map, as in a running navigator: that time is
+``prepare_s``). The slope is the least-squares fit of log(time) against log(cells). ``--plot DIR`` writes
+``planning_scale.png`` (log-log). ``--json`` prints one object.
 """
 
 from __future__ import annotations
