@@ -18,6 +18,7 @@ from gerona.planning.grid_astar import GridPlanner
 from gerona.planning.inflation import inscribed_radius_m
 from gerona.planning.maps import load_map
 from gerona.robots.presets import get_preset
+from grid_reference import reference
 
 MAPS = Path(__file__).resolve().parents[2] / "src" / "gerona" / "maps"
 DETOUR = "detour of the last way"
@@ -106,16 +107,6 @@ def test_a_cleared_obstacle_a_moved_start_or_a_tight_tolerance_plan_exactly(depo
     tight = planner.plan(req(one, replan_tolerance=1e-6))
     assert REPAIRED in tight.diagnostics["search"]
     assert tight.cost == pytest.approx(fresh(planner, req(one)).cost, abs=1e-9)
-
-
-def reference(planner: GridPlanner, req: PlanRequest, monkeypatch: pytest.MonkeyPatch) -> object:
-    """The optimum of ``req`` by the search without a kept field (the kept fields left as they are)."""
-    with monkeypatch.context() as m:
-        m.setattr(GridPlanner, "_field_search", staticmethod(lambda *a, **k: None))
-        ga._HINTS.clear()
-        out = planner.plan(req)
-        ga._HINTS.clear()
-    return out
 
 
 def test_successive_obstacles_each_get_a_detour_bounded_by_the_last_exact_plan(

@@ -18,6 +18,7 @@ from gerona.planning import grid_astar as ga
 from gerona.planning.grid import OccupancyGrid
 from gerona.planning.grid_astar import GridPlanner
 from gerona.planning.maps import load_map
+from grid_reference import reference
 
 MAPS = Path(__file__).resolve().parents[2] / "src" / "gerona" / "maps"
 REPAIRED = "incremental repair of the cached cost-to-goal field"
@@ -27,16 +28,6 @@ DETOUR = "detour of the last way"
 @pytest.fixture
 def landmarks_everywhere(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(grid_cells, "LANDMARK_MIN_CELLS", 0)
-
-
-def reference(planner: GridPlanner, req: PlanRequest, monkeypatch: pytest.MonkeyPatch) -> object:
-    """The same request planned by the search without a kept field (the reverse A* of `grid_search`)."""
-    with monkeypatch.context() as m:
-        m.setattr(GridPlanner, "_field_search", staticmethod(lambda *a, **k: None))
-        ga._HINTS.clear()
-        out = planner.plan(req)
-        ga._HINTS.clear()
-    return out
 
 
 def free_cell(layer: object, rng: np.random.Generator) -> tuple[int, int]:
