@@ -18,7 +18,7 @@
   one obstacle (a 0.3 m disc of points) is marked at the midpoint of the path (`InflationLayer.with_points`)
   and the same query planned again on the kept cost-to-goal field (`gerona.planning.grid_repair`; a detour
   of the last way where its bound holds, `gerona.planning.grid_detour`): the time of the layer update and
-  of the plan (post-processing included), side by side with the exact repair of the same field
+  of the plan (post-processing included), side by side with the exact repair of the first plan's field
   (``replan_tolerance`` 0) and a fresh plan on the same layer (no kept field). The replan must cost what
   the fresh plan costs, or for a detour at least that and at most its proven bound (≤ 1 +
   ``replan_tolerance``) times it; the exact repair exactly that. Median and worst per map, and the slope
@@ -26,8 +26,10 @@
 
 Times are process time (CPU) and wall time, medians (a corner-to-corner plan and each replan: of
 `REPLAN_RUNS` runs), each measured after the garbage of what ran before was collected;
-``summary.checks`` puts each target beside the figures. Each row first plans once untimed (the map's cost
-layer and landmark fields are built once per map, as in a running navigator: that time is
+``summary.maps`` holds each real map's figures and ``summary.checks`` puts each target beside the figures
+of every real map of the run (the worst map's in the headline, each map's in ``per_map``), so that a run
+on other maps (``--maps``) is checked as the built-in ones are. Each row first plans once untimed (the
+map's cost layer and landmark fields are built once per map, as in a running navigator: that time is
 ``prepare_s``). The slope is the least-squares fit of log(time) against log(cells). ``--plot DIR`` writes
 ``planning_scale.png`` (log-log). ``--json`` prints one object.
 """
@@ -261,7 +263,8 @@ def real_map_rows(maps: list[str], queries: int) -> tuple[list[dict[str, Any]], 
 
             creq = req(corner)
             prep, _, _ = _timed(lambda p=planner, r=creq: p.plan(r))
-            row: dict[str, Any] = {"map": name, "cells": grid.width * grid.height, "planner": planner_name,
+            row: dict[str, Any] = {"map": name, "cells": grid.width * grid.height,
+                                   "resolution_m": grid.resolution, "planner": planner_name,
                                    "robot": robot_name, "prepare_s": prep}  # fmt: skip
             for label, qs in (("corner", [corner]), ("mid", mids)):
                 times, walls, exps, ok, search = [], [], [], 0, []
@@ -295,7 +298,8 @@ def real_map_rows(maps: list[str], queries: int) -> tuple[list[dict[str, Any]], 
 def replan(planner: Any, request: Any, first: Any) -> dict[str, Any]:
     """One obstacle (a 0.3 m disc of points every 5 cm) at the midpoint of the path, the same query again
     (the median of `REPLAN_RUNS` runs, each after the first plan from nothing); then the same layer with
-    ``replan_tolerance`` 0 (the exact repair of the field) and from nothing (the reference cost)."""
+    ``replan_tolerance`` 0 (the exact repair of the first plan's field, made again: the replan repaired
+    it, or left it for a detour) and from nothing (the reference cost)."""
     import dataclasses
 
     path = first.path
@@ -314,9 +318,10 @@ def replan(planner: Any, request: Any, first: Any) -> dict[str, Any]:
                                      fresh=False)  # fmt: skip
         times.append((t_layer, w_layer, t_plan, w_plan))
     t_layer, w_layer, t_plan, w_plan = (statistics.median(v) for v in zip(*times, strict=True))
-    # the exact repair of the same kept field (replan_tolerance 0: what the detour saves), then the
-    # reference: the same layer planned from nothing (side by side, same post-processing)
+    # the exact repair of the first plan's kept field (replan_tolerance 0: what the detour saves), then
+    # the reference: the same layer planned from nothing (side by side, same post-processing)
     exact_req = dataclasses.replace(request, costmap=new, options={"replan_tolerance": 0.0})
+    _timed(lambda: planner.plan(request))  # the field of the first plan again: the replan repaired it
     t_exact, _, exact = _timed(lambda: planner.plan(exact_req), fresh=False)
     t_fresh, w_fresh, fresh = _timed(lambda: planner.plan(dataclasses.replace(request, costmap=new)))
     tol = planner._request_params(request).replan_tolerance
@@ -423,30 +428,56 @@ def summary(doc: dict[str, Any]) -> dict[str, Any]:
         names = sorted(per_map)
         medians = [statistics.median(per_map[m]) for m in names]
         out[f"replan_slope_{tag}"] = slope([cells[m] for m in names], medians)
+    out["maps"] = map_figures(doc)
     out["checks"] = checks(out)
     return out
 
 
-def checks(summary: dict[str, Any]) -> dict[str, Any]:
-    """Each target of ``TARGETS`` beside what was measured (process time, wall time) and whether it holds:
-    every planner and robot on the warehouse, corner to corner and the median of the mid-distance queries
-    (and the grid planner alone, ``grid_plan_ms``);
-    the 2000² grid corner to corner in both corner modes with the exact cost; the median replan; the peak
-    memory at 4000²."""
+def map_figures(doc: dict[str, Any]) -> dict[str, Any]:
+    """Each real map's figures: its cells and resolution, every planner and robot's median plan time
+    (corner to corner and over the mid-distance queries, process and wall time), and its replans (median,
+    worst, corner, the exact repair beside them, the detours taken, whether every replan kept its cost
+    bound)."""
     out: dict[str, Any] = {}
-    if "warehouse_median_ms" in summary:
-        worst = max(max(v.values()) for v in summary["warehouse_median_ms"].values())
-        worst_wall = max(max(v.values()) for v in summary["warehouse_median_wall_ms"].values())
-        out["real_map_plan_ms"] = {"target": TARGETS["real_map_plan_ms"], "worst_median_ms": worst,
-                                   "worst_median_wall_ms": worst_wall,
-                                   "ok": worst <= TARGETS["real_map_plan_ms"]}  # fmt: skip
-        grid = summary["warehouse_median_ms"].get("grid/summit_xl")
-        if grid is not None:  # the grid planner alone, corner to corner and the mid-distance median
-            grid_wall = summary["warehouse_median_wall_ms"]["grid/summit_xl"]
-            out["grid_plan_ms"] = {"target": TARGETS["real_map_plan_ms"], "corner_ms": grid["corner"],
-                                   "mid_median_ms": grid["mid"], "corner_wall_ms": grid_wall["corner"],
-                                   "mid_median_wall_ms": grid_wall["mid"],
-                                   "ok": max(grid.values()) <= TARGETS["real_map_plan_ms"]}  # fmt: skip
+    for r in doc["real_maps"]:
+        m = out.setdefault(r["map"], {"cells": r["cells"], "resolution_m": r.get("resolution_m"),
+                                      "plan_ms": {}, "plan_wall_ms": {}})  # fmt: skip
+        key = f"{r['planner']}/{r['robot']}"
+        m["plan_ms"][key] = {"corner": r["corner"]["median_ms"], "mid": r["mid"]["median_ms"]}
+        m["plan_wall_ms"][key] = {"corner": r["corner"]["median_wall_ms"], "mid": r["mid"]["median_wall_ms"]}
+    for name, m in out.items():
+        rp = [r for r in doc["replans"] if r["map"] == name]
+        if not rp:
+            continue
+        mid = [r["total_ms"] for r in rp if not r.get("corner")]
+        m["replan"] = {
+            "count": len(rp),
+            "median_ms": statistics.median(r["total_ms"] for r in rp),
+            "median_wall_ms": statistics.median(r["total_wall_ms"] for r in rp),
+            "worst_ms": max(r["total_ms"] for r in rp),
+            "mid_median_ms": statistics.median(mid) if mid else None,
+            "corner_ms": next((r["total_ms"] for r in rp if r.get("corner")), None),
+            "fresh_plan_median_ms": statistics.median(r["layer_ms"] + r["fresh_plan_ms"] for r in rp),
+            "exact_repair_median_ms": statistics.median(r["exact_repair_ms"] for r in rp),
+            "exact_repair_worst_ms": max(r["exact_repair_ms"] for r in rp),
+            "detours": sum(r["replan_bound"] is not None for r in rp),
+            "within_bound": all(r["within_bound"] for r in rp),
+        }
+    return out
+
+
+def checks(summary: dict[str, Any]) -> dict[str, Any]:
+    """Each target of ``TARGETS`` beside what was measured (process time, wall time) and whether it holds,
+    on **every real map of the run** (``per_map``: each map's figure; the headline figure is the worst map's,
+    named by ``map``): every planner and robot corner to corner and the median of the mid-distance queries
+    (and the grid planner alone, ``grid_plan_ms``); the median replan of each map (``every_replan_ok``, the
+    strict reading: every single replan); the 2000² grid corner to corner in both corner modes with the
+    exact cost; the peak memory at 4000²."""
+    out: dict[str, Any] = {}
+    maps = summary.get("maps", {})
+    if maps:
+        out["real_map_plan_ms"] = _plan_check(maps, None)
+        out["grid_plan_ms"] = _plan_check(maps, "grid/summit_xl")
     if "random2000_corner_s" in summary:
         worst = max(summary["random2000_corner_s"].values())
         worst_wall = max(summary["random2000_corner_wall_s"].values())
@@ -454,27 +485,52 @@ def checks(summary: dict[str, Any]) -> dict[str, Any]:
         out["random2000_s"] = {"target": TARGETS["random2000_s"], "worst_s": worst,
                                "worst_wall_s": worst_wall, "exact": summary["random2000_exact"],
                                "ok": ok}  # fmt: skip
-    if "warehouse_replan_median_ms" in summary:
-        med = summary["warehouse_replan_median_ms"]
-        out["replan_ms"] = {"target": TARGETS["replan_ms"], "median_ms": med,
-                            "median_wall_ms": summary["warehouse_replan_median_wall_ms"],
-                            "mid_median_ms": summary["warehouse_replan_mid_median_ms"],
-                            "corner_ms": summary["warehouse_replan_corner_ms"],
-                            "worst_ms": summary["warehouse_replan_worst_ms"],
+    replanned = {k: m["replan"] for k, m in maps.items() if "replan" in m}
+    if replanned:
+        med = max(replanned, key=lambda k: replanned[k]["median_ms"])
+        worst = max(replanned, key=lambda k: replanned[k]["worst_ms"])
+        r = replanned[med]
+        out["replan_ms"] = {"target": TARGETS["replan_ms"], "map": med, "median_ms": r["median_ms"],
+                            "median_wall_ms": r["median_wall_ms"], "mid_median_ms": r["mid_median_ms"],
+                            "corner_ms": r["corner_ms"], "worst_map": worst,
+                            "worst_ms": replanned[worst]["worst_ms"],
                             "within_bound": summary["replans_within_bound"],
                             "worst_cost_ratio": summary["replan_worst_cost_ratio"],
                             "detours": summary["replan_detours"],
-                            "exact_repair_median_ms": summary["warehouse_exact_repair_median_ms"],
-                            "exact_repair_worst_ms": summary["warehouse_exact_repair_worst_ms"],
+                            "exact_repair_median_ms": r["exact_repair_median_ms"],
+                            "exact_repair_worst_ms": max(v["exact_repair_worst_ms"]
+                                                         for v in replanned.values()),
                             "exact_repairs_exact": summary["exact_repairs_exact"],
-                            "ok": med <= TARGETS["replan_ms"] and summary["replans_within_bound"],
+                            "per_map": {k: {"median_ms": v["median_ms"], "worst_ms": v["worst_ms"]}
+                                        for k, v in replanned.items()},
+                            "ok": r["median_ms"] <= TARGETS["replan_ms"] and summary["replans_within_bound"],
                             # the strict reading: every replan of the run (corner and mid), not the median
-                            "every_replan_ok": summary["warehouse_replan_worst_ms"] <= TARGETS["replan_ms"]
+                            "every_replan_ok": replanned[worst]["worst_ms"] <= TARGETS["replan_ms"]
                             and summary["replans_within_bound"]}  # fmt: skip
     if "memory4000_mib" in summary:
         mib = summary["memory4000_mib"]
         out["memory4000_mib"] = {"target": TARGETS["memory4000_mib"], "peak_mib": mib,
                                  "ok": mib <= TARGETS["memory4000_mib"]}  # fmt: skip
+    return out
+
+
+def _plan_check(maps: dict[str, Any], only: str | None) -> dict[str, Any]:
+    """The plan-time target on every map: the worst median (corner or mid) of every planner and robot, or
+    of the row ``only``; the headline figures are the worst map's."""
+
+    def worst(m: dict[str, Any], key: str) -> float:
+        rows = [v for k, v in m[key].items() if only is None or k == only]
+        return max((max(v.values()) for v in rows), default=math.nan)
+
+    per = {k: worst(m, "plan_ms") for k, m in maps.items()}
+    name = max(per, key=lambda k: per[k] if math.isfinite(per[k]) else -1.0)
+    wall = worst(maps[name], "plan_wall_ms")
+    out: dict[str, Any] = {"target": TARGETS["real_map_plan_ms"], "map": name, "worst_median_ms": per[name],
+                           "worst_median_wall_ms": wall, "per_map": per}  # fmt: skip
+    if only is not None:
+        row = maps[name]["plan_ms"].get(only, {})
+        out.update(corner_ms=row.get("corner"), mid_median_ms=row.get("mid"))
+    out["ok"] = all(math.isfinite(v) and v <= TARGETS["real_map_plan_ms"] for v in per.values())
     return out
 
 

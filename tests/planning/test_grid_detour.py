@@ -147,3 +147,35 @@ def test_successive_obstacles_each_get_a_detour_bounded_by_the_last_exact_plan(
 def test_replan_tolerance_is_checked(bad: object) -> None:
     with pytest.raises(ConfigError, match="replan_tolerance"):
         GridPlanner({"replan_tolerance": bad})
+
+
+def test_the_window_search_never_queues_past_its_cost_limit() -> None:
+    from gerona.planning.grid_detour import _NO_ALT, _window_astar  # the kernel itself
+
+    w, h, res = 60, 40, 0.05
+    free = np.ones(w * h, dtype=bool)
+    free.reshape(h, w)[5:35, 30] = False  # a wall between a and b, open at both ends
+    obst, cost, fab, nodisc = ~free, np.zeros(0), np.array([1.0, 0.0]), np.array([0.0, 0.0, -1.0])
+    a, b, box = 20 * w + 10, 20 * w + 50, np.array([0, w, 0, h], dtype=np.int64)
+
+    def search(limit: float, to: int = b) -> tuple[np.ndarray, np.ndarray, int]:
+        return _window_astar(a, to, box, w, h, free, obst, cost, fab, nodisc, nodisc, False, res, *_NO_ALT,
+                             10**6, limit)  # fmt: skip
+
+    cells, g, n = search(math.inf)
+    assert len(cells) and cells[0] == a and cells[-1] == b
+    best = float(g[-1])
+    assert best > 40 * res * 1.05  # round the wall, not through it
+    # a limit at the optimum: a way of the same cost (a tie may take another way: cells past the limit are
+    # not queued)
+    same, g2, _ = search(best * (1 + 1e-9))
+    assert len(same) and same[-1] == b and abs(g2[-1] - best) <= 1e-9
+    none, _, n_low = search(best * 0.99)  # below it: no way, and less searched
+    assert not len(none) and n_low < n
+    # a goal walled in: without a limit the whole box is searched, with a tight one a small part of it
+    free.reshape(h, w)[18:23, 48] = free.reshape(h, w)[18:23, 52] = False
+    free.reshape(h, w)[18, 48:53] = free.reshape(h, w)[22, 48:53] = False
+    obst = ~free
+    _, _, n_all = search(math.inf)
+    lost, _, n_cut = search(1.1 * 40 * res)
+    assert not len(lost) and n_all > 0.8 * free.sum() and n_cut < 0.2 * n_all

@@ -24,7 +24,7 @@ def test_a_turn_beyond_one_that_met_the_map_is_not_checked(monkeypatch) -> None:
     turn_free = FootprintChecker.turn_free
 
     def counting(self, x, y, yaw, probe, known):
-        checked.append(probe[3][-1][2] if probe[3] else 0.0)
+        checked.append(probe[3][-1][2] if len(probe[3]) else 0.0)
         return turn_free(self, x, y, yaw, probe, known)
 
     monkeypatch.setattr(FootprintChecker, "turn_free", counting)

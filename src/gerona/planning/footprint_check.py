@@ -31,6 +31,7 @@ import numpy as np
 from scipy import ndimage
 
 from gerona.geometry import Pose2D
+from gerona.planning import footprint_kernels as kernels
 from gerona.planning.grid import OccupancyGrid
 from gerona.robots.footprint import Footprint
 
@@ -109,7 +110,6 @@ class FootprintChecker:
         m = max(1, math.ceil(span / h_short) + 1)
         self.inner = [place(-span + 2.0 * span * k / (m - 1) if m > 1 else 0.0, 0.0) for k in range(m)]
         self.r_inner = h_short
-        self._box_np = np.array([(self.cx, self.cy)])
         self._cover_np, self._cover2_np, self._inner_np = (
             np.array(d) for d in (self.cover, self.cover2, self.inner)
         )
@@ -138,6 +138,11 @@ class FootprintChecker:
         self.clear_inv_res = 1.0 / self.clear_res
         self.clear_h, self.clear_w = self.dist_m.shape
         self._turns: TurnTable | None = None
+        # the compiled checks' constants (`footprint_kernels.GEO`)
+        const = {"inner_limit": self.r_inner - 2.0 * _SQRT2 * self.clear_res, "clear_w": float(self.clear_w),
+                 "clear_h": float(self.clear_h)}  # fmt: skip
+        self.geo = np.array([const.get(k, getattr(self, k, None)) for k in kernels.GEO], dtype=np.float64)
+        kernels.ready()
 
     def turn_table(self) -> TurnTable:
         """The :class:`TurnTable` of this footprint (built on first use, ≈ 2 ms)."""
@@ -159,89 +164,26 @@ class FootprintChecker:
         """True if the footprint grown by ``inflate_m`` (m) at pose (x, y, yaw) overlaps no blocked cell.
 
         Tries the circumscribed disc, the covering discs (one row, then two), a certain-collision test
-        (a blocked point within the box's inner discs), then the exact rectangle test.
+        (a blocked point within the box's inner discs), then the exact rectangle test (compiled:
+        `gerona.planning.footprint_kernels.pose_free`).
         """
-        c, s = math.cos(yaw), math.sin(yaw)
-        clear, inv, w, h = self.clear, self.clear_inv_res, self.clear_w, self.clear_h
-        fx = (x + c * self.cx - s * self.cy) * inv + 1.0
-        fy = (y + s * self.cx + c * self.cy) * inv + 1.0
-        if 0.0 <= fx < w and 0.0 <= fy < h and clear[int(fy) * w + int(fx)] >= self.r_box + inflate_m:
-            return True
-        for discs, r in ((self.cover, self.r_cover + inflate_m), (self.cover2, self.r_cover2 + inflate_m)):
-            for ox, oy in discs:
-                fx = (x + c * ox - s * oy) * inv + 1.0
-                fy = (y + s * ox + c * oy) * inv + 1.0
-                if not (0.0 <= fx < w and 0.0 <= fy < h and clear[int(fy) * w + int(fx)] >= r):
-                    break
-            else:
-                return True
-        # upper bound of a point's clearance: d + c·√2 = clear + 2·c·√2
-        limit = self.r_inner - 2.0 * _SQRT2 * self.clear_res
-        for ox, oy in self.inner:
-            fx = (x + c * ox - s * oy) * inv + 1.0
-            fy = (y + s * ox + c * oy) * inv + 1.0
-            if 0.0 <= fx < w and 0.0 <= fy < h and clear[int(fy) * w + int(fx)] < limit:
-                return False
-        return self.pose_free_exact(x, y, yaw, inflate_m)
+        return kernels.pose_free(self.clear_np, self.blocked, self.geo, self._cover_np, self._cover2_np,
+                                 self._inner_np, x, y, yaw, inflate_m)  # fmt: skip
 
     # ------------------------------------------------------------------ level 3: exact
     def pose_free_exact(self, x: float, y: float, yaw: float, inflate_m: float = 0.0) -> bool:
         """The exact test: no blocked cell square intersects the rotated rectangle grown by ``inflate_m``,
-        and the rectangle lies inside the grid (separating-axis theorem, touching = collision)."""
-        c, s = math.cos(yaw), math.sin(yaw)
-        hl, hw = self.hl + inflate_m, self.hw + inflate_m
-        bx, by = x + c * self.cx - s * self.cy, y + s * self.cx + c * self.cy
-        ex = hl * abs(c) + hw * abs(s)  # half extents of the rectangle along the grid axes
-        ey = hl * abs(s) + hw * abs(c)
-        if bx - ex < 0.0 or by - ey < 0.0 or bx + ex > self.size_x or by + ey > self.size_y:
-            return False
-        res = self.res
-        i0, i1 = max(0, math.floor((bx - ex) / res)), min(self.width, math.floor((bx + ex) / res) + 1)
-        j0, j1 = max(0, math.floor((by - ey) / res)), min(self.height, math.floor((by + ey) / res) + 1)
-        jj, ii = np.nonzero(self.blocked[j0:j1, i0:i1])
-        if len(ii) == 0:
-            return True
-        # Every cell of the window overlaps the rectangle's bounding box (the grid axes of the test);
-        # what is left are the rectangle's own two axes.
-        qx = (ii + (i0 + 0.5)) * res - bx
-        qy = (jj + (j0 + 0.5)) * res - by
-        sq = 0.5 * res * (abs(c) + abs(s))  # half extent of a cell square along a rectangle axis
-        on_u = np.abs(c * qx + s * qy) <= hl + sq
-        on_v = np.abs(c * qy - s * qx) <= hw + sq
-        return not bool((on_u & on_v).any())
+        and the rectangle lies inside the grid (separating-axis theorem, touching = collision; compiled:
+        `gerona.planning.footprint_kernels.pose_free_exact`)."""
+        return kernels.pose_free_exact(self.blocked, self.geo, x, y, yaw, inflate_m)
 
     def poses_free(self, xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, inflate_m: float = 0.0) -> bool:
-        """True if every pose is free (as :meth:`pose_free`), vectorised: a certain collision of any pose
-        ends the test at once; the disc levels run over all poses together; the rest one by one,
-        spread-out poses first (a collision is usually found early)."""
-        xs, ys, yaws = (np.asarray(a, dtype=float)[:, None] for a in (xs, ys, yaws))
-        c, s = np.cos(yaws), np.sin(yaws)
-        w, h = self.clear_w, self.clear_h
-
-        def clearance(offsets: np.ndarray) -> np.ndarray:  # (poses, discs) lower bounds, −inf outside
-            fx = (xs + c * offsets[:, 0] - s * offsets[:, 1]) * self.clear_inv_res + 1.0
-            fy = (ys + s * offsets[:, 0] + c * offsets[:, 1]) * self.clear_inv_res + 1.0
-            inside = (fx >= 0) & (fx < w) & (fy >= 0) & (fy < h)
-            flat = np.where(inside, fy.astype(np.int64) * w + fx.astype(np.int64), 0)
-            return np.where(inside, self.clear_np[flat], -np.inf)
-
-        if (clearance(self._inner_np) < self.r_inner - 2.0 * _SQRT2 * self.clear_res).any():
-            return False
-        todo = np.ones(len(xs), dtype=bool)
-        for offsets, r in (
-            (self._box_np, self.r_box),
-            (self._cover_np, self.r_cover),
-            (self._cover2_np, self.r_cover2),
-        ):
-            todo &= ~(clearance(offsets) >= r + inflate_m).all(axis=1)
-            if not todo.any():
-                return True
-        idx = np.flatnonzero(todo)
-        order = np.argsort((np.arange(len(idx)) * 7919) % len(idx), kind="stable")
-        return all(
-            self.pose_free_exact(float(xs[k, 0]), float(ys[k, 0]), float(yaws[k, 0]), inflate_m)
-            for k in idx[order]
-        )
+        """True if every pose is free (as :meth:`pose_free`): a certain collision of any pose ends the test
+        at once; then the disc levels of each pose; the rest by the exact test, spread-out poses first (a
+        collision is usually found early). Compiled (`gerona.planning.footprint_kernels.poses_free`)."""
+        xs, ys, yaws = (np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in (xs, ys, yaws))
+        return kernels.poses_free(self.clear_np, self.blocked, self.geo, self._cover_np, self._cover2_np,
+                                  self._inner_np, xs, ys, yaws, float(inflate_m))  # fmt: skip
 
     # ------------------------------------------------------------------ motions (circular arcs)
     def arc_probe(self, kappa: float, sigma_m: float, step_m: float) -> tuple:
@@ -253,7 +195,7 @@ class FootprintChecker:
         displacement of a footprint point along a piece: ds·(1 + |κ|·ρ_max)/2)."""
         m = max(1, math.ceil(abs(sigma_m) / step_m - 1e-9))
         ds = abs(sigma_m) / m
-        samples = [arc_displacement(kappa, sigma_m * (k - 0.5) / m) for k in range(1, m + 1)]
+        samples = np.array([arc_displacement(kappa, sigma_m * (k - 0.5) / m) for k in range(1, m + 1)])
         mx, my, mth = arc_displacement(kappa, 0.5 * sigma_m)
         bx = mx + math.cos(mth) * self.cx - math.sin(mth) * self.cy
         by = my + math.sin(mth) * self.cx + math.cos(mth) * self.cy
@@ -268,24 +210,19 @@ class FootprintChecker:
         c, s = math.cos(yaw), math.sin(yaw)
         if self.clearance(x + c * bx - s * by, y + s * bx + c * by) >= sweep:
             return True
-        pose_free = self.pose_free
-        return all(
-            pose_free(x + c * dx - s * dy, y + s * dx + c * dy, yaw + dth, inflate) for dx, dy, dth in samples
-        )
-
+        return kernels.samples_free(self.clear_np, self.blocked, self.geo, self._cover_np, self._cover2_np,
+                                    self._inner_np, x, y, yaw, samples, inflate, -math.inf, 0.0)  # fmt: skip
 
     def turn_free(self, x: float, y: float, yaw: float, probe: tuple, known_free_rad: float) -> bool:
         """True if the turn on the spot of ``probe`` (a rotation probe: samples (0, 0, θ) grown by its
         inflation) from pose (x, y, yaw) sweeps no blocked cell, given that the first ``known_free_rad`` of
         it are free (`TurnTable`): only the samples beyond that are checked."""
         samples, inflate = probe[3], probe[4]
-        half = abs(samples[0][2]) if samples else 0.0  # a sample covers ± half the spacing: its first angle
-        c, s = math.cos(yaw), math.sin(yaw)
-        return all(
-            self.pose_free(x + c * dx - s * dy, y + s * dx + c * dy, yaw + dth, inflate)
-            for dx, dy, dth in samples
-            if abs(dth) + half > known_free_rad
-        )
+        # a sample covers ± half the spacing: its first angle
+        half = abs(samples[0][2]) if len(samples) else 0.0
+        return kernels.samples_free(self.clear_np, self.blocked, self.geo, self._cover_np, self._cover2_np,
+                                    self._inner_np, x, y, yaw, samples, inflate, known_free_rad,
+                                    half)  # fmt: skip
 
 
 def arc_displacement(kappa: float, sigma_m: float) -> tuple[float, float, float]:

@@ -122,14 +122,14 @@ def _pop(hf: Any, hn: Any, size: Any) -> Any:
 @njit(cache=True, nogil=True)
 def _window_astar(
     a: Any, b: Any, box: Any, w: Any, h: Any, free: Any, obst: Any, cost: Any, fab: Any, sdisc: Any,
-    gdisc: Any, cc: Any, res: Any, lm: Any, sgn: Any, const: Any, budget: Any,
+    gdisc: Any, cc: Any, res: Any, lm: Any, sgn: Any, const: Any, budget: Any, limit: Any,
 ) -> Any:  # fmt: skip
     """A* from flat cell a to flat cell b over the field's graph (`_move_cost` with no start pads), inside
     ``box`` = x0, x1, y0, y1: (the cells a … b, the cost from a at each, expansions); empty if the box holds
-    no way or ``budget`` ran out. The heuristic: octile distance × resolution × the smallest factor, and on
-    passable cells the landmark bounds towards b (``lm``, ``sgn``, ``const`` of `Landmarks.bounds`; none
-    where ``lm`` has no rows). Moves between passable cells are costed inline (`_move_cost`'s rules), others
-    by `_move_cost`."""
+    no way of cost ≤ ``limit`` (cells whose f = g + h exceeds it are never queued) or ``budget`` ran out.
+    The heuristic: octile distance × resolution × the smallest factor, and on passable cells the landmark
+    bounds towards b (``lm``, ``sgn``, ``const`` of `Landmarks.bounds`; none where ``lm`` has no rows).
+    Moves between passable cells are costed inline (`_move_cost`'s rules), others by `_move_cost`."""
     x0, x1, y0, y1 = box[0], box[1], box[2], box[3]
     bw = x1 - x0
     n = bw * (y1 - y0)
@@ -175,9 +175,12 @@ def _window_astar(
                 c = _move_cost(u, v, k, w, free, obst, cost, fab, sdisc, gdisc, -1, cc, res)
             cand = gu + c
             if cand < dist[j]:
+                f = cand + _h(v, vx, vy, bx, by, scale, free, lm, sgn, const)
+                if f > limit:
+                    continue
                 dist[j] = cand
                 parent[j] = i
-                size = _push(hf, hn, size, cand + _h(v, vx, vy, bx, by, scale, free, lm, sgn, const), j)
+                size = _push(hf, hn, size, f, j)
     if found < 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0), expanded
     m, i = 0, found
@@ -251,7 +254,7 @@ def detour(
     way_cells, expansions = cells, 0
     for span in reversed(np.split(bad, cut)):
         i1, i2 = int(span[0]), int(span[-1]) + 1
-        found = _detour_span(field, graph, cells, s, i1, i2, way.xi, sdisc, bounds_to)
+        found = _detour_span(field, graph, cells, s, i1, i2, way.xi, sdisc, bounds_to, before, tolerance)
         if found is None:
             return None
         ia, got, ib, n = found
@@ -266,10 +269,14 @@ def detour(
 
 def _detour_span(
     field: Any, graph: tuple[np.ndarray, ...], cells: np.ndarray, s: np.ndarray, i1: int, i2: int, xi: int,
-    sdisc: np.ndarray, bounds_to: Callable[[int], Any] | None,
+    sdisc: np.ndarray, bounds_to: Callable[[int], Any] | None, before: np.ndarray, tolerance: float,
 ) -> tuple[int, np.ndarray, int, int] | None:  # fmt: skip
     """The detour round the changed moves i1 … i2 − 1 of the way ``cells`` (arc lengths ``s``): (a's index,
-    the cells a … b, b's index, expansions), or None if neither margin's box holds one."""
+    the cells a … b, b's index, expansions), or None if neither margin's box holds one that can pass the
+    bound. Since costs only rose, the rest of any new way costs at least what the old way's rest cost
+    (``before``: its moves' costs when planned; a part of an optimal way is optimal between its ends), so a
+    detour a … b dearer than (1 + ``tolerance``) × C₀ less that rest would fail the bound: the search never
+    queues a cell past it (a failing detour ends early; the same detours pass, at the same cost)."""
     w, h = field.w, field.h
     ix, iy = cells % w, cells // w
     expansions = 0
@@ -282,9 +289,11 @@ def _detour_span(
         b = int(cells[ib])
         alt = bounds_to(b) if bounds_to is not None else None
         lm, sgn, const = alt if alt is not None else _NO_ALT
+        rest = float(before[:ia].sum() + before[ib:].sum())
+        limit = (1.0 + tolerance) * float(field.cref) * (1.0 + 1e-9) - rest  # the slack: rounding, not bound
         got, _, n = _window_astar(int(cells[ia]), b, box, w, h, graph[0], graph[1], graph[2], field.fab,
-                                  sdisc, field.gdisc, field.cc, field.res, lm, sgn, const,
-                                  DETOUR_BUDGET)  # fmt: skip
+                                  sdisc, field.gdisc, field.cc, field.res, lm, sgn, const, DETOUR_BUDGET,
+                                  limit)  # fmt: skip
         expansions += int(n)
         if len(got):
             return ia, got, ib, expansions
@@ -328,7 +337,7 @@ def ready() -> None:
                    np.array([0.0, 0.0, -1.0]), np.array([0.0, 0.0, -1.0]), False, 1.0)  # fmt: skip
         disc = np.array([0.0, 0.0, -1.0])
         _window_astar(0, 8, np.array([0, 3, 0, 3], dtype=np.int64), 3, 3, free, obst, cost,
-                      np.array([1.0, 0.0]), disc, disc, False, 1.0, *_NO_ALT, 100)  # fmt: skip
+                      np.array([1.0, 0.0]), disc, disc, False, 1.0, *_NO_ALT, 100, np.inf)  # fmt: skip
     _READY.append(True)
 
 

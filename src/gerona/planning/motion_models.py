@@ -65,7 +65,7 @@ def _rotation_probe(checker: FootprintChecker, angle: float, coll_step_m: float)
     point, then poses every ≤ coll_step_m / 2 of corner travel, each grown by half that travel (finer than
     along arcs: a robot wedged between obstacles may only get out by turning a little)."""
     m = max(1, math.ceil(2.0 * abs(angle) * checker.rho_max / coll_step_m - 1e-9))
-    samples = [(0.0, 0.0, angle * (k - 0.5) / m) for k in range(1, m + 1)]
+    samples = np.array([(0.0, 0.0, angle * (k - 0.5) / m) for k in range(1, m + 1)])
     return 0.0, 0.0, checker.rho_max, samples, 0.5 * abs(angle) / m * checker.rho_max
 
 
