@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import shapely
 
+from gerona.planning import footprint_kernels
 from gerona.planning.footprint_check import FootprintChecker
 from gerona.planning.grid import OccupancyGrid
 from gerona.planning.motion_models import _rotation_probe
@@ -108,3 +109,20 @@ def test_a_pose_that_is_not_a_number_is_not_free() -> None:
     for pose in ((math.nan, 1.0, 0.0), (1.0, math.nan, 0.0), (1.0, 1.0, math.nan), (math.inf, 1.0, 0.0)):
         assert not ch.pose_free(*pose) and not ch.pose_free_exact(*pose)
         assert not ch.poses_free(*(np.array([v]) for v in pose))
+
+
+def test_integer_and_numpy_poses_are_checked_as_floats() -> None:
+    ch = _checker(_grid(4), "skid")
+    assert ch.pose_free(4.0, 1.0, 0.0) and ch.pose_free_exact(4.0, 1.0, 0.0)  # compiled for floats
+    compiled = len(footprint_kernels.pose_free.signatures), len(footprint_kernels.pose_free_exact.signatures)
+    for x, y in ((4, 1), (2, 2)):  # one pose free, one not
+        fx, fy = float(x), float(y)
+        for pose in ((x, y, 0), (np.float32(x), np.int64(y), 0.0)):
+            assert ch.pose_free(*pose) == ch.pose_free(fx, fy, 0.0)
+            assert ch.pose_free_exact(*pose) == ch.pose_free_exact(fx, fy, 0.0)
+    assert not ch.pose_free_exact(2.0, 2.0, 0.0)
+    # no new compiled signature for other number types (no compile inside a plan)
+    assert (
+        len(footprint_kernels.pose_free.signatures),
+        len(footprint_kernels.pose_free_exact.signatures),
+    ) == compiled

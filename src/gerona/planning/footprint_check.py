@@ -168,19 +168,22 @@ class FootprintChecker:
         `gerona.planning.footprint_kernels.pose_free`).
         """
         return kernels.pose_free(self.clear_np, self.blocked, self.geo, self._cover_np, self._cover2_np,
-                                 self._inner_np, x, y, yaw, inflate_m)  # fmt: skip
+                                 self._inner_np, float(x), float(y), float(yaw),
+                                 float(inflate_m))  # fmt: skip
 
     # ------------------------------------------------------------------ level 3: exact
     def pose_free_exact(self, x: float, y: float, yaw: float, inflate_m: float = 0.0) -> bool:
         """The exact test: no blocked cell square intersects the rotated rectangle grown by ``inflate_m``,
         and the rectangle lies inside the grid (separating-axis theorem, touching = collision; compiled:
         `gerona.planning.footprint_kernels.pose_free_exact`)."""
-        return kernels.pose_free_exact(self.blocked, self.geo, x, y, yaw, inflate_m)
+        return kernels.pose_free_exact(self.blocked, self.geo, float(x), float(y), float(yaw),
+                                       float(inflate_m))  # fmt: skip
 
     def poses_free(self, xs: np.ndarray, ys: np.ndarray, yaws: np.ndarray, inflate_m: float = 0.0) -> bool:
         """True if every pose is free (as :meth:`pose_free`): a certain collision of any pose ends the test
         at once; then the disc levels of each pose; the rest by the exact test, spread-out poses first (a
-        collision is usually found early). Compiled (`gerona.planning.footprint_kernels.poses_free`)."""
+        collision is usually found early). Compiled (`gerona.planning.footprint_kernels.poses_free`).
+        Coordinates of any number type are checked as floats (one compiled signature per kernel)."""
         xs, ys, yaws = (np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in (xs, ys, yaws))
         return kernels.poses_free(self.clear_np, self.blocked, self.geo, self._cover_np, self._cover2_np,
                                   self._inner_np, xs, ys, yaws, float(inflate_m))  # fmt: skip
