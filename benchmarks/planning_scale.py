@@ -441,10 +441,11 @@ def map_figures(doc: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for r in doc["real_maps"]:
         m = out.setdefault(r["map"], {"cells": r["cells"], "resolution_m": r.get("resolution_m"),
-                                      "plan_ms": {}, "plan_wall_ms": {}})  # fmt: skip
+                                      "plan_ms": {}, "plan_wall_ms": {}, "failed_plans": {}})  # fmt: skip
         key = f"{r['planner']}/{r['robot']}"
         m["plan_ms"][key] = {"corner": r["corner"]["median_ms"], "mid": r["mid"]["median_ms"]}
         m["plan_wall_ms"][key] = {"corner": r["corner"]["median_wall_ms"], "mid": r["mid"]["median_wall_ms"]}
+        m["failed_plans"][key] = sum(r[q]["queries"] - r[q]["success"] for q in ("corner", "mid"))
     for name, m in out.items():
         rp = [r for r in doc["replans"] if r["map"] == name]
         if not rp:
@@ -515,22 +516,26 @@ def checks(summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def _plan_check(maps: dict[str, Any], only: str | None) -> dict[str, Any]:
-    """The plan-time target on every map: the worst median (corner or mid) of every planner and robot, or
-    of the row ``only``; the headline figures are the worst map's."""
+    """The plan-time target on every map: the worst median (corner or mid; a map without mid-distance
+    queries has none) of every planner and robot, or of the row ``only``; the headline figures are the
+    worst map's. It holds only where every plan succeeded (``failed_plans``: a failure is no fast plan)."""
 
     def worst(m: dict[str, Any], key: str) -> float:
         rows = [v for k, v in m[key].items() if only is None or k == only]
-        return max((max(v.values()) for v in rows), default=math.nan)
+        times = [t for v in rows for t in v.values() if t is not None and math.isfinite(t)]
+        return max(times, default=math.nan)
 
     per = {k: worst(m, "plan_ms") for k, m in maps.items()}
+    failed = sum(n for m in maps.values() for k, n in m["failed_plans"].items() if only is None or k == only)
     name = max(per, key=lambda k: per[k] if math.isfinite(per[k]) else -1.0)
     wall = worst(maps[name], "plan_wall_ms")
     out: dict[str, Any] = {"target": TARGETS["real_map_plan_ms"], "map": name, "worst_median_ms": per[name],
-                           "worst_median_wall_ms": wall, "per_map": per}  # fmt: skip
+                           "worst_median_wall_ms": wall, "per_map": per, "failed_plans": failed}  # fmt: skip
     if only is not None:
         row = maps[name]["plan_ms"].get(only, {})
         out.update(corner_ms=row.get("corner"), mid_median_ms=row.get("mid"))
-    out["ok"] = all(math.isfinite(v) and v <= TARGETS["real_map_plan_ms"] for v in per.values())
+    fast = all(math.isfinite(v) and v <= TARGETS["real_map_plan_ms"] for v in per.values())
+    out["ok"] = failed == 0 and fast
     return out
 
 

@@ -84,7 +84,8 @@ class FootprintChecker:
         self.rho_max = max(math.hypot(px, py) for px in (x0, x1) for py in (y0, y1))
         self.r_inscribed = max(0.0, min(-x0, x1, -y0, y1))
         self.res = float(grid.resolution)
-        self.blocked = grid.occupied_mask(unknown_is_occupied=unknown_is_occupied)
+        # C order: the one array layout the compiled checks are loaded for (`footprint_kernels.ready`)
+        self.blocked = np.ascontiguousarray(grid.occupied_mask(unknown_is_occupied=unknown_is_occupied))
         self.height, self.width = self.blocked.shape
         self.size_x, self.size_y = self.width * self.res, self.height * self.res
         # Covering discs (body frame centres): one row along the long axis, then two rows (tighter).

@@ -1,11 +1,11 @@
 """Compiled pose checks of `gerona.planning.footprint_check.FootprintChecker` (numba).
 
-The same three levels as the checker's Python methods, with the same arithmetic in the same order, so
-that every answer is the one :meth:`FootprintChecker.pose_free` gives: the circumscribed disc and the two
-rows of covering discs against the clearance lower bound, the certain-collision test of the inner discs,
-then the exact separating-axis test of the rectangle against the blocked cells under it. One call checks
-every sample pose of a motion (an arc, a turn on the spot, a shot's poses), where the Python loop paid
-≈ 16 µs a pose.
+The levels of that module's doc, with the arithmetic (and its order) of the Python checks they replaced,
+so that every answer is theirs: the circumscribed disc and the two rows of covering discs against the
+clearance lower bound (:func:`_discs_prove_free`), the certain-collision test of the inner discs
+(:func:`_certain_collision`), then the exact separating-axis test of the rectangle against the blocked
+cells under it. One call checks every sample pose of a motion (an arc, a turn on the spot, a shot's
+poses), where the Python loop paid ≈ 16 µs a pose.
 
 The checker's constants travel in one float array ``geo`` (:data:`GEO`: the names of its entries).
 """
@@ -53,6 +53,37 @@ def _discs_free(
 
 
 @njit(cache=True, nogil=True)
+def _discs_prove_free(
+    clear: np.ndarray, geo: np.ndarray, cover: np.ndarray, cover2: np.ndarray, x: float, y: float, c: float,
+    s: float, inflate: float,
+) -> bool:  # fmt: skip
+    """The disc levels: the circumscribed disc, or either row of covering discs, clear of every blocked
+    cell (the footprint grown by ``inflate`` at (x, y) with heading cos ``c``, sin ``s``)."""
+    if _look(clear, geo, x + c * geo[0] - s * geo[1], y + s * geo[0] + c * geo[1]) >= geo[2] + inflate:
+        return True
+    return _discs_free(clear, geo, cover, geo[3] + inflate, x, y, c, s) or _discs_free(
+        clear, geo, cover2, geo[4] + inflate, x, y, c, s
+    )
+
+
+@njit(cache=True, nogil=True)
+def _certain_collision(
+    clear: np.ndarray, geo: np.ndarray, inner: np.ndarray, x: float, y: float, c: float, s: float
+) -> bool:
+    """A blocked point within one of the box's inner discs (the clearance's upper bound below its
+    radius): the pose collides whatever the exact test says."""
+    inv, w, h, limit = geo[6], geo[7], geo[8], geo[5]
+    iw = int(w)
+    for k in range(inner.shape[0]):
+        ox, oy = inner[k, 0], inner[k, 1]
+        fx = (x + c * ox - s * oy) * inv + 1.0
+        fy = (y + s * ox + c * oy) * inv + 1.0
+        if 0.0 <= fx < w and 0.0 <= fy < h and clear[int(fy) * iw + int(fx)] < limit:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
 def pose_free_exact(
     blocked: np.ndarray, geo: np.ndarray, x: float, y: float, yaw: float, inflate: float
 ) -> bool:
@@ -88,21 +119,10 @@ def pose_free(
     """``FootprintChecker.pose_free``: the footprint grown by ``inflate`` at the local pose overlaps no
     blocked cell (discs, certain collision, then the exact test)."""
     c, s = math.cos(yaw), math.sin(yaw)
-    cx, cy = geo[0], geo[1]
-    if _look(clear, geo, x + c * cx - s * cy, y + s * cx + c * cy) >= geo[2] + inflate:
+    if _discs_prove_free(clear, geo, cover, cover2, x, y, c, s, inflate):
         return True
-    if _discs_free(clear, geo, cover, geo[3] + inflate, x, y, c, s):
-        return True
-    if _discs_free(clear, geo, cover2, geo[4] + inflate, x, y, c, s):
-        return True
-    inv, w, h, limit = geo[6], geo[7], geo[8], geo[5]
-    iw = int(w)
-    for k in range(inner.shape[0]):
-        ox, oy = inner[k, 0], inner[k, 1]
-        fx = (x + c * ox - s * oy) * inv + 1.0
-        fy = (y + s * ox + c * oy) * inv + 1.0
-        if 0.0 <= fx < w and 0.0 <= fy < h and clear[int(fy) * iw + int(fx)] < limit:
-            return False
+    if _certain_collision(clear, geo, inner, x, y, c, s):
+        return False
     return pose_free_exact(blocked, geo, x, y, yaw, inflate)
 
 
@@ -135,29 +155,16 @@ def poses_free(
     poses no disc level proves free, by the exact test, spread-out poses first (a collision is usually
     found early)."""
     n = xs.shape[0]
-    inv, w, h, limit = geo[6], geo[7], geo[8], geo[5]
-    iw = int(w)
     for p in range(n):
-        c, s = math.cos(yaws[p]), math.sin(yaws[p])
-        for k in range(inner.shape[0]):
-            ox, oy = inner[k, 0], inner[k, 1]
-            fx = (xs[p] + c * ox - s * oy) * inv + 1.0
-            fy = (ys[p] + s * ox + c * oy) * inv + 1.0
-            if 0.0 <= fx < w and 0.0 <= fy < h and clear[int(fy) * iw + int(fx)] < limit:
-                return False
+        if _certain_collision(clear, geo, inner, xs[p], ys[p], math.cos(yaws[p]), math.sin(yaws[p])):
+            return False
     todo = np.empty(n, dtype=np.int64)
     m = 0
     for p in range(n):
         c, s = math.cos(yaws[p]), math.sin(yaws[p])
-        x, y = xs[p], ys[p]
-        if _look(clear, geo, x + c * geo[0] - s * geo[1], y + s * geo[0] + c * geo[1]) >= geo[2] + inflate:
-            continue
-        if _discs_free(clear, geo, cover, geo[3] + inflate, x, y, c, s):
-            continue
-        if _discs_free(clear, geo, cover2, geo[4] + inflate, x, y, c, s):
-            continue
-        todo[m] = p
-        m += 1
+        if not _discs_prove_free(clear, geo, cover, cover2, xs[p], ys[p], c, s, inflate):
+            todo[m] = p
+            m += 1
     if m == 0:
         return True
     order = np.argsort((np.arange(m) * 7919) % m, kind="mergesort")
@@ -175,6 +182,7 @@ def ready() -> None:
     clear, blocked, geo = np.zeros(4), np.zeros((2, 2), dtype=bool), np.ones(len(GEO))
     discs, samples = np.zeros((1, 2)), np.zeros((1, 3))
     pose_free(clear, blocked, geo, discs, discs, discs, 0.5, 0.5, 0.0, 0.0)
+    pose_free_exact(blocked, geo, 0.5, 0.5, 0.0, 0.0)
     samples_free(clear, blocked, geo, discs, discs, discs, 0.5, 0.5, 0.0, samples, 0.0, -math.inf, 0.0)
     one = np.zeros(1)
     poses_free(clear, blocked, geo, discs, discs, discs, one, one, one, 0.0)

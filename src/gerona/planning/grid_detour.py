@@ -252,9 +252,13 @@ def detour(
     # (the way before a span is still the old one while it is searched)
     cut = np.flatnonzero(s[bad[1:]] - s[bad[:-1] + 1] > 5.0 * DETOUR_MARGIN_M) + 1
     way_cells, expansions = cells, 0
-    for span in reversed(np.split(bad, cut)):
+    spans = np.split(bad, cut)
+    # one span: the rest of the new way is the old way's moves, which cost what they did (a cost limit for
+    # its detour); with more, the other spans' detours may cost less than the moves they replace
+    rest = before if len(spans) == 1 else None
+    for span in reversed(spans):
         i1, i2 = int(span[0]), int(span[-1]) + 1
-        found = _detour_span(field, graph, cells, s, i1, i2, way.xi, sdisc, bounds_to, before, tolerance)
+        found = _detour_span(field, graph, cells, s, i1, i2, way.xi, sdisc, bounds_to, rest, tolerance)
         if found is None:
             return None
         ia, got, ib, n = found
@@ -269,14 +273,14 @@ def detour(
 
 def _detour_span(
     field: Any, graph: tuple[np.ndarray, ...], cells: np.ndarray, s: np.ndarray, i1: int, i2: int, xi: int,
-    sdisc: np.ndarray, bounds_to: Callable[[int], Any] | None, before: np.ndarray, tolerance: float,
+    sdisc: np.ndarray, bounds_to: Callable[[int], Any] | None, rest: np.ndarray | None, tolerance: float,
 ) -> tuple[int, np.ndarray, int, int] | None:  # fmt: skip
     """The detour round the changed moves i1 … i2 − 1 of the way ``cells`` (arc lengths ``s``): (a's index,
     the cells a … b, b's index, expansions), or None if neither margin's box holds one that can pass the
-    bound. Since costs only rose, the rest of any new way costs at least what the old way's rest cost
-    (``before``: its moves' costs when planned; a part of an optimal way is optimal between its ends), so a
-    detour a … b dearer than (1 + ``tolerance``) × C₀ less that rest would fail the bound: the search never
-    queues a cell past it (a failing detour ends early; the same detours pass, at the same cost)."""
+    bound. ``rest``: the cost of each move of the way, where the new way keeps every move outside this
+    span's box and those cost what they did (one span of changes): then a detour a … b dearer than
+    (1 + ``tolerance``) × C₀ less the moves kept would fail the bound, and the search never queues a cell
+    past it (a failing detour ends early; the same detours pass, at the same cost). None: no limit."""
     w, h = field.w, field.h
     ix, iy = cells % w, cells // w
     expansions = 0
@@ -289,8 +293,10 @@ def _detour_span(
         b = int(cells[ib])
         alt = bounds_to(b) if bounds_to is not None else None
         lm, sgn, const = alt if alt is not None else _NO_ALT
-        rest = float(before[:ia].sum() + before[ib:].sum())
-        limit = (1.0 + tolerance) * float(field.cref) * (1.0 + 1e-9) - rest  # the slack: rounding, not bound
+        limit = math.inf
+        if rest is not None:  # (1 + 1e-9): a slack for rounding, not for the bound
+            kept = float(rest[:ia].sum() + rest[ib:].sum())
+            limit = (1.0 + tolerance) * float(field.cref) * (1.0 + 1e-9) - kept
         got, _, n = _window_astar(int(cells[ia]), b, box, w, h, graph[0], graph[1], graph[2], field.fab,
                                   sdisc, field.gdisc, field.cc, field.res, lm, sgn, const, DETOUR_BUDGET,
                                   limit)  # fmt: skip
