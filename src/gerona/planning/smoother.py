@@ -13,9 +13,10 @@ turns on the spot, where the kinematic planner splits a path, stay where they ar
    spline: the curvature is continuous — and tᵢ pulls across the path: to the middle of a door or
    corridor narrower than twice the centring clearance, elsewhere to the clearance target where a point
    has less, and back above its floor where it lost clearance (:func:`centred`). One banded solve per
-   round (LAPACK ``pbsv``, which ``scipy.linalg.solveh_banded`` calls). **Cars** instead get their heading
-   averaged over a window (:func:`heading_smoothed`: clothoid-like transitions, the curvature never above
-   the plan's largest), the plan kept where a point would lose clearance.
+   round (LAPACK ``pbsv``, which ``scipy.linalg.solveh_banded`` calls); the rest of a round, the targets
+   before the solve and the floor test after it, compiled (`gerona.planning.smoother_kernels`). **Cars**
+   instead get their heading averaged over a window (:func:`heading_smoothed`: clothoid-like transitions,
+   the curvature never above the plan's largest), the plan kept where a point would lose clearance.
 3. **Checks**: every point keeps its floor — min(the plan's clearance there, the target), at least ¾ of a
    cell, less a tolerance of a fifth of a cell (at most 1 cm, :func:`clearance_tolerance_m`: below what the
    distance field resolves) — so a smoothed path never comes closer to an obstacle than the raw plan where
@@ -41,7 +42,7 @@ from scipy.linalg.lapack import dpbsv
 
 from gerona.errors import ConfigError
 from gerona.path import Path, PathSequence
-from gerona.planning import line_checks
+from gerona.planning import line_checks, smoother_kernels
 from gerona.planning.car_smoothing import (
     CAR_FIT_ROUNDS,
     WIDER_WINDOWS,
@@ -222,35 +223,26 @@ def _rounds(
     lam_r = np.full(n - 2, lam)
     system = _System(q, alpha, lam_r)
     centre = task.centre_clearance_m if task.centre_clearance_m is not None else task.clearance_target_m
-    p = q.copy()
+    o = layer.grid.origin
+    grid_args = (layer.dist_m, layer.obstacles, o.x, o.y, math.cos(o.yaw), math.sin(o.yaw), layer.resolution)
+    low = float(task.clearance_target_m)
+    smoother_kernels.ready()
+    p = np.array(q, dtype=np.float64)  # C order, as every round's (one compiled variant of the kernels)
+    t, beta = np.empty((n, 2)), np.empty(n)
     stuck = 0
     for _ in range(params.max_rounds):
-        d = layer.clearance_at(p)
-        back = (d < floor + tol) & ~fixed
-        pull = ~back & ~fixed & (reach > 0) & (d < centre - tol)
-        t = p.copy()
-        beta = np.zeros(n)
-        if back.any():
-            g = layer.clearance_gradient(p[back])
-            t[back] = p[back] + (floor[back] + 2.0 * tol - d[back])[:, None] * g
-            beta[back] = strength[back]
-        if pull.any():
-            aim = centred(p, layer, task.clearance_target_m, centre, only=pull)
-            pull &= np.hypot(*(aim - p).T) > tol
-            t[pull] = aim[pull]
-            beta[pull] = 6.0 * reach[pull]
-        new = system.solve(t, beta)
-        bad = (layer.clearance_at(new) < floor) & ~fixed
-        strength[bad] = np.minimum(strength[bad] * 4.0, big)
-        moved = float(np.abs(new - p).max())
+        smoother_kernels.round_targets(*grid_args, p, fixed, floor, tol, float(centre), low, reach, strength,
+                                       t, beta)  # fmt: skip
+        new = np.ascontiguousarray(system.solve(t, beta))
+        bad, moved = smoother_kernels.round_check(*grid_args, new, p, fixed, floor, strength, big)
         p = new
         sharp = _stiffen(p, lam_r, task.kappa_max, params.spacing_m)
         if sharp:
             system.refresh()
-        stuck = stuck + 1 if bad.any() else 0
+        stuck = stuck + 1 if bad else 0
         if stuck >= STUCK_ROUNDS:  # the fit will lose clearance: no more rounds for it
             break
-        if not bad.any() and not sharp and moved < 1e-4:
+        if not bad and not sharp and moved < 1e-4:
             break
     return p
 
