@@ -151,6 +151,12 @@ class FootprintChecker:
             self._turns = TurnTable(self)
         return self._turns
 
+    @property
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arrays the compiled pose checks take first (`gerona.planning.footprint_kernels`: clearance,
+        blocked cells, constants, covering discs (one row, two rows), inner discs)."""
+        return self.clear_np, self.blocked, self.geo, self._cover_np, self._cover2_np, self._inner_np
+
     # ------------------------------------------------------------------ level 1: discs
     def clearance(self, x: float, y: float) -> float:
         """A lower bound (m) on the distance from point (x, y) (local frame) to any blocked area

@@ -5,6 +5,10 @@ max(2-D field, Reeds–Shepp / Dubins) heuristic and analytic curve shots to the
 :class:`_Outcome`: the status, the reason, and the path samples from the start to the goal. Its
 parameters, cost model and statuses are described in :mod:`gerona.planning.kinematic` (which builds it)
 and :class:`gerona.planning.kinematic_params.KinematicParams`. Internal to the planning package.
+
+An expansion poses and costs every primitive and checks the arcs in two compiled calls
+(`gerona.planning.hybrid_kernels`, the Python loop's arithmetic: the same lattice, bit for bit); the bins'
+costs, the open list, turns on the spot and the heuristics stay here.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import numpy as np
 from gerona.core import PlanStatus
 from gerona.geometry import wrap_angle
 from gerona.planning import footprint_clearance
+from gerona.planning import hybrid_kernels as hk
 from gerona.planning import reeds_shepp as rs
 from gerona.planning.base import PlanRequest
 from gerona.planning.footprint_check import FootprintChecker
@@ -154,6 +159,12 @@ class _HybridAStar:
         footprint_clearance.ready()  # compiled once per process (a no-op after)
         #: the guide over the footprint's free poses (`gerona.planning.pose_field`), or None
         self.pose = pose_field.lookup() if pose_field is not None else None
+        #: the primitives packed for the compiled successor step, and its constants
+        self.packed = hk.PackedPrims.of(self.prims, self.steer_change)
+        self.rot_prim = [bool(prim[14]) for prim in self.prims]
+        self.expand_consts = hk.expansion_consts(checker, cell_m, p.heading_bins, cost)
+        self.check_arrays = checker.kernel_arrays
+        hk.ready()
 
     def guided(self, h2: float, x: float, y: float, th: float) -> float:
         """The 2-D heuristic ``h2`` of a pose with the pose field's guide (`gerona.planning.pose_field`):
@@ -354,47 +365,66 @@ class _HybridAStar:
         st.shot_cands.append((g + shot[0], nid, shot[1]))
         heappush(nodes.heap, ((g + shot[0]) / w, -1.0, -len(st.shot_cands)))
 
+    def _candidates(
+        self, best_g: dict[int, float], x: float, y: float, th: float, g: float, pd: int, last_steer: int
+    ) -> tuple[list[list[float]], list[list[int]], list[int], dict[int, bool]]:
+        """Every primitive from a node posed and costed (`gerona.planning.hybrid_kernels.successors`: rows
+        (x, y, θ, cost) and (kind, direction, bin key)), the primitives whose bin does not hold them cheaper
+        (in order; a bin's cost only falls while the node expands), and for the arcs among them that one
+        look-up did not prove free, whether they are (one `hybrid_kernels.arcs_free` call)."""
+        pk, ch = self.packed, self.checker
+        kf, ki, costs = self.expand_consts
+        after_turn = last_steer >= self.motion.n_steer
+        hk.successors(x, y, th, g, pd, after_turn, pk.steer_change[last_steer], pk.pf, pk.pi, kf, ki,
+                      ch.clear_np, costs, pk.out_f, pk.out_i)  # fmt: skip
+        poses, kinds = pk.out_f.tolist(), pk.out_i.tolist()
+        cands, todo, n_todo, rot_prim = [], pk.todo, 0, self.rot_prim
+        for k, (kind, _, key) in enumerate(kinds):
+            if kind == hk.SKIP:
+                continue
+            old = best_g.get(key)
+            if old is not None and old <= poses[k][3]:
+                continue
+            cands.append(k)
+            if kind == hk.CHECK and not rot_prim[k]:
+                todo[n_todo] = k
+                n_todo += 1
+        arc_ok: dict[int, bool] = {}
+        if n_todo:
+            hk.arcs_free(*self.check_arrays, x, y, th, todo, n_todo, pk.pf, pk.pi, pk.samples, pk.ok)
+            arc_ok = dict(zip(todo[:n_todo].tolist(), pk.ok[:n_todo].tolist(), strict=True))
+        return poses, kinds, cands, arc_ok
+
     def _expand(self, nodes: _Nodes, nid: int) -> None:  # the hot loop: locals bound for speed
-        """Push the successors of node ``nid`` that are new or cheaper in their bin and collision-free."""
+        """Push the successors of node ``nid`` that are new or cheaper in their bin and collision-free
+        (:meth:`_candidates`), in the primitives' order; turns on the spot checked beyond what the
+        footprint's `TurnTable` proves free."""
         ch = self.checker
-        clear, cinv, cw, chh = ch.clear, ch.clear_inv_res, ch.clear_w, ch.clear_h
         hfield, h_at, hinv, hw = self.hfield, self.h_field.at, 1.0 / self.h_res_m, self.h_field.width
-        binv, nh, two_pi = 1.0 / self.cell_m, self.p.heading_bins, 2.0 * math.pi
-        nxb, hb, w = math.ceil(ch.size_x * binv) + 1, nh / two_pi, self.p.heuristic_weight
-        size_x, size_y, fp_w, guided = ch.size_x, ch.size_y, self.fp_w > 0.0, self.pose is not None
-        costs, cost_inv, cost_w = self.cost if self.cost is not None else (None, 0.0, 0)
+        fp_w, guided, w = self.fp_w > 0.0, self.pose is not None, self.p.heuristic_weight
         best_g, heap, push = nodes.best_g, nodes.heap, heapq.heappush
         X, Y, TH, G, PAR, PRIM, DIR, STEER, KEY, H2D, EVAL = (
             nodes.X, nodes.Y, nodes.TH, nodes.G, nodes.PAR, nodes.PRIM, nodes.DIR, nodes.STEER, nodes.KEY,
             nodes.H2D, nodes.EVAL,
         )  # fmt: skip
-        x, y, th, g, pd = X[nid], Y[nid], TH[nid], G[nid], DIR[nid]
-        c, s = math.cos(th), math.sin(th)
-        last_steer = STEER[nid]
-        sc_row = self.steer_change[last_steer]
-        after_turn = last_steer >= self.motion.n_steer
+        x, y, th = X[nid], Y[nid], TH[nid]
+        poses, kinds, cands, arc_ok = self._candidates(best_g, x, y, th, G[nid], DIR[nid], STEER[nid])
+        if not cands:
+            return
+        rot_prim = self.rot_prim
         table = ch.turn_table()
         turns: list[float] | None = None  # free turn each way (table, then checked), failed turn each way
-        for prim in self.prims:
-            d, si, _, ex, ey, eth, bx, by, sweep, probe, cost, sw_extra, pi, plen, rot, _ = prim
-            if rot and after_turn:
-                continue  # never two turns on the spot in a row
-            nx, ny, nth = x + c * ex - s * ey, y + s * ex + c * ey, th + eth
-            if not (0.0 <= nx < size_x and 0.0 <= ny < size_y):
-                continue
-            nd = d or pd
-            cell = int(ny * binv) * nxb + int(nx * binv)
-            key = (cell * nh + int((nth % two_pi) * hb) % nh) * 2 + (nd < 0)
-            g2 = g + cost + sc_row[si] + (sw_extra if pd and d and d != pd else 0.0)
-            if costs is not None and plen:
-                g2 += plen * costs[int(ny * cost_inv) * cost_w + int(nx * cost_inv)]
+        prims = self.prims
+        for k in cands:
+            nx, ny, nth, g2 = poses[k]
+            kind, nd, key = kinds[k]
             old = best_g.get(key)
             if old is not None and old <= g2:
                 continue
-            # one look-up proves the whole motion free in open space; else check its sample poses
-            fx, fy = (x + c * bx - s * by) * cinv + 1.0, (y + s * bx + c * by) * cinv + 1.0
-            if not (0.0 <= fx < cw and 0.0 <= fy < chh and clear[int(fy) * cw + int(fx)] >= sweep):
-                if rot:  # how far it may turn each way, once per node; the poses beyond that checked
+            prim = prims[k]
+            if kind == hk.CHECK:
+                if rot_prim[k]:  # how far it may turn each way, once per node; the poses beyond that checked
+                    eth, probe = prim[5], prim[9]
                     if turns is None:
                         turns = [*table.free_turns(x, y, th), math.inf, math.inf]
                     side, angle = (0 if eth > 0 else 1), abs(eth)
@@ -405,8 +435,9 @@ class _HybridAStar:
                             turns[2 + side] = angle
                             continue
                         turns[side] = angle  # free up to here: a longer turn checks only beyond it
-                elif not ch.arc_free(x, y, th, probe):
+                elif not arc_ok[k]:
                     continue
+            plen = prim[13]
             if fp_w and plen:
                 extra = self._footprint_cost(nx, ny, nth, plen)
                 if extra:
@@ -426,9 +457,9 @@ class _HybridAStar:
             TH.append(nth)
             G.append(g2)
             PAR.append(nid)
-            PRIM.append(pi)
+            PRIM.append(k)
             DIR.append(nd)
-            STEER.append(si)
+            STEER.append(prim[1])
             KEY.append(key)
             H2D.append(h2n)
             EVAL.append(False)
