@@ -126,3 +126,44 @@ def test_integer_and_numpy_poses_are_checked_as_floats() -> None:
         len(footprint_kernels.pose_free.signatures),
         len(footprint_kernels.pose_free_exact.signatures),
     ) == compiled
+
+
+def _numpy_free_turns(table, x: float, y: float, yaw: float) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """`TurnTable.free_turns` as the numpy formulation computed it (every blocked cell of the window)."""
+    ch = table.checker
+    res, reach = ch.res, table.reach
+    if x - reach < 0.0 or y - reach < 0.0 or x + reach > ch.size_x or y + reach > ch.size_y:
+        return 0.0, 0.0
+    i0, i1 = math.floor((x - reach) / res), math.floor((x + reach) / res) + 1
+    j0, j1 = math.floor((y - reach) / res), math.floor((y + reach) / res) + 1
+    jj, ii = np.nonzero(ch.blocked[j0:j1, i0:i1])
+    if len(ii) == 0:
+        return math.inf, math.inf
+    dx, dy = (ii + (i0 + 0.5)) * res - x, (jj + (j0 + 0.5)) * res - y
+    r = np.hypot(dx, dy)
+    near = r < reach - table.dr
+    if not near.any():
+        return math.inf, math.inf
+    ri = (r[near] / table.dr).astype(np.int64)
+    bearing = np.mod(np.arctan2(dy[near], dx[near]) - yaw, 2.0 * math.pi)
+    ai = np.minimum((bearing / table.da).astype(np.int64), table.ccw.shape[1] - 1)
+    return (
+        max(0.0, float(table.ccw[ri, ai].min()) - table.da),
+        max(0.0, float(table.cw[ri, ai].min()) - table.da),
+    )
+
+
+def test_free_turns_equal_the_numpy_formulation() -> None:
+    """The compiled turn bound (`footprint_kernels.free_turns`) is the numpy one's, bit for bit: near
+    obstacles, in the open (inf) and by the grid's edge (0)."""
+    rng = np.random.default_rng(7)
+    ch = FootprintChecker(_grid(2), Footprint.rectangle(0.7, 0.5, center_x_m=0.1))
+    table = ch.turn_table()
+    seen = set()
+    for _ in range(3000):
+        x, y = float(rng.uniform(-0.2, ch.size_x + 0.2)), float(rng.uniform(-0.2, ch.size_y + 0.2))
+        yaw = float(rng.uniform(-7.0, 7.0))
+        got, want = table.free_turns(x, y, yaw), _numpy_free_turns(table, x, y, yaw)
+        assert got == want
+        seen.add("edge" if want == (0.0, 0.0) else "open" if math.isinf(want[0]) else "near")
+    assert seen == {"edge", "open", "near"}

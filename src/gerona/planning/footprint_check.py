@@ -357,26 +357,8 @@ class TurnTable:
     def free_turns(self, x: float, y: float, yaw: float) -> tuple[float, float]:
         """(left, right): how far (rad, ≥ 0) the footprint at pose (x, y, yaw) (the checker's frame) may
         turn counter-clockwise and clockwise on the spot without meeting a blocked cell; (0, 0) where the
-        pose is too near the grid's edge to tell."""
+        pose is too near the grid's edge to tell. Compiled
+        (`gerona.planning.footprint_kernels.free_turns`)."""
         ch = self.checker
-        res, reach = ch.res, self.reach
-        if x - reach < 0.0 or y - reach < 0.0 or x + reach > ch.size_x or y + reach > ch.size_y:
-            return 0.0, 0.0
-        i0, i1 = math.floor((x - reach) / res), math.floor((x + reach) / res) + 1
-        j0, j1 = math.floor((y - reach) / res), math.floor((y + reach) / res) + 1
-        jj, ii = np.nonzero(ch.blocked[j0:j1, i0:i1])
-        if len(ii) == 0:
-            return math.inf, math.inf
-        dx, dy = (ii + (i0 + 0.5)) * res - x, (jj + (j0 + 0.5)) * res - y
-        r = np.hypot(dx, dy)
-        near = r < reach - self.dr
-        if not near.any():
-            return math.inf, math.inf
-        ri = (r[near] / self.dr).astype(np.int64)
-        bearing = np.mod(np.arctan2(dy[near], dx[near]) - yaw, 2.0 * math.pi)
-        ai = np.minimum((bearing / self.da).astype(np.int64), self.ccw.shape[1] - 1)
-        slack = self.da
-        return (
-            max(0.0, float(self.ccw[ri, ai].min()) - slack),
-            max(0.0, float(self.cw[ri, ai].min()) - slack),
-        )
+        return kernels.free_turns(ch.blocked, self.ccw, self.cw, ch.res, self.reach, self.dr, self.da,
+                                  ch.size_x, ch.size_y, float(x), float(y), float(yaw))  # fmt: skip

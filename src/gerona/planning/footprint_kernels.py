@@ -175,6 +175,41 @@ def poses_free(
     return True
 
 
+@njit(cache=True, nogil=True)
+def free_turns(
+    blocked: np.ndarray, ccw: np.ndarray, cw: np.ndarray, res: float, reach: float, dr: float, da: float,
+    size_x: float, size_y: float, x: float, y: float, yaw: float,
+) -> tuple[float, float]:  # fmt: skip
+    """``TurnTable.free_turns``: (left, right) turn (rad) the footprint at (x, y, yaw) may make on the spot —
+    the smallest table entry (``ccw``, ``cw`` by radial and bearing bin) over the blocked cells within
+    ``reach``, less a bearing bin ``da``; (0, 0) within ``reach`` of the grid's edge, (inf, inf) with no
+    blocked cell within reach. The arithmetic of the numpy version, cell by cell."""
+    if x - reach < 0.0 or y - reach < 0.0 or x + reach > size_x or y + reach > size_y:
+        return 0.0, 0.0
+    i0, i1 = math.floor((x - reach) / res), math.floor((x + reach) / res) + 1
+    j0, j1 = math.floor((y - reach) / res), math.floor((y + reach) / res) + 1
+    h, w = blocked.shape
+    nb = ccw.shape[1]
+    two_pi = 2.0 * math.pi
+    left, right = np.inf, np.inf
+    near = False
+    for j in range(j0, min(j1, h)):
+        for i in range(i0, min(i1, w)):
+            if not blocked[j, i]:
+                continue
+            dx, dy = (float(i - i0) + (i0 + 0.5)) * res - x, (float(j - j0) + (j0 + 0.5)) * res - y
+            r = math.hypot(dx, dy)
+            if not r < reach - dr:
+                continue
+            near = True
+            ri = int(r / dr)
+            ai = min(int(((math.atan2(dy, dx) - yaw) % two_pi) / da), nb - 1)
+            left, right = min(left, ccw[ri, ai]), min(right, cw[ri, ai])
+    if not near:
+        return np.inf, np.inf
+    return max(0.0, left - da), max(0.0, right - da)
+
+
 def ready() -> None:
     """Load (or compile) the kernels once per process, before a plan's time runs."""
     if _READY:
@@ -186,4 +221,6 @@ def ready() -> None:
     samples_free(clear, blocked, geo, discs, discs, discs, 0.5, 0.5, 0.0, samples, 0.0, -math.inf, 0.0)
     one = np.zeros(1)
     poses_free(clear, blocked, geo, discs, discs, discs, one, one, one, 0.0)
+    table = np.zeros((2, 4))
+    free_turns(blocked, table, table, 1.0, 0.5, 0.25, 1.0, 2.0, 2.0, 1.0, 1.0, 0.0)
     _READY.append(True)
