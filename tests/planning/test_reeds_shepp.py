@@ -166,3 +166,66 @@ def test_samples_drive_consistently_with_their_direction_flags() -> None:
     # the displacement into each sample points along the heading (forward) or against it (reverse)
     dots = np.diff(x) * np.cos(yaw[1:]) + np.diff(y) * np.sin(yaw[1:])
     assert np.all(np.sign(dots[np.abs(dots) > 1e-9]) == d[1:][np.abs(dots) > 1e-9])
+
+
+def _numpy_samples(path: CurvePath, start: tuple[float, float, float], step_m: float) -> tuple:  # type: ignore[type-arg]
+    """`sample_path` as the numpy formulation computed it (vectorised per segment)."""
+    x, y, th = (float(v) for v in start)
+    xs, ys, ths, dirs = [np.array([x])], [np.array([y])], [np.array([th])], [np.array([0])]
+    r = path.radius
+    for kind, v in zip(path.kinds, path.lengths, strict=True):
+        seg_m = abs(v) * r
+        if seg_m <= 1e-7:
+            continue
+        n = max(1, math.ceil(seg_m / step_m - 1e-9))
+        t = v * np.arange(1, n + 1) / n
+        if kind == "L":
+            px, py, pth = (
+                x + r * (np.sin(th + t) - math.sin(th)),
+                y + r * (math.cos(th) - np.cos(th + t)),
+                th + t,
+            )
+            x, y, th = (
+                x + r * (math.sin(th + v) - math.sin(th)),
+                y + r * (math.cos(th) - math.cos(th + v)),
+                th + v,
+            )
+        elif kind == "R":
+            px, py, pth = (
+                x + r * (math.sin(th) - np.sin(th - t)),
+                y + r * (np.cos(th - t) - math.cos(th)),
+                th - t,
+            )
+            x, y, th = (
+                x + r * (math.sin(th) - math.sin(th - v)),
+                y + r * (math.cos(th - v) - math.cos(th)),
+                th - v,
+            )
+        else:
+            px, py, pth = x + r * t * math.cos(th), y + r * t * math.sin(th), np.full(n, th)
+            x, y = x + r * v * math.cos(th), y + r * v * math.sin(th)
+        xs, ys, ths = [*xs, px], [*ys, py], [*ths, pth]
+        dirs.append(np.full(n, 1 if v > 0 else -1))
+    d = np.concatenate(dirs)
+    d[0] = d[1] if len(d) > 1 else 1
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(ths), d
+
+
+def test_compiled_sampling_equals_the_numpy_formulation() -> None:
+    """Every word of random start/goal pairs, sampled at random steps: the compiled samples are the numpy
+    formulation's (to 1e-12: numpy's vectorised sine may round differently on some CPUs), the same count
+    and directions, a numerically empty segment dropped alike."""
+    rng = np.random.default_rng(4)
+    words = 0
+    for _ in range(60):
+        s = (float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3)), float(rng.uniform(-4, 4)))
+        g = (float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3)), float(rng.uniform(-4, 4)))
+        radius, step = float(rng.uniform(0.3, 2.0)), float(rng.uniform(0.02, 0.5))
+        paths = [*reeds_shepp_paths(s, g, radius), CurvePath("LSR", (0.5, 1e-9, -0.7), radius)]
+        for p in paths:
+            got, want = sample_path(p, s, step), _numpy_samples(p, s, step)
+            for a, b in zip(got[:3], want[:3], strict=True):
+                np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-12)
+            np.testing.assert_array_equal(got[3], want[3])
+            words += 1
+    assert words > 400

@@ -165,6 +165,7 @@ class _HybridAStar:
         self.expand_consts = hk.expansion_consts(checker, cell_m, p.heading_bins, cost)
         self.check_arrays = checker.kernel_arrays
         hk.ready()
+        rs.ready()
 
     def guided(self, h2: float, x: float, y: float, th: float) -> float:
         """The 2-D heuristic ``h2`` of a pose with the pose field's guide (`gerona.planning.pose_field`):

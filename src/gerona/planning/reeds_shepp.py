@@ -21,6 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from gerona.errors import ConfigError
 
@@ -386,7 +387,7 @@ def sample_path(
     path: CurvePath, start: Pose, step_m: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Poses along ``path`` driven from ``start``, at most ``step_m`` apart and including the start and
-    every segment end (so cusps are exact samples); closed-form arcs, vectorised per segment.
+    every segment end (so cusps are exact samples); closed-form arcs (compiled: :func:`_sample_kernel`).
 
     Returns:
         ``(x, y, yaw, direction)`` arrays: position (m), car heading (rad, unwrapped), and the direction of
@@ -398,35 +399,59 @@ def sample_path(
     if not (math.isfinite(step_m) and step_m > 0):
         raise ConfigError(f"sampling step_m must be a positive number of metres, got {step_m!r}")
     x, y, th = (float(v) for v in start)
-    xs, ys, ths, dirs = [np.array([x])], [np.array([y])], [np.array([th])], [np.array([0])]
-    r = path.radius
-    for kind, v in zip(path.kinds, path.lengths, strict=True):
+    codes = np.array([_KIND_CODES[k] for k in path.kinds], dtype=np.int64)
+    lengths = np.array(path.lengths, dtype=np.float64)
+    return _sample_kernel(codes, lengths, float(path.radius), x, y, th, float(step_m))
+
+
+#: The segment kinds' codes in :func:`_sample_kernel`.
+_KIND_CODES = {"L": 0, "R": 1, "S": 2}
+
+
+@njit(cache=True, nogil=True)
+def _sample_kernel(
+    codes: np.ndarray, lengths: np.ndarray, r: float, x: float, y: float, th: float, step: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`sample_path` of the segments ``codes`` (0 L, 1 R, 2 S) of normalised signed ``lengths``: n =
+    max(1, ⌈|v|·r / step⌉) samples per segment at t = v·k / n, k = 1 … n, numerically empty segments
+    (≤ 1e-7 m) dropped; each segment starts at the previous one's closed-form end, not its last sample."""
+    total = 1
+    for i in range(codes.shape[0]):
+        seg_m = abs(lengths[i]) * r
+        if seg_m > 1e-7:
+            total += max(1, math.ceil(seg_m / step - 1e-9))
+    xs, ys, ths = np.empty(total), np.empty(total), np.empty(total)
+    ds = np.empty(total, dtype=np.int64)
+    xs[0], ys[0], ths[0], ds[0] = x, y, th, 0
+    j = 1
+    for i in range(codes.shape[0]):
+        v, kind = lengths[i], codes[i]
         seg_m = abs(v) * r
-        if seg_m <= 1e-7:  # drop numerically empty segments (a 1e-7 m end error at most)
+        if seg_m <= 1e-7:
             continue
-        n = max(1, math.ceil(seg_m / step_m - 1e-9))
-        t = v * np.arange(1, n + 1) / n
-        if kind == "L":
-            px = x + r * (np.sin(th + t) - math.sin(th))
-            py = y + r * (math.cos(th) - np.cos(th + t))
-            pth = th + t
-        elif kind == "R":
-            px = x + r * (math.sin(th) - np.sin(th - t))
-            py = y + r * (np.cos(th - t) - math.cos(th))
-            pth = th - t
+        n = max(1, math.ceil(seg_m / step - 1e-9))
+        d = 1 if v > 0 else -1
+        sin0, cos0 = math.sin(th), math.cos(th)
+        for k in range(1, n + 1):
+            t = v * k / n
+            if kind == 0:
+                xs[j], ys[j] = x + r * (math.sin(th + t) - sin0), y + r * (cos0 - math.cos(th + t))
+                ths[j] = th + t
+            elif kind == 1:
+                xs[j], ys[j] = x + r * (sin0 - math.sin(th - t)), y + r * (math.cos(th - t) - cos0)
+                ths[j] = th - t
+            else:
+                xs[j], ys[j], ths[j] = x + r * t * cos0, y + r * t * sin0, th
+            ds[j] = d
+            j += 1
+        if kind == 0:  # the segment end from the closed form (as `_advance`): errors do not accumulate
+            x, y, th = x + r * (math.sin(th + v) - sin0), y + r * (cos0 - math.cos(th + v)), th + v
+        elif kind == 1:
+            x, y, th = x + r * (sin0 - math.sin(th - v)), y + r * (math.cos(th - v) - cos0), th - v
         else:
-            px = x + r * t * math.cos(th)
-            py = y + r * t * math.sin(th)
-            pth = np.full(n, th)
-        xs.append(px)
-        ys.append(py)
-        ths.append(pth)
-        dirs.append(np.full(n, 1 if v > 0 else -1))
-        # the segment end from the closed form (not the last sample) so that errors do not accumulate
-        x, y, th = _advance(x, y, th, kind, v, r)
-    d = np.concatenate(dirs)
-    d[0] = d[1] if len(d) > 1 else 1
-    return np.concatenate(xs), np.concatenate(ys), np.concatenate(ths), d
+            x, y = x + r * v * cos0, y + r * v * sin0
+    ds[0] = ds[1] if total > 1 else 1
+    return xs, ys, ths, ds
 
 
 def polyline_curvature(xy: np.ndarray) -> np.ndarray:
@@ -439,3 +464,14 @@ def polyline_curvature(xy: np.ndarray) -> np.ndarray:
     cross = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
     den = ab * bc * ca
     return np.where(den > 1e-12, 2.0 * np.abs(cross) / np.maximum(den, 1e-300), 0.0)
+
+
+_READY: list[bool] = []
+
+
+def ready() -> None:
+    """Load (or compile) the sampling kernel once per process, before a plan's time runs."""
+    if _READY:
+        return
+    _sample_kernel(np.zeros(1, dtype=np.int64), np.ones(1), 1.0, 0.0, 0.0, 0.0, 0.5)
+    _READY.append(True)
