@@ -17,7 +17,7 @@ bash scripts/install.sh
 # the parallel workers below load them from the cache instead of each compiling them
 .venv/bin/python -c "from gerona.planning import footprint_clearance as a, grid_astar as b, inflation_edt as c, \
 kinematic_field as d, line_checks as e, footprint_kernels as f, smoother_kernels as g, hybrid_kernels as h, \
-reeds_shepp as i; [m.ready() for m in (a, b, c, d, e, f, g, h, i)]"
+reeds_shepp as i, car_smoothing as j; [m.ready() for m in (a, b, c, d, e, f, g, h, i, j)]"
 if [ "${GERONA_SLOW:-0}" = 1 ]; then
   .venv/bin/python -m pytest -n auto --dist loadgroup "$@"
 else

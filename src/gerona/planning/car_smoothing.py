@@ -1,7 +1,8 @@
 """Car-like plans made curvature-continuous in the heading (:func:`heading_smoothed`: clothoid-like
 transitions, the curvature bounded by the plan's) and the choices round it: the windows tried, the local
 repairs where a point would lose clearance, the raw lattice's fallback, and :func:`weave_count`, the
-wiggle criterion the post-processor compares its fits by."""
+wiggle criterion the post-processor compares its fits by. The fit itself (window, box-filter passes,
+integration, end correction) is compiled (numba) with the arithmetic of the numpy formulation it replaced."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+from numba import njit
 from scipy import ndimage
 
 from gerona.path import Path
@@ -87,40 +89,113 @@ def _smoothed(
     samples: tuple[FloatArray, FloatArray, FloatArray], window_m: float, passes: int,
     hold_at: FloatArray | None, narrow_at: FloatArray | None,
 ) -> FloatArray:  # fmt: skip
-    """:func:`heading_smoothed` from the plan's :func:`heading_samples`."""
-    u, theta, ends = samples
-    total = float(u[-1])
-    half = np.minimum(0.5 * window_m, np.minimum(u, total - u))
-    if narrow_at is not None and len(narrow_at):
-        at = np.asarray(narrow_at) * total
-        # k entries within a quarter window of each other: the window there 2^-k as wide, growing by half
-        # the distance from it (so that no wider window nearby reaches over the place)
-        count = (np.abs(at[:, None] - at[None, :]) <= 0.25 * window_m).sum(axis=1)
-        cap = (0.5 ** count)[None, :] * 0.5 * window_m + 0.5 * np.abs(u[:, None] - at[None, :])
-        half = np.minimum(half, cap.min(axis=1))
-    if hold_at is not None and len(hold_at):
-        near = np.min(np.abs(u[:, None] - np.asarray(hold_at)[None, :] * total), axis=1)
-        half = np.minimum(half, 0.5 * near)
-    theta = _box_passes(theta, u, half, passes)
-    mid = 0.5 * (theta[1:] + theta[:-1])
-    step = np.diff(u)
-    moves = np.column_stack((step * np.cos(mid), step * np.sin(mid)))
-    p = np.vstack((ends[:1], ends[0] + np.cumsum(moves, axis=0)))
-    t = u / total
-    p += (t * t * t * (10.0 - 15.0 * t + 6.0 * t * t))[:, None] * (ends[1] - p[-1])
-    return p[::4]
+    """:func:`heading_smoothed` from the plan's :func:`heading_samples` (compiled: `_smoothed_kernel`)."""
+    u, theta, ends = (np.ascontiguousarray(a, dtype=np.float64) for a in samples)
+    none = np.zeros(0)
+    hold = np.asarray(hold_at, dtype=np.float64).reshape(-1) if hold_at is not None else none
+    narrow = np.asarray(narrow_at, dtype=np.float64).reshape(-1) if narrow_at is not None else none
+    return _smoothed_kernel(u, theta, ends, float(window_m), int(passes), hold, narrow)
 
 
-def _box_passes(v: FloatArray, u: FloatArray, half: FloatArray, passes: int) -> FloatArray:
+@njit(cache=True, nogil=True)
+def _smoothed_kernel(
+    u: np.ndarray, theta: np.ndarray, ends: np.ndarray, window_m: float, passes: int, hold_at: np.ndarray,
+    narrow_at: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """The heading θ(u) averaged ``passes`` times over a window of half-width min(window/2, the distance to
+    either end; at a ``narrow_at`` place (a fraction of the length) 2^−k × window/2 — k entries within a
+    quarter window — growing by half the distance from it; half the distance to a ``hold_at`` place), the
+    positions integrated from it (midpoint headings), the end offset spread by a smootherstep; every
+    fourth point. The arithmetic of the numpy formulation, in its order."""
+    n = u.shape[0]
+    total = u[n - 1]
+    half = np.empty(n)
+    for k in range(n):
+        half[k] = min(0.5 * window_m, min(u[k], total - u[k]))
+    m = narrow_at.shape[0]
+    if m:
+        at = narrow_at * total
+        base = np.empty(m)
+        for j in range(m):
+            count = 0
+            for i in range(m):
+                count += abs(at[j] - at[i]) <= 0.25 * window_m
+            base[j] = 0.5**count * 0.5 * window_m
+        for k in range(n):
+            cap = np.inf
+            for j in range(m):
+                cap = min(cap, base[j] + 0.5 * abs(u[k] - at[j]))
+            half[k] = min(half[k], cap)
+    if hold_at.shape[0]:
+        held = hold_at * total
+        for k in range(n):
+            near = np.inf
+            for j in range(held.shape[0]):
+                near = min(near, abs(u[k] - held[j]))
+            half[k] = min(half[k], 0.5 * near)
+    v = _box_passes(theta, u, half, passes)
+    p = np.empty((n, 2))
+    p[0, 0], p[0, 1] = ends[0, 0], ends[0, 1]
+    cx = cy = 0.0
+    for k in range(1, n):
+        mid = 0.5 * (v[k] + v[k - 1])
+        step = u[k] - u[k - 1]
+        cx += step * math.cos(mid)
+        cy += step * math.sin(mid)
+        p[k, 0], p[k, 1] = ends[0, 0] + cx, ends[0, 1] + cy
+    ox, oy = ends[1, 0] - p[n - 1, 0], ends[1, 1] - p[n - 1, 1]
+    for k in range(n):
+        t = u[k] / total
+        f = t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+        p[k, 0] += f * ox
+        p[k, 1] += f * oy
+    return p[::4].copy()
+
+
+@njit(cache=True, nogil=True)
+def _interp(x: float, xp: np.ndarray, fp: np.ndarray) -> float:
+    """``np.interp`` of one point (its rules: the end values outside, the knot's value on a knot)."""
+    n = xp.shape[0]
+    if x < xp[0]:
+        return fp[0]
+    if x > xp[n - 1]:
+        return fp[n - 1]
+    lo, hi = 0, n - 1  # the largest j with xp[j] <= x
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    j = hi if xp[hi] <= x else lo
+    if j == n - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    out = slope * (x - xp[j]) + fp[j]
+    if out != out:
+        out = slope * (x - xp[j + 1]) + fp[j + 1]
+        if out != out and fp[j] == fp[j + 1]:
+            out = fp[j]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _box_passes(v: np.ndarray, u: np.ndarray, half: np.ndarray, passes: int) -> np.ndarray:
     """``v`` (sampled at increasing ``u``) averaged ``passes`` times over [u − half, u + half] (the mean of
     the linear interpolant; points with no width keep their value)."""
-    a, b = u - half, u + half
-    wide = b - a > 1e-9
-    du = np.diff(u)
+    n = u.shape[0]
+    integral = np.empty(n)
     for _ in range(passes):
-        integral = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * du)))
+        integral[0] = 0.0
+        acc = 0.0
+        for k in range(1, n):
+            acc += 0.5 * (v[k] + v[k - 1]) * (u[k] - u[k - 1])
+            integral[k] = acc
         mean = v.copy()
-        mean[wide] = (np.interp(b[wide], u, integral) - np.interp(a[wide], u, integral)) / (b - a)[wide]
+        for k in range(n):
+            a, b = u[k] - half[k], u[k] + half[k]
+            if b - a > 1e-9:
+                mean[k] = (_interp(b, u, integral) - _interp(a, u, integral)) / (b - a)
         v = mean
     return v
 
@@ -223,3 +298,15 @@ def raw_fallback(seg: Path, task: SmoothingTask, params: SmootherParams) -> Path
     if path_ok(seg, replace(task, kappa_max=None)):  # the raw one fails the dense footprint check too
         return fit
     return fit if not path_ok(fit, task) else seg
+
+
+_READY: list[bool] = []
+
+
+def ready() -> None:
+    """Load (or compile) the heading smoothing's kernels once per process, before a plan's time runs."""
+    if _READY:
+        return
+    u = np.linspace(0.0, 1.0, 9)
+    _smoothed_kernel(u, np.zeros(9), np.array([[0.0, 0.0], [1.0, 0.0]]), 0.5, 1, np.zeros(1), np.zeros(1))
+    _READY.append(True)

@@ -42,7 +42,7 @@ from scipy.linalg.lapack import dpbsv
 
 from gerona.errors import ConfigError
 from gerona.path import Path, PathSequence
-from gerona.planning import line_checks, smoother_kernels
+from gerona.planning import car_smoothing, line_checks, smoother_kernels
 from gerona.planning.car_smoothing import (
     CAR_FIT_ROUNDS,
     WIDER_WINDOWS,
@@ -358,6 +358,7 @@ def drivable_sequence(
     if not isinstance(seq, PathSequence):
         raise ConfigError(f"drivable_sequence expects a PathSequence, got {type(seq).__name__}")
     line_checks.ready()  # the cross-sections' kernel loaded once (a planner's `ready` plans reach it here)
+    car_smoothing.ready()
     params = params or SmootherParams()
     layer = task.layer
     raw_all = np.vstack([np.asarray(s.xy) for s in seq])
