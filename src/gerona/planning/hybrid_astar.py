@@ -161,7 +161,7 @@ class _HybridAStar:
         self.pose = pose_field.lookup() if pose_field is not None else None
         #: the primitives packed for the compiled successor step, and its constants
         self.packed = hk.PackedPrims.of(self.prims, self.steer_change)
-        self.rot_prim = [bool(prim[14]) for prim in self.prims]
+        self.rot_prim = (self.packed.pi[:, 2] != 0).tolist()  # turns on the spot, as Python bools
         self.expand_consts = hk.expansion_consts(checker, cell_m, p.heading_bins, cost)
         self.check_arrays = checker.kernel_arrays
         hk.ready()

@@ -408,6 +408,19 @@ def sample_path(
 _KIND_CODES = {"L": 0, "R": 1, "S": 2}
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _segment_pose(
+    kind: int, r: float, x: float, y: float, th: float, sin0: float, cos0: float, t: float
+) -> tuple[float, float, float]:
+    """The pose after normalised length ``t`` along a segment of kind 0 L, 1 R, 2 S that starts at (x, y,
+    th) (sin0, cos0: of th), as `_advance` computes it."""
+    if kind == 0:
+        return x + r * (math.sin(th + t) - sin0), y + r * (cos0 - math.cos(th + t)), th + t
+    if kind == 1:
+        return x + r * (sin0 - math.sin(th - t)), y + r * (math.cos(th - t) - cos0), th - t
+    return x + r * t * cos0, y + r * t * sin0, th
+
+
 @njit(cache=True, nogil=True)
 def _sample_kernel(
     codes: np.ndarray, lengths: np.ndarray, r: float, x: float, y: float, th: float, step: float
@@ -433,23 +446,11 @@ def _sample_kernel(
         d = 1 if v > 0 else -1
         sin0, cos0 = math.sin(th), math.cos(th)
         for k in range(1, n + 1):
-            t = v * k / n
-            if kind == 0:
-                xs[j], ys[j] = x + r * (math.sin(th + t) - sin0), y + r * (cos0 - math.cos(th + t))
-                ths[j] = th + t
-            elif kind == 1:
-                xs[j], ys[j] = x + r * (sin0 - math.sin(th - t)), y + r * (math.cos(th - t) - cos0)
-                ths[j] = th - t
-            else:
-                xs[j], ys[j], ths[j] = x + r * t * cos0, y + r * t * sin0, th
+            xs[j], ys[j], ths[j] = _segment_pose(kind, r, x, y, th, sin0, cos0, v * k / n)
             ds[j] = d
             j += 1
-        if kind == 0:  # the segment end from the closed form (as `_advance`): errors do not accumulate
-            x, y, th = x + r * (math.sin(th + v) - sin0), y + r * (cos0 - math.cos(th + v)), th + v
-        elif kind == 1:
-            x, y, th = x + r * (sin0 - math.sin(th - v)), y + r * (math.cos(th - v) - cos0), th - v
-        else:
-            x, y = x + r * v * cos0, y + r * v * sin0
+        # the segment end from the closed form (as `_advance`), not the last sample: errors do not accumulate
+        x, y, th = _segment_pose(kind, r, x, y, th, sin0, cos0, v)
     ds[0] = ds[1] if total > 1 else 1
     return xs, ys, ths, ds
 
